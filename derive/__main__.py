@@ -6,32 +6,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from derive import artifacts
+from footsim import artifacts
 
 
 def generate(out: Path) -> None:
     """Write ``footsim_model.c``, ``footsim_model.h`` and ``manifest.json`` into ``out``."""
-    import casadi as ca
-
-    from derive import codegen, parameters
+    from derive import c_printer, codegen, contact, dynamics, parameters, sole
 
     functions, output_names = codegen.all_functions()
-    gen = ca.CodeGenerator(artifacts.C_NAME, {"with_header": True})
-    for f in functions:
-        gen.add(f)
+    printers = [c_printer.Printer(f, codegen.invariant_inputs(f)) for f in functions]
+    source, header = c_printer.module(printers, artifacts.C_NAME)
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        gen.generate(tmp + "/")
-        for suffix in (".c", ".h"):
-            shutil.copyfile(Path(tmp) / f"{artifacts.C_NAME}{suffix}", out / f"{artifacts.C_NAME}{suffix}")
+    (out / f"{artifacts.C_NAME}.c").write_text(source)
+    (out / f"{artifacts.C_NAME}.h").write_text(header)
     manifest = {
-        "derivation_sha256": artifacts.derivation_hash(),
+        "derive_sources_sha256": artifacts.sources_hash(),
         "versions": artifacts.tool_versions(),
         "newton_steps": codegen.NEWTON_STEPS,
         "state": ["q1_m", "q3_m", "u1_m_s", "u3_m_s"],
@@ -40,32 +32,24 @@ def generate(out: Path) -> None:
         "parameters": [{"name": q.name, "unit": q.unit, "description": q.description,
                         "differentiable": q.differentiable} for q in parameters.PARAMETERS],
         "sensitivity_parameters": [parameters.NAMES[i] for i in codegen.differentiable_indices()],
+        "modes": list(sole.MODES),
+        "rolling": list(dynamics.ROLLING),
+        "sensitivity_modes": list(codegen.SENSITIVITY_MODES),
+        "incremental_modes": list(codegen.INCREMENTAL_MODES),
+        "choices": {"law": list(parameters.DAMPING_LAWS), "junction": list(parameters.JUNCTIONS),
+                    "rolling": list(dynamics.ROLLING)},
+        "n_arcs": parameters.N_ARCS,
+        "smooth_maxima": {"eps_penetration_m": float(contact.SMOOTH_DELTA), "eps_force_N": float(contact.SMOOTH_FORCE)},
         "functions": {f.name(): {"inputs": [[f.name_in(i), f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())],
-                                 "outputs": [[f.name_out(i), f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())]}
-                      for f in functions},
+                                 "outputs": [[f.name_out(i), f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())],
+                                 "invariant": list(pr.invariant), "derived": len(pr.derived())}
+                      for f, pr in zip(functions, printers)},
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
 
 
-def compile_library(generated: Path, build: Path) -> Path:
-    """Compile the generated C with the stance driver into a shared library with gcc."""
-    target = artifacts.library_path(generated, build)
-    if target.exists():
-        return target
-    build.mkdir(parents=True, exist_ok=True)
-    for old in build.glob("libfootsim-*.so"):
-        old.unlink()
-    tmp = target.with_suffix(".tmp")
-    subprocess.run(artifacts.gcc_command(generated, tmp), check=True)
-    tmp.rename(target)
-    return target
-
-
 def is_current(generated: Path) -> bool:
-    manifest = generated / "manifest.json"
-    if not manifest.exists():
-        return False
-    return json.loads(manifest.read_text()).get("derivation_sha256") == artifacts.derivation_hash()
+    return artifacts.stale_reason(generated) is None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,7 +65,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"derive: {args.out} is up to date")
     if not args.no_compile:
         build = artifacts.BUILD_DIR if args.out.resolve() == artifacts.GENERATED_DIR else args.out / "build"
-        lib = compile_library(args.out, build)
+        lib = artifacts.compile_library(args.out, build, quiet=True)
+        for old in build.glob("libfootsim-*.so"):
+            if old != lib:
+                old.unlink()
         print(f"derive: library {lib.relative_to(artifacts.ROOT) if lib.is_relative_to(artifacts.ROOT) else lib}")
     return 0
 

@@ -1,7 +1,8 @@
-"""Turn the SymPy model into CasADi functions and write them as C (``make derive``).
+"""Turn the SymPy model into CasADi functions (``make derive`` prints them as C, derive.c_printer).
 
-Functions written to ``generated/footsim_model.c`` (CasADi's calling convention), for each
-contact mode MODE of ``derive.sole.MODES`` (``tangent``, ``spheres``, ``smooth``):
+Functions written to ``generated/footsim_model.c`` (plain C: pointer arguments, the inputs then the
+outputs, sizes in the header), for each contact mode MODE of ``derive.sole.MODES`` (``tangent``,
+``spheres``, ``smooth``):
 
 * ``footsim_theta2_MODE(x, w_theta1, p) -> (theta2, residual)``: Eq. 6 by unrolled Newton steps.
 * ``footsim_rhs_MODE(x, w_theta1, p) -> dx/dt`` and ``footsim_outputs_MODE(x, w_theta1, p) -> y``.
@@ -9,7 +10,8 @@ contact mode MODE of ``derive.sole.MODES`` (``tangent``, ``spheres``, ``smooth``
 * ``footsim_step_MODE(x, carry, p, stages, dt) -> (x_next, carry_next, y)``: one RK4 step;
   ``stages`` holds (w, theta1) at t, t + dt/2 and t + dt; ``y`` are the outputs at t; ``carry``
   (three values of theta2, first from ``footsim_seed_MODE``) warm-starts Eq. 6 and goes from step
-  to step.
+  to step. Also as ``_prepare(p, dt, d)`` (the expressions of p and dt alone, once per run) and
+  ``_fast(x, carry, stages, d, ...)``, which the stance driver calls.
 * ``footsim_seed_MODE(x0, p, stages, dt) -> carry``: the first carry (theta2 at t = 0, -dt, -2 dt).
 * ``footsim_step_sens_MODE(x, carry, S, p, stages, dt) -> (x_next, carry_next, S_next, y, dy/dp)``:
   the same step with forward sensitivities ``S = d(x, carry)/dp`` for the differentiable
@@ -26,7 +28,9 @@ contact mode MODE of ``derive.sole.MODES`` (``tangent``, ``spheres``, ``smooth``
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import sympy as sp
@@ -90,19 +94,61 @@ def differentiable_indices() -> list[int]:
     return [i for i, q in enumerate(parameters.PARAMETERS) if q.differentiable]
 
 
+class Solved(NamedTuple):
+    """Eq. 6 solved at one state: theta2, the residual there, the arc (sides) and sin, cos of theta."""
+
+    theta2: ca.SX
+    residual: ca.SX
+    sides: ca.SX
+    sin: ca.SX
+    cos: ca.SX
+
+
+def _taylor(x2: ca.SX, first: float, terms: int, power: int) -> ca.SX:
+    """sum_k (-1)^k x^(2k + power) / (2k + power)!, k < terms, in Horner form over x2 = x^2
+    (without the factor x^power)."""
+    out = ca.SX(0)
+    for k in reversed(range(terms)):
+        out = (-1) ** k / math.factorial(2 * k + power) + x2 * out
+    return out * first
+
+
+def rotate(sin: ca.SX, cos: ca.SX, delta: ca.SX, terms: int) -> tuple[ca.SX, ca.SX]:
+    """sin and cos of (angle + delta) from those of angle, with Taylor polynomials of sin and cos of
+    delta to the power 2 terms: to rounding for |delta| <= 0.05 with 5 terms (a limited Newton
+    step) and |delta| <= 1 with 10 (the remainder 1/21! = 2e-20): a few multiplications where
+    sin and cos of the angle itself cost a library call each."""
+    d2 = delta * delta
+    s, c = delta * _taylor(d2, 1.0, terms, 1), _taylor(d2, 1.0, terms + 1, 0)
+    return sin * c + cos * s, cos * c - sin * s
+
+
+NEWTON_TERMS, STAGE_TERMS = 5, 10
+"""Taylor terms of :func:`rotate` for a Newton step (|delta| <= MAX_NEWTON_STEP) and from one RK4
+stage's foot angle to the next (|delta| <= MAX_EXTRAPOLATION plus the leg angle's change over
+half a step; the runners refuse leg angles that change by more than 0.5 rad in that time)."""
+
+
 class Builder:
     """CasADi functions of the model, built once from :func:`derive.dynamics.build`."""
 
     def __init__(self, mode: str, rolling: str = "exact") -> None:
         self.mode, self.rolling = mode, rolling
-        model = dynamics.build(mode, rolling)
+        self.sided = mode != "spheres"
+        model = dynamics.build(mode, rolling, sides=self.sided, trig=True)
         s, t2, dq2 = _symbols(), ca.SX.sym("theta2"), ca.SX.sym("dq2")
+        sides = ca.SX.sym("heel_side", len(dynamics.HEEL_SIDE))
+        sin, cos = ca.SX.sym("sin_theta"), ca.SX.sym("cos_theta")
         tr = _translator(s, t2)
         tr.bind(dynamics.DQ2, dq2)
-        args = [s.x, s.u, s.p, t2, dq2]
+        tr.bind(dynamics.SIN, sin)
+        tr.bind(dynamics.COS, cos)
+        for h, v in zip(dynamics.HEEL_SIDE, ca.vertsplit(sides)):
+            tr.bind(h, v)
+        args = [s.x, s.u, s.p, t2, dq2, sides, sin, cos]
         self.output_names = list(model.outputs)
-        r = tr(model.residual)
-        self._residual = ca.Function("residual", args, [r, tr(model.residual_dtheta2)])
+        self._residual = ca.Function("residual", args, [tr(model.residual), tr(model.residual_dtheta2)])
+        self._at_junctions = ca.Function("at_junctions", [s.x, s.u, s.p], [ca.vertcat(*[tr(r) for r in model.residual_at_junctions])])
         self._rhs = ca.Function("rhs_at", args, [ca.vertcat(*[tr(r) for r in model.rhs])])
         self._outputs = ca.Function("outputs_at", args, [ca.vertcat(*[tr(v) for v in model.outputs.values()])])
         self.s = s
@@ -114,59 +160,85 @@ class Builder:
         self._increment = ca.Function("increment", [c_th, c_dth, s.p],
                                       [tr_inc(sole.delta_q2_increment(th, dth, mode))])
 
-    def theta2(self, x, u, p, guess=None, stage=0):
-        """Eq. 6 solved by Newton's method, unrolled in the expression graph (code-generatable);
-        cold-started by a fixed-point step from theta2 = 0, or warm-started from ``guess`` (then
-        each step limited to MAX_NEWTON_STEP)."""
+    def sides(self, x, u, p):
+        """Per arc junction, whether Eq. 6 has its root on the heel side: its residual at the
+        junction's foot angle -pi/2 - b_j, on the arc before it, is negative (the residual grows with
+        theta2, and theta2 grows towards the heel). A junction is passed only when the arc before it
+        has no root left, so that Newton's method below works on one arc's smooth extension (the
+        lever arm has a kink at a junction, where the sole's curvature jumps). Sphere mode: unused."""
+        if not self.sided:
+            return ca.DM.zeros(len(dynamics.HEEL_SIDE))
+        return self._at_junctions(x, u, p) < 0
+
+    def theta2(self, x, u, p, guess=None, stage=0, trig=None, dq2=0) -> Solved:
+        """Eq. 6 solved by Newton's method on the arc chosen by :meth:`sides`, unrolled in the
+        expression graph (code-generatable); cold-started by a fixed-point step from theta2 = 0, or
+        warm-started from ``guess`` (each step then limited to MAX_NEWTON_STEP, and sin, cos of the
+        foot angle turned along by :func:`rotate` from ``trig``, those at the guess)."""
+        sides = self.sides(x, u, p)
         if guess is None:
-            r0, _ = self._residual(x, u, p, 0, 0)
-            t, steps, limit = -r0 / p[parameters.NAMES.index("K_theta")], NEWTON_STEPS, lambda v: v
+            angle = lambda t: (ca.sin(u[1] + t), ca.cos(u[1] + t))  # noqa: E731
+            r0 = self._residual(x, u, p, 0, dq2, sides, *angle(0))[0]
+            t = -r0 / p[parameters.NAMES.index("K_theta")]
+            sin, cos = angle(t)
+            for _ in range(NEWTON_STEPS):
+                r, dr = self._residual(x, u, p, t, dq2, sides, sin, cos)
+                t = t - r / dr
+                sin, cos = angle(t)
         else:
-            t, steps, limit = guess, WARM_NEWTON_STEPS[stage], _limit
-        for _ in range(steps):
-            r, dr = self._residual(x, u, p, t, 0)
-            t = t - limit(r / dr)
-        return t, self._residual(x, u, p, t, 0)[0]
+            t = guess
+            sin, cos = trig if trig is not None else (ca.sin(u[1] + t), ca.cos(u[1] + t))
+            for _ in range(WARM_NEWTON_STEPS[stage]):
+                r, dr = self._residual(x, u, p, t, dq2, sides, sin, cos)
+                step = -_limit(r / dr)
+                t = t + step
+                sin, cos = rotate(sin, cos, step, NEWTON_TERMS)
+        return Solved(t, self._residual(x, u, p, t, dq2, sides, sin, cos)[0], sides, sin, cos)
 
-    def rhs(self, x, u, p, theta2=None, dq2=0):
-        t2 = self.theta2(x, u, p)[0] if theta2 is None else theta2
-        return self._rhs(x, u, p, t2, dq2)
+    def rhs(self, x, u, p, solved: Solved | None = None, dq2=0):
+        q = self.theta2(x, u, p, dq2=dq2) if solved is None else solved
+        return self._rhs(x, u, p, q.theta2, dq2, q.sides, q.sin, q.cos)
 
-    def outputs(self, x, u, p, theta2=None, dq2=0):
-        t2 = self.theta2(x, u, p)[0] if theta2 is None else theta2
-        return self._outputs(x, u, p, t2, dq2)
+    def outputs(self, x, u, p, solved: Solved | None = None, dq2=0):
+        q = self.theta2(x, u, p, dq2=dq2) if solved is None else solved
+        return self._outputs(x, u, p, q.theta2, dq2, q.sides, q.sin, q.cos)
 
     def rk4(self, x, p, stages, dt, carry, dq2=0):
-        """One classical Runge-Kutta step: (x_next, carry_next, outputs at the start of the step).
+        """One classical Runge-Kutta step: (x_next, carry_next, outputs at the start of the step, and
+        Eq. 6 solved at its first stage).
 
         ``carry = (theta2 at the last stage of the step before, theta2 at the first stage of the
         two steps before)``. Each stage takes WARM_NEWTON_STEPS Newton steps on Eq. 6 from a guess:
         the last step's final stage, the previous stage, or the first stage's solution extrapolated
         (quadratically) in time from the two steps before, by at most MAX_EXTRAPOLATION; the
-        residual at the first stage is an output.
+        residual at the first stage is an output. sin and cos of the foot angle are taken once,
+        at the first guess, and turned along (:func:`rotate`) from stage to stage.
         """
         u0, uh, u1 = stages[0:2], stages[2:4], stages[4:6]
-        t1 = self.theta2(x, u0, p, carry[0])[0]
+        q1 = self.theta2(x, u0, p, carry[0], 0, dq2=dq2)
+        t1 = q1.theta2
         slope, curve = (3 * t1 - 4 * carry[1] + carry[2]) / 2, (t1 - 2 * carry[1] + carry[2]) / 2
-        k1 = self.rhs(x, u0, p, t1, dq2)
+        k1 = self.rhs(x, u0, p, q1, dq2)
         x2 = x + dt / 2 * k1
-        t2 = self.theta2(x2, uh, p, t1 + _limit(slope / 2 + curve / 4, MAX_EXTRAPOLATION), 1)[0]
-        k2 = self.rhs(x2, uh, p, t2, dq2)
+        jump = _limit(slope / 2 + curve / 4, MAX_EXTRAPOLATION)
+        q2 = self.theta2(x2, uh, p, t1 + jump, 1, rotate(q1.sin, q1.cos, uh[1] - u0[1] + jump, STAGE_TERMS), dq2)
+        k2 = self.rhs(x2, uh, p, q2, dq2)
         x3 = x + dt / 2 * k2
-        t3 = self.theta2(x3, uh, p, t2, 2)[0]
-        k3 = self.rhs(x3, uh, p, t3, dq2)
+        q3 = self.theta2(x3, uh, p, q2.theta2, 2, (q2.sin, q2.cos), dq2)
+        k3 = self.rhs(x3, uh, p, q3, dq2)
         x4 = x + dt * k3
-        t4 = self.theta2(x4, u1, p, t1 + _limit(slope + curve, MAX_EXTRAPOLATION), 3)[0]
-        k4 = self.rhs(x4, u1, p, t4, dq2)
+        jump = _limit(slope + curve, MAX_EXTRAPOLATION)
+        q4 = self.theta2(x4, u1, p, t1 + jump, 3, rotate(q1.sin, q1.cos, u1[1] - u0[1] + jump, STAGE_TERMS), dq2)
+        k4 = self.rhs(x4, u1, p, q4, dq2)
         x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return x_next, ca.vertcat(t4, t1, carry[1]), self.outputs(x, u0, p, t1, dq2)
+        return x_next, ca.vertcat(q4.theta2, t1, carry[1]), self.outputs(x, u0, p, q1, dq2)
 
     def seed(self, x, p, stages, dt):
         """The first carry of :meth:`rk4`: theta2 at t = 0, -dt, -2 dt, Eq. 6 cold-solved along the
         initial velocity (inputs extrapolated linearly), so that the first step extrapolates well."""
         u0, u1 = stages[0:2], stages[4:6]
         slope = self.rhs(x, u0, p)
-        return ca.vertcat(*[self.theta2(x - k * dt * slope, u0 - k * (u1 - u0), p)[0] for k in (0, 1, 2)])
+        return ca.vertcat(*[self.theta2(x - k * dt * slope, u0 - k * (u1 - u0), p).theta2 for k in (0, 1, 2)])
 
     def incremental_step(self, x, carry, p, stages, dt):
         """RK4 step with Delta q2 held, then advanced by Eq. 12 over the step's angle increment (Eq. 8).
@@ -175,7 +247,7 @@ class Builder:
         """
         x_next, warm, y = self.rk4(x, p, stages, dt, carry[0:3], carry[3])
         theta_n = y[self.output_names.index("theta1_rad")] + y[self.output_names.index("theta2_rad")]
-        t_next = self.theta2(x_next, stages[4:6], p, warm[0])[0]
+        t_next = self.theta2(x_next, stages[4:6], p, warm[0], dq2=carry[3]).theta2
         dtheta = stages[5] + t_next - theta_n
         return x_next, ca.vertcat(t_next, warm[1:], carry[3] + self._increment(theta_n, dtheta, p)), y
 
@@ -190,7 +262,7 @@ class Builder:
                                       ["x", "carry", "p", "stages", "dt"], ["x_next", "carry_next", "y"],
                                       {"cse": True}))]
         theta, stages, dt, carry = ca.SX.sym("theta"), ca.SX.sym("stages", 6), ca.SX.sym("dt"), ca.SX.sym("carry", 3)
-        t2, res = self.theta2(s.x, s.u, s.p)
+        t2, res = self.theta2(s.x, s.u, s.p)[:2]
         x_next, carry_next, y = self.rk4(s.x, s.p, stages, dt, carry)
         ins, names = [s.x, s.u, s.p], ["x", "w_theta1", "p"]
         opts = {"cse": True}
@@ -221,7 +293,7 @@ class Builder:
     def _geometry(theta: ca.SX, p: ca.SX, mode: str) -> list[ca.SX]:
         th = dynamics.THETA1
         c = sole.contact(th, mode)
-        exprs = [c.x, c.y, c.R, c.index, sole.lever_arm(c, th), sole.ankle_height(c, th), sole.delta_q2(th, mode)]
+        exprs = [c.x, c.y, c.R, c.index, sole.lever_arm(c, th), sole.ankle_height(c, th), sole.delta_q2(th, c)]
         mapping = {sym: p[i] for i, sym in enumerate(parameters.vector())}
         mapping[dynamics.THETA1] = theta
         tr = Translator(mapping)
@@ -236,9 +308,16 @@ def contact_force_function() -> ca.Function:
     mapping = {sym: p[i] for i, sym in enumerate(parameters.vector())}
     mapping.update({d: delta, dd: ddelta, r: radius})
     K_H = contact.hertz_stiffness(r)
-    force = Translator(mapping)(contact.contact_force(d, dd, K_H, contact.viscous_coefficient(K_H)))
+    pos, root = contact.penetration(d)
+    force = Translator(mapping)(contact.contact_force(pos, root, dd, K_H, contact.viscous_coefficient(K_H)))
     return dense(ca.Function(PREFIX + "contact_force", [delta, ddelta, radius, p], [force],
                              ["delta", "ddelta", "R", "p"], ["F_C"], {"cse": True}))
+
+
+def invariant_inputs(f: ca.Function) -> tuple[str, ...]:
+    """Inputs whose values stay fixed over a run: the steps' expressions of them alone are
+    computed once per run (derive.c_printer's ``_prepare``)."""
+    return ("p", "dt") if "_step" in f.name() else ()
 
 
 def all_functions() -> tuple[list[ca.Function], list[str]]:

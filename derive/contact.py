@@ -6,8 +6,9 @@ import sympy as sp
 from derive import parameters, sole
 
 DELTA_REG = sp.Float(1e-24)
-"""[m] Keeps d(delta^(1/4))/d(delta) finite at first touch (viscous law only); shifts the
-damping force by less than 1e-5 relative at 1 mm of deformation."""
+"""[m] Added to the penetration under its square root: keeps d(delta^(1/4))/d(delta) finite at
+first touch (viscous law); changes the Hertz force by the relative DELTA_REG / (2 delta), 5e-19 at
+1 um, and the damping force by less than 1e-5 relative at 1 mm of deformation."""
 
 
 SMOOTH_DELTA = sp.Float(1e-13)
@@ -46,10 +47,17 @@ def hertz_stiffness(R: sp.Expr) -> sp.Expr:
     return sp.Rational(4, 3) * effective_modulus() * sp.sqrt(R)
 
 
-def hertz_force(delta: sp.Expr, K_H: sp.Expr, smooth: bool = False) -> sp.Expr:
-    """F_H = K_H delta^(3/2) for a penetration delta > 0, zero otherwise (smooth: of the smooth
-    maximum of delta, :data:`SMOOTH_DELTA`)."""
-    return K_H * _positive(delta, SMOOTH_DELTA, smooth) ** sp.Rational(3, 2)
+def penetration(delta: sp.Expr, smooth: bool = False) -> tuple[sp.Expr, sp.Expr]:
+    """The penetration where it is positive, max(delta, 0) (smooth: :func:`smooth_max0` with
+    :data:`SMOOTH_DELTA`), and its square root, taken once for every power of it the law needs
+    (regularised by :data:`DELTA_REG`)."""
+    d = _positive(delta, SMOOTH_DELTA, smooth)
+    return d, sp.sqrt(d + DELTA_REG)
+
+
+def hertz_force(d: sp.Expr, root: sp.Expr, K_H: sp.Expr) -> sp.Expr:
+    """F_H = K_H delta^(3/2), written K_H d sqrt(d) with d and sqrt(d) from :func:`penetration`."""
+    return K_H * d * root
 
 
 def viscous_coefficient(K_H: sp.Expr) -> sp.Expr:
@@ -59,10 +67,79 @@ def viscous_coefficient(K_H: sp.Expr) -> sp.Expr:
     return 2 * s["zeta"] * sp.sqrt(s["m_p"] * sp.Rational(3, 2) * K_H)
 
 
-def viscous_damping(delta: sp.Expr, coefficient: sp.Expr, smooth: bool = False) -> sp.Expr:
-    """c_H = coefficient delta^(1/4), the viscous contact damping of Eq. 5 [N s/m]."""
-    d = _positive(delta, SMOOTH_DELTA, smooth)
-    return coefficient * ((d + DELTA_REG) ** sp.Rational(1, 4) - DELTA_REG ** sp.Rational(1, 4))
+def viscous_damping(root: sp.Expr, coefficient: sp.Expr) -> sp.Expr:
+    """c_H = coefficient delta^(1/4), the viscous contact damping of Eq. 5 [N s/m] (delta^(1/4) as
+    the square root of :func:`penetration`'s root)."""
+    return coefficient * (sp.sqrt(root) - DELTA_REG ** sp.Rational(1, 4))
+
+
+PATCH_DELTA_MIN = sp.Float(1e-6)
+"""[m] Smallest penetration whose patch sets the width of a junction's blend (at touchdown the
+patch is a point; 1 um gives +-0.3 deg of normal angle on the toe arc)."""
+
+
+def patch_extent(root: sp.Expr) -> sp.Expr:
+    """sqrt(delta) with delta at least :data:`PATCH_DELTA_MIN`: the Hertz patch on an arc of radius R
+    has the half-width a = sqrt(R delta) and so spans +-sqrt(delta / R) of normal angle."""
+    return sp.Max(root, sp.sqrt(PATCH_DELTA_MIN))
+
+
+def _clamp01(u: sp.Expr) -> sp.Expr:
+    return sp.Min(sp.Max(u, 0), 1)
+
+
+class Smootherstep(sp.Function):
+    """6c^5 - 15c^4 + 10c^3 of c = u clamped to [0, 1]: from 0 to 1 with two continuous derivatives.
+
+    Its derivative is 30 c^2 (1 - c)^2, zero where the clamp is active, so that the clamp's own
+    derivative never appears; :meth:`translated` is the expression the code generator writes,
+    ``_imp_`` the NumPy one that ``sympy.lambdify`` uses."""
+
+    nargs = 1
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        c = _clamp01(self.args[0])
+        return 30 * c**2 * (1 - c) ** 2
+
+    def translated(self) -> sp.Expr:
+        c = _clamp01(self.args[0])
+        return c**3 * (10 + c * (-15 + 6 * c))
+
+    @staticmethod
+    def _imp_(u):  # noqa: ANN001, ANN205 (NumPy arrays)
+        import numpy as np
+        c = np.clip(u, 0.0, 1.0)
+        return c**3 * (10 + c * (-15 + 6 * c))
+
+
+def patch_share(phi: sp.Expr, b: sp.Expr, extent: sp.Expr, R_heel: sp.Expr, R_toe: sp.Expr) -> sp.Expr:
+    """Share of the contact patch beyond the junction at normal angle b, for the contact at the
+    normal angle phi: the patch (``extent`` from :func:`patch_extent`) starts to cross the junction
+    at phi = b - extent / sqrt(R_heel) and has crossed it at b + extent / sqrt(R_toe); in between
+    the share follows :class:`Smootherstep` of the position, so the stiffness is twice continuously
+    differentiable in the foot angle and Eq. 6 keeps a root (a real sole has no jump: near a
+    tangent-continuous junction the patch presses on both radii). Written so that at phi = b the
+    share depends on the radii alone."""
+    heel, toe = 1 / sp.sqrt(R_heel), 1 / sp.sqrt(R_toe)
+    return Smootherstep((phi - b) / (extent * (heel + toe)) + heel / (heel + toe))
+
+
+def stiffness(c: "sole.Contact", root: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """K_H and the viscous coefficient of the contact ``c``: of its sphere (sphere mode), of its arc
+    (``junction`` sharp), or blended over the arcs by :func:`patch_share` (``junction`` patch)."""
+    s = parameters.SYMBOLS
+    radii = [a[2] for a in parameters.arcs()]
+    K = [hertz_stiffness(R) for R in radii]
+    visc = [viscous_coefficient(k) for k in K]
+    sharp = c.select(K), c.select(visc)
+    if not c.arcs:
+        return sharp
+    extent = patch_extent(root)
+    shares = [patch_share(c.normal_angle, b, extent, radii[j], radii[j + 1])
+              for j, b in enumerate(sole.junction_angles())]
+    blend = [v[0] + sp.Add(*[f * (v[j + 1] - v[j]) for j, f in enumerate(shares)]) for v in (K, visc)]
+    patch = s["junction"] < sp.Rational(1, 2)
+    return tuple(sp.Piecewise((b, patch), (a, True)) for a, b in zip(sharp, blend))
 
 
 def hysteresis_factor() -> sp.Expr:
@@ -78,26 +155,23 @@ def hysteresis_factor() -> sp.Expr:
                         (3 * (1 - e**2) / 4, law < 2 + half), (8 * (1 - e) / (5 * e), True))
 
 
-def contact_force(delta: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, viscous: sp.Expr,
+def contact_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, viscous: sp.Expr,
                   smooth: bool = False) -> sp.Expr:
     """Contact force F_C (Hertz plus the selected damping law), never pulling: F_C >= 0.
 
-    ``K_H`` from :func:`hertz_stiffness`, ``viscous`` from :func:`viscous_coefficient`, both of the
-    active sphere (passed in so that they are computed once per arc, not per evaluation). With
-    ``smooth`` (smooth contact mode) both max(., 0) are smooth maxima (:func:`smooth_max0`).
+    ``d``, ``root`` from :func:`penetration`; ``K_H`` and ``viscous`` (the coefficient of
+    :func:`viscous_coefficient`) of the active contact, from :func:`stiffness`. With ``smooth``
+    (smooth contact mode) the maximum is the smooth :func:`smooth_max0`.
     """
     s = parameters.SYMBOLS
     is_viscous = sp.Piecewise((1, s["law"] < sp.Rational(1, 2)), (0, True))
-    fh = hertz_force(delta, K_H, smooth)
-    damped = (fh * (1 + hysteresis_factor() * ddelta / s["v_impact"])
-              + is_viscous * viscous_damping(delta, viscous, smooth) * ddelta)
+    damped = (hertz_force(d, root, K_H) * (1 + hysteresis_factor() * ddelta / s["v_impact"])
+              + is_viscous * viscous_damping(root, viscous) * ddelta)
     return _positive(damped, SMOOTH_FORCE, smooth)
 
 
 def active_contact_force(delta: sp.Expr, ddelta: sp.Expr, c: "sole.Contact") -> sp.Expr:
-    """F_C of the activated sphere of the contact ``c`` (its arc's radius enters K_H; smooth mode:
-    K_H and the damping coefficient blended over the arcs, smooth maxima)."""
-    radii = [a[2] for a in parameters.arcs()]
-    K = c.select([hertz_stiffness(R) for R in radii])
-    visc = c.select([viscous_coefficient(hertz_stiffness(R)) for R in radii])
-    return contact_force(delta, ddelta, K, visc, c.smooth)
+    """F_C of the contact ``c`` at the penetration ``delta`` and its rate ``ddelta``."""
+    d, root = penetration(delta, c.smooth)
+    K, visc = stiffness(c, root)
+    return contact_force(d, root, ddelta, K, visc, c.smooth)

@@ -48,6 +48,8 @@ class Translator:
             return ca.SX(float(e))
         if isinstance(e, sp.Piecewise):
             return self._piecewise(e)
+        if hasattr(e, "translated"):   # a function of derive/ with its own expression for the code
+            return self(e.translated())
         args = [self(a) for a in e.args]
         if isinstance(e, sp.Add):
             return _fold(args, lambda a, b: a + b)
@@ -95,6 +97,8 @@ def _power(e: sp.Pow, args: list):
     base, exp = args
     if e.exp == sp.Rational(1, 2):
         return ca.sqrt(base)
+    if e.exp == sp.Rational(3, 2):
+        return base * ca.sqrt(base)
     if e.exp == sp.Rational(1, 4):
         return ca.sqrt(ca.sqrt(base))
     if e.exp == sp.Rational(-1, 2):

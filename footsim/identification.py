@@ -83,12 +83,11 @@ import numpy as np
 from scipy import optimize, stats
 from scipy.stats import qmc
 
-from derive.dynamics import ROLLING
 from footsim import simulation
 from footsim.errors import InputError
 from footsim.fit_inputs import Stance
-from footsim.library import SENS_MODES, Library, load
-from footsim.params import DEFAULTS as params_defaults
+from footsim.library import Library, load
+from footsim import params as params_mod
 from footsim.params import units as param_units
 from footsim.readers import Recording
 
@@ -121,7 +120,7 @@ NOT_FITTABLE = {
     "T": "taken from the recording's stance",
     "dt": "the integration step",
     "rolling": "a choice of the rolling form",
-    "smooth_angle": "a numerical setting of the smooth contact mode (the width of the arc blend)",
+    "junction": "a choice of the contact law at the arc junctions",
 }
 SCAN_POINTS = 32
 SCAN_DECADE = math.log(20.0)
@@ -236,7 +235,7 @@ class Problem:
         self.smooth = smooth and self.sharp_mode == "tangent" and self.rolling == "exact"
         self.mode = "smooth" if self.smooth else self.sharp_mode
         # the sensitivity runners cover the tangent and smooth modes with the exact rolling; else differences
-        self.has_sens = self.mode in SENS_MODES and self.rolling == "exact"
+        self.has_sens = self.mode in self.lib.manifest.sensitivity_modes and self.rolling == "exact"
         manifest = self.lib.manifest
         self.i_force = manifest.outputs.index(FORCE)
         self.sens = list(manifest.sensitivity_parameters)
@@ -458,7 +457,7 @@ class Problem:
 
 
 def _rolling(values: dict[str, float]) -> str:
-    return ROLLING[int(values.get("rolling", 0))]
+    return params_mod.CHOICES["rolling"][int(values.get("rolling", 0))]
 
 
 # --- the identification ------------------------------------------------------------------
@@ -720,14 +719,11 @@ def _summarize(problem: Problem, best, results, scan_evals: int) -> Result:
 
 def smoothing_json(problem: Problem, z: np.ndarray) -> dict:
     """The smoothing the fit used and, at the optimum, its measured effect on the simulated force."""
-    from derive import contact
     out = {"contact_mode": problem.mode, "smoothed": problem.smooth}
     if problem.smooth:
         out.update({
-            "arc_blend": "weights (1 + tanh((phi_g - phi_b) / smooth_angle)) / 2 at each arc junction",
-            "smooth_angle_rad": float(problem.values.get("smooth_angle", params_defaults["smooth_angle"])),
             "smooth_max": "max(x, 0) -> (x + sqrt(x^2 + eps^2)) / 2",
-            "eps_penetration_m": float(contact.SMOOTH_DELTA), "eps_force_N": float(contact.SMOOTH_FORCE),
+            **problem.lib.manifest.smooth_maxima,
             "versus": f"the sharp {problem.sharp_mode} mode at the optimum, model grid over the fitted windows",
             **problem.smoothing_difference(z)})
     return out

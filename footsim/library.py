@@ -1,73 +1,84 @@
-"""Load the compiled model (``make derive``) and call it; refuse a stale or missing build."""
+"""The compiled model: load it (compiling it once if missing), refuse a stale generated/, call it.
+
+    from footsim.library import load
+    lib = load()
+    X, Y, done = lib.run(x0, p, stages, dt, bound)          # a whole stance in one C call
+    theta2, residual = lib.evaluate("theta2_tangent", X, U, P)   # any generated function, batched
+
+Everything comes from generated/ and its manifest.json: parameter order and units, output
+channels, contact modes, function signatures.
+"""
 from __future__ import annotations
 
 import ctypes
-import json
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
-from derive import artifacts
-from derive.dynamics import ROLLING
-from derive.sole import MODES
+from footsim import artifacts
 
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 
 
 class StaleBuildError(RuntimeError):
-    """generated/ or the compiled library does not match the derivation: run ``make derive``."""
+    """generated/ does not match the derivation: run ``make derive``."""
 
 
 @dataclass(frozen=True)
 class Manifest:
+    """What generated/manifest.json says about the model."""
+
     parameters: tuple[str, ...]
     units: dict[str, str]
     descriptions: dict[str, str]
     sensitivity_parameters: tuple[str, ...]
     outputs: tuple[str, ...]
     state: tuple[str, ...]
+    modes: tuple[str, ...]
+    rolling: tuple[str, ...]
+    sensitivity_modes: tuple[str, ...]
+    incremental_modes: tuple[str, ...]
+    choices: dict[str, tuple[str, ...]]
+    n_arcs: int
+    smooth_maxima: dict[str, float]
+    functions: dict[str, dict]
 
-
-def _manifest(generated: Path) -> dict:
-    path = generated / "manifest.json"
-    if not path.exists():
-        raise StaleBuildError(f"{path} is missing: run `make derive`")
-    data = json.loads(path.read_text())
-    if data.get("derivation_sha256") != artifacts.derivation_hash():
-        raise StaleBuildError("generated/ is stale (derive/ or the SymPy/CasADi versions changed "
-                              "since it was written): run `make derive`")
-    return data
+    @classmethod
+    def read(cls, generated: Path) -> "Manifest":
+        data = artifacts.manifest(generated)
+        params = data["parameters"]
+        return cls(
+            tuple(q["name"] for q in params), {q["name"]: q["unit"] for q in params},
+            {q["name"]: q["description"] for q in params}, tuple(data["sensitivity_parameters"]),
+            tuple(data["outputs"]), tuple(data["state"]), tuple(data["modes"]), tuple(data["rolling"]),
+            tuple(data["sensitivity_modes"]), tuple(data["incremental_modes"]),
+            {k: tuple(v) for k, v in data["choices"].items()}, int(data["n_arcs"]), data["smooth_maxima"],
+            data["functions"])
 
 
 class Library:
-    """The compiled footsim model: the whole-stance runners and the single CasADi functions."""
+    """The compiled footsim model: the whole-stance runners and every generated function."""
 
     def __init__(self, generated: Path = artifacts.GENERATED_DIR, build: Path = artifacts.BUILD_DIR):
-        data = _manifest(generated)
-        self.path = artifacts.library_path(generated, build)
-        if not self.path.exists():
-            raise StaleBuildError(f"no compiled library for the current generated/ ({self.path.name}): "
-                                  "run `make derive`")
-        params = data["parameters"]
-        self.manifest = Manifest(
-            tuple(q["name"] for q in params), {q["name"]: q["unit"] for q in params},
-            {q["name"]: q["description"] for q in params}, tuple(data["sensitivity_parameters"]),
-            tuple(data["outputs"]), tuple(data["state"]))
+        reason = artifacts.stale_reason(generated)
+        if reason:
+            raise StaleBuildError(f"generated/ is stale ({reason}): run `make derive`")
+        self.manifest = Manifest.read(generated)
+        self.path = artifacts.compile_library(generated, build)
         self._dll = ctypes.CDLL(str(self.path))
-        self._functions: dict = {}
-        for name, lead, extra in (("footsim_run", [ctypes.c_int], []), ("footsim_run_sens", [ctypes.c_int], [_DOUBLE_P])):
+        for name, extra in (("footsim_run", []), ("footsim_run_sens", [_DOUBLE_P])):
             fn = getattr(self._dll, name)
             fn.restype = ctypes.c_long
-            fn.argtypes = [*lead, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double,
+            fn.argtypes = [ctypes.c_int, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double,
                            ctypes.c_double, _DOUBLE_P, _DOUBLE_P, *extra]
 
     def run(self, x0: np.ndarray, p: np.ndarray, stages: np.ndarray, dt: float, bound: float,
             mode: str = "tangent", rolling: str = "exact") -> tuple[np.ndarray, np.ndarray, int]:
         """Simulate ``len(stages)`` RK4 steps in one compiled call, in contact mode ``tangent``,
-        ``spheres`` or ``smooth`` (the identification's blended arcs and smooth maxima), with the
-        ``exact`` or the paper's ``incremental`` rolling (Eq. 12; not for ``smooth``).
+        ``spheres`` or ``smooth`` (smooth maxima in the contact law), with the ``exact`` or the
+        paper's ``incremental`` rolling (Eq. 12; not for ``smooth``).
 
         ``stages`` is (n, 6). Returns the states (n + 1, 4), the outputs (n, ny) at the start of each
         step, and the number of steps that stayed finite and within ``bound``.
@@ -75,7 +86,7 @@ class Library:
         n = len(stages)
         X = np.zeros((n + 1, len(self.manifest.state)))
         Y = np.zeros((n, len(self.manifest.outputs)))
-        done = self._dll.footsim_run(_code(mode, rolling), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y)
+        done = self._dll.footsim_run(self.code(mode, rolling), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y)
         return X, Y, int(done)
 
     def run_sens(self, x0: np.ndarray, p: np.ndarray, stages: np.ndarray, dt: float, bound: float,
@@ -83,36 +94,54 @@ class Library:
         """As :meth:`run` (mode ``tangent`` or ``smooth``, exact rolling), plus the sensitivities
         dY/dp, (n, ny, n_sens), for the ``sensitivity_parameters`` of the manifest (forward
         sensitivities chained with the steps, by ``footsim_step_sens_MODE``)."""
-        if mode not in SENS_MODES:
-            raise ValueError(f"no sensitivity runner for contact mode {mode!r} (modes: {', '.join(SENS_MODES)})")
+        modes = self.manifest.sensitivity_modes
+        if mode not in modes:
+            raise ValueError(f"no sensitivity runner for contact mode {mode!r} (modes: {', '.join(modes)})")
         n, ny, nd = len(stages), len(self.manifest.outputs), len(self.manifest.sensitivity_parameters)
         X = np.zeros((n + 1, len(self.manifest.state)))
         Y = np.zeros((n, ny))
         dY = np.zeros((n, nd, ny))
-        done = self._dll.footsim_run_sens(_code(mode, "exact"), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y, dY)
+        done = self._dll.footsim_run_sens(self.code(mode, "exact"), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y, dY)
         return X, Y, dY.transpose(0, 2, 1), int(done)
 
-    def function(self, name: str):
-        """One generated CasADi function (``rhs_tangent``, ``geometry_spheres``, ...) from the library."""
-        if name not in self._functions:
-            import casadi as ca
-            self._functions[name] = ca.external(f"footsim_{name}", str(self.path))
-        return self._functions[name]
+    def evaluate(self, name: str, *inputs: np.ndarray) -> list[np.ndarray]:
+        """Call the generated function ``footsim_NAME`` on a batch: each input is (n, size), or
+        (size,) shared by all n samples; returns one (n, size) array per output (column-major
+        flattening for matrices, as in the C)."""
+        sig = self.manifest.functions.get(f"footsim_{name}")
+        if sig is None:
+            raise KeyError(f"no generated function footsim_{name}")
+        sizes_in = [r * c for _, r, c in sig["inputs"]]
+        if len(inputs) != len(sizes_in):
+            raise ValueError(f"footsim_{name} takes {len(sizes_in)} inputs, got {len(inputs)}")
+        arrays = [_rows(a, k) for a, k in zip(inputs, sizes_in)]
+        n = max(len(a) for a in arrays)
+        for a, k, (label, _, _) in zip(arrays, sizes_in, sig["inputs"]):
+            if len(a) not in (1, n) or a.shape[1] != k:
+                raise ValueError(f"footsim_{name}: input {label} is {a.shape}, expected ({n}, {k}) or ({k},)")
+        outs = [np.zeros((n, r * c)) for _, r, c in sig["outputs"]]
+        in_p = (ctypes.c_void_p * len(arrays))(*[a.ctypes.data for a in arrays])
+        strides = (ctypes.c_long * len(arrays))(*[0 if len(a) == 1 else a.shape[1] for a in arrays])
+        out_p = (ctypes.c_void_p * len(outs))(*[o.ctypes.data for o in outs])
+        getattr(self._dll, f"footsim_{name}_batch")(ctypes.c_long(n), in_p, strides, out_p)
+        return outs
+
+    def code(self, mode: str, rolling: str) -> int:
+        """The driver's mode number (footsim/csrc/run.c): contact mode + len(modes) x rolling."""
+        m = self.manifest
+        if mode not in m.modes:
+            raise ValueError(f"unknown contact mode {mode!r} (modes: {', '.join(m.modes)})")
+        if rolling != "exact" and mode not in m.incremental_modes:
+            raise ValueError(f"contact mode {mode!r} has no {rolling} rolling (modes: {', '.join(m.incremental_modes)})")
+        return m.modes.index(mode) + len(m.modes) * m.rolling.index(rolling)
 
 
-SENS_MODES = ("tangent", "smooth")
-"""Contact modes with a sensitivity runner (derive.codegen.SENSITIVITY_MODES)."""
-INCREMENTAL_MODES = ("tangent", "spheres")
-"""Contact modes generated with the incremental rolling (derive.codegen.INCREMENTAL_MODES)."""
-
-
-def _code(mode: str, rolling: str) -> int:
-    """The driver's mode number (footsim/csrc/run.c): contact mode + len(MODES) x rolling."""
-    if mode not in MODES:
-        raise ValueError(f"unknown contact mode {mode!r} (modes: {', '.join(MODES)})")
-    if rolling != "exact" and mode not in INCREMENTAL_MODES:
-        raise ValueError(f"contact mode {mode!r} has no {rolling} rolling (modes: {', '.join(INCREMENTAL_MODES)})")
-    return MODES.index(mode) + len(MODES) * ROLLING.index(rolling)
+def _rows(a: np.ndarray, k: int) -> np.ndarray:
+    """An input as (rows, k): (k,) and scalars are one shared row, (n,) is n rows when k = 1."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.ndim == 0 or (a.ndim == 1 and a.size == k):
+        return np.ascontiguousarray(a.reshape(1, k))
+    return np.ascontiguousarray(a.reshape(len(a), -1))
 
 
 def _c(a: np.ndarray) -> np.ndarray:

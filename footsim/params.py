@@ -9,10 +9,9 @@ import math
 import tomllib
 from pathlib import Path
 
-from derive import parameters as model_parameters
-from derive.dynamics import ROLLING
-from derive.sole import check_sole
+from footsim import artifacts
 from footsim.errors import InputError
+from footsim.sole import check_sole
 
 PRESET = Path(__file__).with_name("presets") / "paper.toml"
 
@@ -29,15 +28,22 @@ STANCE: dict[str, tuple[str, str]] = {
 OPTIONAL = {"v_impact": "defaults to the case's initial velocity"}
 DERIVED = {"H_ref": "the ankle height at heel strike, computed from the sole and theta1_start"}
 """Model parameters the runners compute; a preset may not set them."""
-DEFAULTS = {"smooth_angle": 0.01}
+DEFAULTS = {"junction": 0.0}
 """Filled in by :func:`load` when a preset does not give them (presets older than the parameter)."""
 POSITIVE = ("m_p", "M_max", "M_min", "E", "E_ground", "K_T", "K_theta", "T", "dt", "M_run",
-            "impact_velocity_factor", "v_impact", "smooth_angle")
+            "impact_velocity_factor", "v_impact")
 NON_NEGATIVE = ("zeta", "n_spheres", "g", "v0")
 
 
+_MANIFEST = artifacts.manifest()
+MODEL_PARAMETERS: tuple[dict, ...] = tuple(_MANIFEST["parameters"])
+"""The model's parameters (name, unit, description), in the order of the generated ``p``."""
+CHOICES: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in _MANIFEST["choices"].items()}
+"""Parameters given by name in a preset or --set; stored as the index of the name."""
+
+
 def units() -> dict[str, str]:
-    out = {q.name: q.unit for q in model_parameters.PARAMETERS}
+    out = {q["name"]: q["unit"] for q in MODEL_PARAMETERS}
     out.update({k: v[0] for k, v in STANCE.items()})
     return out
 
@@ -72,10 +78,6 @@ def _read(path: Path) -> dict[str, float]:
                 raise InputError(f"{path}: parameter {name} is given twice")
             flat[name] = _number(v, name, str(path))
     return flat
-
-
-CHOICES = {"law": model_parameters.DAMPING_LAWS, "rolling": ROLLING}
-"""Parameters given by name in a preset or --set; stored as the index of the name."""
 
 
 def _number(value: object, name: str, where: str) -> float:
@@ -131,15 +133,13 @@ def _check_values(values: dict[str, float], where) -> None:
             raise InputError(f"{where(name)}: parameter {name} = {values[name]:g}: a Poisson ratio lies in (-1, 0.5)")
     if not 0 < values["restitution"] <= 1:
         raise InputError(f"{where('restitution')}: parameter restitution = {values['restitution']:g} must lie in (0, 1]")
-    if values["law"] not in range(len(model_parameters.DAMPING_LAWS)):
-        raise InputError(f"{where('law')}: parameter law = {values['law']:g}: use 0-3 or a name "
-                         f"({', '.join(model_parameters.DAMPING_LAWS)})")
+    for name, names in CHOICES.items():
+        if values[name] not in range(len(names)):
+            raise InputError(f"{where(name)}: parameter {name} = {values[name]:g}: use 0-{len(names) - 1} or a name "
+                             f"({', '.join(names)})")
     if values["law"] > 0 and "v_impact" not in values and not values["v0"] > 0:
         raise InputError(f"{where('v0')}: parameter v0 = {values['v0']:g} m/s: the hysteresis laws need a "
                          "positive impact velocity (set v0 or v_impact)")
-    if values["rolling"] not in range(len(ROLLING)):
-        raise InputError(f"{where('rolling')}: parameter rolling = {values['rolling']:g}: use 0-1 or a name "
-                         f"({', '.join(ROLLING)})")
     if values["n_spheres"] != int(values["n_spheres"]):
         raise InputError(f"{where('n_spheres')}: parameter n_spheres = {values['n_spheres']:g} must be a whole number")
     if values["M_min"] >= values["M_max"]:

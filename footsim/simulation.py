@@ -6,12 +6,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from derive.dynamics import ROLLING
-from derive.sole import foot_angle_range
 from footsim import inputs as inputs_mod
 from footsim.errors import DivergenceError
 from footsim.library import Library, load
 from footsim.params import DEFAULTS as params_defaults
+from footsim.sole import foot_angle_range
 
 CASES = ("walk", "impact", "run")
 BOUND = 10.0
@@ -61,8 +60,8 @@ def parameter_vector(values: dict[str, float], theta_ref: float, lib: Library,
     for name, default in params_defaults.items():   # (value dicts built without params.load)
         v.setdefault(name, default)
     p = np.array([v[name] for name in lib.manifest.parameters])
-    geometry = lib.function(f"geometry_{contact_mode or mode(values)}")
-    p[lib.manifest.parameters.index("H_ref")] = float(geometry(theta_ref, p)[5])
+    height = lib.evaluate(f"geometry_{contact_mode or mode(values)}", theta_ref, p)[5]
+    p[lib.manifest.parameters.index("H_ref")] = float(height[0, 0])
     return p
 
 
@@ -83,7 +82,8 @@ def simulate(case: str, values: dict[str, float], lib: Library | None = None) ->
     n, dt = steps(v), v["dt"]
     p = parameter_vector(v, float(inp.theta1[0]), lib)
     x0 = initial_state(v["v0"])
-    X, Y, done = lib.run(x0, p, inp.stages(dt, n), dt, BOUND, mode(v), ROLLING[int(v["rolling"])])
+    X, Y, done = lib.run(x0, p, inp.stages(dt, n), dt, BOUND, mode(v),
+                         lib.manifest.rolling[int(v["rolling"])])
     theta2 = Y[:, lib.manifest.outputs.index("theta2_rad")]
     wrong = ~np.all(np.isfinite(Y), axis=1) | (np.abs(theta2) > THETA2_BOUND)
     if done < n or wrong.any():

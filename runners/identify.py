@@ -101,7 +101,7 @@ def run(argv: list[str]) -> int:
     print(result.table())
     sm = result.smoothing
     if sm.get("smoothed"):
-        print(f"contact smoothed (smooth_angle {sm['smooth_angle_rad']:g} rad): force within "
+        print(f"contact law smoothed (smooth maxima): force within "
               f"{sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of peak) of the sharp model")
     for warning in result.warnings:
         print(f"warning: {warning}")
