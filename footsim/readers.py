@@ -1,7 +1,7 @@
-"""Read measured vertical ground-reaction-force recordings: CSV and OpenSim .mot/.sto files.
+"""Read measured vertical ground-reaction-force recordings: CSV, OpenSim .mot/.sto and C3D files.
 
 Every problem with a file raises ``InputError`` with one line naming the file and the
-line (1-based, as in a text editor) or the column.
+line (1-based, as in a text editor) or the column. C3D files are read by :mod:`footsim.c3d`.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ MAX_MEDIAN_STEP_S = 0.1  # above: milliseconds or frame numbers
 SNIFF_ROWS = 100
 SEPARATORS = {",": "comma", ";": "semicolon", "\t": "tab"}
 OPENSIM_SUFFIXES = (".mot", ".sto")
+C3D_SUFFIX = ".c3d"
 SIDES = ("left", "right")
 
 _FORCE_WORDS = {"force", "forces", "grf", "grfs", "vgrf", "f"}
@@ -82,21 +83,26 @@ def read_recording(
     or a 0-based index as a string) and ``side`` ('left' or 'right') override the detection.
     Without ``side`` the prosthetic side is the right one, or the first plate. A force column
     that is mostly negative (force on the plate instead of on the foot) is negated and its
-    label gets a leading '-'.
+    label gets a leading '-'. A ``.c3d`` file is read by :func:`footsim.c3d.read`: there
+    ``force_col`` and ``contra_col`` are force-platform numbers (1-based).
     """
     name = str(path)
     if side is not None and side not in SIDES:
         raise InputError(f"side must be 'left' or 'right', got {side!r}")
+    if Path(name).suffix.lower() == C3D_SUFFIX:
+        from footsim import c3d  # imports ezc3d, which the other formats do not need
+
+        return c3d.read(name, time_col, force_col, contra_col, side)
     table = _parse_table(name, _read_lines(name))
     time_i, force_i, contra_i = _choose_columns(name, table, time_col, force_col, contra_col, side)
     time = _values(name, table, time_i)
     _check_time(name, table, time_i, time)
-    force, force_label = _oriented(_values(name, table, force_i), table.names[force_i])
-    _check_unit(name, force_label, force)
+    force, force_label = oriented(_values(name, table, force_i), table.names[force_i])
+    check_unit(name, f"column {force_label!r}", force)
     contra, contra_label = None, None
     if contra_i is not None:
-        contra, contra_label = _oriented(_values(name, table, contra_i), table.names[contra_i])
-    return Recording(name, _frozen(time), _frozen(force), _frozen(contra), force_label, contra_label)
+        contra, contra_label = oriented(_values(name, table, contra_i), table.names[contra_i])
+    return Recording(name, frozen(time), frozen(force), frozen(contra), force_label, contra_label)
 
 
 def _read_lines(path: str) -> list[str]:
@@ -388,15 +394,16 @@ def _check_time(path: str, table: _Table, index: int, time: np.ndarray) -> None:
         )
 
 
-def _oriented(force: np.ndarray, label: str) -> tuple[np.ndarray, str]:
+def oriented(force: np.ndarray, label: str) -> tuple[np.ndarray, str]:
     """Negate a mostly negative force (force on the plate) so that loading is positive."""
     if -np.percentile(force, 1) > np.percentile(force, 99):
         return -force, f"-{label}"
     return force, label
 
 
-def _check_unit(path: str, label: str, force: np.ndarray) -> None:
-    """Refuse forces whose size is not that of newtons for a walking person."""
+def check_unit(path: str, where: str, force: np.ndarray) -> None:
+    """Refuse forces whose size is not that of newtons for a walking person; ``where`` names the
+    column or platform in the message."""
     peak = float(np.max(np.abs(force)))
     if peak < MIN_PEAK_N:
         unit = "kN or body-weight-normalised force"
@@ -405,11 +412,11 @@ def _check_unit(path: str, label: str, force: np.ndarray) -> None:
     else:
         return
     raise InputError(
-        f"{path}, column {label!r}: peak |force| {peak:.3g}; expected newtons, this looks like {unit}"
+        f"{path}, {where}: peak |force| {peak:.3g}; expected newtons, this looks like {unit}"
     )
 
 
-def _frozen(values: np.ndarray | None) -> np.ndarray | None:
+def frozen(values: np.ndarray | None) -> np.ndarray | None:
     """Make an array read-only (the Recording is immutable)."""
     if values is not None:
         values.setflags(write=False)
