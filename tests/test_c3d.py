@@ -1,0 +1,273 @@
+"""C3D files (footsim.c3d through footsim.readers.read_recording and runners/identify.py).
+
+The files are written here with ezc3d: a marker at 100 Hz and force platforms sampled at 1000 Hz,
+their vertical channels holding the force on the plate (negative while loaded).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from functools import cache
+from pathlib import Path
+
+import ezc3d
+import numpy as np
+import pytest
+
+from footsim import identification, params
+from footsim.errors import InputError
+from footsim.library import load
+from footsim.readers import Recording, read_recording
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNNER = ROOT / "runners" / "identify.py"
+RATE = 1000.0  # analog rate [Hz]
+POINT_RATE = 100.0  # marker rate [Hz]
+AXES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+@cache
+def synthetic() -> tuple[Recording, float]:
+    """One stance and the other foot's force at 1000 Hz (T = 0.75 s, 750 samples), and the body mass."""
+    v = params.load()
+    truth = dict(v, K_T=v["K_T"] * 0.7, zeta=v["zeta"] * 0.6)
+    rec, _ = identification.synthetic_recording(truth, 750, 0.01, 5, 1, contra=True, lib=load())
+    assert np.allclose(np.diff(rec.time), 1.0 / RATE)
+    return rec, truth["M_max"] + truth["m_p"]
+
+
+def write_c3d(path: Path, channels: dict[str, np.ndarray], platforms: list[tuple[int, list[int]]],
+              units: str = "N", scale: float = 1.0, gen_scale: float = 1.0, group: bool = True) -> Path:
+    """A C3D file with these analog channels (physical values, stored as value / (scale gen_scale))
+    and force platforms given as (TYPE, 1-based channel numbers); without ``group`` no FORCE_PLATFORM
+    parameters at all."""
+    c3d = ezc3d.c3d()
+    p = c3d["parameters"]
+    samples = len(next(iter(channels.values())))
+    frames = samples // int(RATE / POINT_RATE)
+    p["POINT"]["RATE"]["value"] = np.array([POINT_RATE])
+    p["POINT"]["LABELS"]["value"] = ["HEEL"]
+    c3d["data"]["points"] = np.ones((4, 1, frames))
+    p["ANALOG"]["RATE"]["value"] = np.array([RATE])
+    p["ANALOG"]["LABELS"]["value"] = list(channels)
+    p["ANALOG"]["SCALE"]["value"] = np.full(len(channels), scale)
+    p["ANALOG"]["GEN_SCALE"]["value"] = np.array([gen_scale])
+    p["ANALOG"]["UNITS"]["value"] = [units if name.startswith("F") else f"{units}mm" for name in channels]
+    c3d["data"]["analogs"] = np.array(list(channels.values()))[None]
+    if not group:
+        del p["FORCE_PLATFORM"]
+    elif platforms:
+        fp = p["FORCE_PLATFORM"]
+        fp["USED"]["value"] = np.array([len(platforms)])
+        fp["TYPE"]["value"] = np.array([kind for kind, _ in platforms])
+        fp["CHANNEL"]["value"] = np.array([numbers for _, numbers in platforms]).T
+        corners = np.array([[600.0, 400.0, 0.0], [0.0, 400.0, 0.0], [0.0, 0.0, 0.0], [600.0, 0.0, 0.0]]).T
+        fp["CORNERS"]["value"] = np.stack([corners + [[0.0], [500.0 * k], [0.0]] for k in range(len(platforms))], 2)
+        fp["ORIGIN"]["value"] = np.tile([[0.0], [0.0], [-40.0]], len(platforms))
+    c3d.write(str(path))
+    return path
+
+
+def plate_channels(force: np.ndarray, plate: int, unit: float = 1.0) -> dict[str, np.ndarray]:
+    """Type-2 channels of a platform under a vertical load ``force`` [N]: Fz is the force on the plate
+    (negative), with some shear and moments; in units of ``unit`` N."""
+    values = (0.08 * force, -0.03 * force, -force, 40.0 * force, -90.0 * force, 2.0 * force)
+    return {f"{axis}{plate}": value / unit for axis, value in zip(AXES, values)}
+
+
+def two_plates(path: Path, rec: Recording, unit_name: str = "N", unit: float = 1.0, **kw: float) -> Path:
+    """The prosthetic side's force on platform 1 and the other foot's on platform 2, both type 2."""
+    channels = plate_channels(rec.force, 1, unit) | plate_channels(rec.contra, 2, unit)
+    return write_c3d(path, channels, [(2, [1, 2, 3, 4, 5, 6]), (2, [7, 8, 9, 10, 11, 12])], unit_name, **kw)
+
+
+def write_mot(path: Path, rec: Recording) -> Path:
+    """The same data as an OpenSim .mot (force on the body, positive), 6 decimals."""
+    zero = np.zeros_like(rec.time)
+    names = ["time", "ground_force_vx", "ground_force_vy", "ground_force_vz",
+             "1_ground_force_vx", "1_ground_force_vy", "1_ground_force_vz"]
+    columns = [rec.time, zero, rec.force, zero, zero, rec.contra, zero]
+    head = ["walk_grf.mot", "version=1", f"nRows={len(rec.time)}", f"nColumns={len(names)}",
+            "inDegrees=yes", "endheader", "\t".join(names)]
+    rows = ["\t".join(f"{c[i]:.6f}" for c in columns) for i in range(len(rec.time))]
+    path.write_text("\n".join(head + rows) + "\n")
+    return path
+
+
+def error(path: Path, **options: str) -> str:
+    """The one-line InputError of read_recording; it names the file."""
+    with pytest.raises(InputError) as info:
+        read_recording(path, **options)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message
+    return message
+
+
+# --- reading -----------------------------------------------------------------------------------
+
+
+def test_c3d_equals_mot(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    c3d = read_recording(two_plates(tmp_path / "walk.c3d", rec))
+    mot = read_recording(write_mot(tmp_path / "walk.mot", rec))
+    assert (c3d.force_label, c3d.contra_label) == ("-platform 1", "-platform 2")
+    np.testing.assert_allclose(c3d.time, mot.time, rtol=0, atol=5e-7)  # .mot: 6 decimals
+    for a, b in ((c3d.force, mot.force), (c3d.contra, mot.contra)):  # C3D: float32, 4e-5 N at 700 N
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-4)
+
+
+def test_time_base_is_the_analog_rate(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    got = read_recording(two_plates(tmp_path / "walk.c3d", rec))
+    assert got.time.size == rec.time.size == 1350
+    assert got.time[0] == 0.0 and got.time[-1] == pytest.approx(1349 / RATE, abs=1e-12)
+
+
+def test_platform_choice_by_number(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    path = two_plates(tmp_path / "walk.c3d", rec)
+    swapped = read_recording(path, force_col="2")
+    assert (swapped.force_label, swapped.contra_label) == ("-platform 2", "-platform 1")
+    np.testing.assert_allclose(swapped.force, rec.contra, atol=1e-3)
+    explicit = read_recording(path, force_col="2", contra_col="1")
+    np.testing.assert_array_equal(explicit.contra, swapped.contra)
+
+
+def test_force_on_the_body_is_kept(tmp_path: Path) -> None:
+    """A platform already storing the force on the foot (positive) is not negated."""
+    rec, _ = synthetic()
+    channels = {k: -v for k, v in plate_channels(rec.force, 1).items()}
+    got = read_recording(write_c3d(tmp_path / "up.c3d", channels, [(2, [1, 2, 3, 4, 5, 6])]))
+    assert (got.force_label, got.contra) == ("platform 1", None)
+    np.testing.assert_allclose(got.force, rec.force, atol=1e-3)
+
+
+@pytest.mark.parametrize(("unit_name", "unit", "scale", "gen_scale"),
+                         [("N", 1.0, 0.25, 2.0), ("kN", 1000.0, 1.0, 1.0), ("daN", 10.0, 1.0, 1.0),
+                          ("lbf", 4.4482216152605, 1.0, 1.0)])
+def test_scales_and_units(tmp_path: Path, unit_name: str, unit: float, scale: float, gen_scale: float) -> None:
+    rec, _ = synthetic()
+    path = two_plates(tmp_path / "walk.c3d", rec, unit_name, unit, scale=scale, gen_scale=gen_scale)
+    got = read_recording(path)
+    np.testing.assert_allclose(got.force, rec.force, rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(got.contra, rec.contra, rtol=1e-6, atol=1e-3)
+
+
+def test_kistler_type_3_sums_the_four_vertical_channels(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    shares = (0.1, 0.2, 0.3, 0.4)
+    channels = {"Fx12": 0.05 * rec.force, "Fx34": 0.03 * rec.force, "Fy14": -0.02 * rec.force,
+                "Fy23": 0.01 * rec.force} | {f"Fz{k + 1}": -s * rec.force for k, s in enumerate(shares)}
+    got = read_recording(write_c3d(tmp_path / "kistler.c3d", channels, [(3, list(range(1, 9)))]))
+    np.testing.assert_allclose(got.force, rec.force, atol=1e-3)
+
+
+# --- refused in the reader -----------------------------------------------------------------------
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    assert "file not found" in error(tmp_path / "none.c3d")
+
+
+@pytest.mark.parametrize("content", [b"", b"time,force\n0,700\n", bytes(range(256)) * 8])
+def test_not_a_c3d_file(tmp_path: Path, content: bytes) -> None:
+    path = tmp_path / "bad.c3d"
+    path.write_bytes(content)
+    assert "not a C3D file, or a damaged one" in error(path)
+
+
+def test_no_force_platforms(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    for group in (True, False):  # without the group, ezc3d supplies USED = 0
+        path = write_c3d(tmp_path / f"{group}.c3d", plate_channels(rec.force, 1), [], group=group)
+        assert "no force platforms (FORCE_PLATFORM:USED is 0)" in error(path)
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    ({"force_col": "3"}, "no force platform 3; the file has 2 platforms (1-2)"),
+    ({"contra_col": "0"}, "no force platform 0; the file has 2 platforms (1-2)"),
+    ({"force_col": "Fz1"}, "force platform 'Fz1': C3D platforms are chosen by number (1-2)"),
+    ({"force_col": "1", "contra_col": "1"}, "platform 1 chosen as both force and contra"),
+    ({"side": "left"}, "C3D force platforms have no side"),
+    ({"time_col": "time"}, "time base is its analog rate"),
+])
+def test_bad_options(tmp_path: Path, options: dict[str, str], message: str) -> None:
+    rec, _ = synthetic()
+    assert message in error(two_plates(tmp_path / "walk.c3d", rec), **options)
+
+
+def test_unknown_type_and_unit(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    six = [1, 2, 3, 4, 5, 6]
+    path = write_c3d(tmp_path / "t4.c3d", plate_channels(rec.force, 1), [(4, six)])
+    assert "force platform 1 is of TYPE 4; types 1, 2 and 3 are read" in error(path)
+    path = write_c3d(tmp_path / "volt.c3d", plate_channels(rec.force, 1), [(2, six)], units="V")
+    assert "platform 1: force in 'V' (ANALOG:UNITS); expected N, daN, kN or lbf" in error(path)
+
+
+def test_force_not_finite(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    channels = plate_channels(rec.force, 1)
+    channels["Fz1"] = channels["Fz1"].copy()
+    channels["Fz1"][120] = np.nan
+    path = write_c3d(tmp_path / "nan.c3d", channels, [(2, [1, 2, 3, 4, 5, 6])])
+    assert "platform 1: not a finite force at 0.12 s" in error(path)
+
+
+# --- runners/identify.py -------------------------------------------------------------------------
+
+
+def cli(*args: str | Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(RUNNER), *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_identify_c3d_equals_mot(tmp_path: Path) -> None:
+    rec, mass = synthetic()
+    reports = {}
+    for path in (two_plates(tmp_path / "walk.c3d", rec), write_mot(tmp_path / "walk.mot", rec)):
+        out = tmp_path / path.suffix[1:]
+        run = cli(path, "--mass", f"{mass:.3f}", "--fit", "K_T,zeta", "--out", out)
+        assert run.returncode == 0, run.stderr
+        reports[path.suffix] = json.loads((out / "identified.json").read_text())
+    c3d, mot = reports[".c3d"], reports[".mot"]
+    assert (c3d["force_column"], c3d["contra_column"]) == ("-platform 1", "-platform 2")
+    assert c3d["converged"] and c3d["samples_used"] == mot["samples_used"]
+    for name in ("K_T", "zeta"):
+        assert c3d["parameters"][name]["value"] == pytest.approx(mot["parameters"][name]["value"], rel=1e-6)
+    assert c3d["rmse_N"] == pytest.approx(mot["rmse_N"], rel=1e-6)
+
+
+@pytest.mark.parametrize(("case", "message"), [
+    ("no platforms", "no force platforms (FORCE_PLATFORM:USED is 0)"),
+    ("platform 3", "no force platform 3; the file has 2 platforms (1-2)"),
+    ("not c3d", "not a C3D file, or a damaged one (File must be a valid c3d file)"),
+])
+def test_identify_refuses_bad_c3d(tmp_path: Path, case: str, message: str) -> None:
+    rec, _ = synthetic()
+    path, extra = tmp_path / "bad.c3d", []
+    if case == "no platforms":
+        write_c3d(path, plate_channels(rec.force, 1), [])
+    elif case == "platform 3":
+        two_plates(path, rec)
+        extra = ["--force-col", "3"]
+    else:
+        path.write_text("time,force\n" + "".join(f"{0.001 * i:.3f},700\n" for i in range(20)))
+    out = tmp_path / "out"
+    run = cli(path, "--mass", "70", "--out", out, *extra)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert "Traceback" not in run.stderr
+    line = run.stderr.strip()
+    assert "\n" not in line and line.startswith(f"error: {path}: ") and message in line
+    assert not out.exists()
+
+
+def test_reading_imports_no_symbolic_modules(tmp_path: Path) -> None:
+    rec, _ = synthetic()
+    path = two_plates(tmp_path / "walk.c3d", rec)
+    code = ("import sys; from footsim.readers import read_recording; read_recording(sys.argv[1]); "
+            "print(sorted(m for m in ('sympy', 'casadi', 'derive') if m in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"
