@@ -4,10 +4,12 @@
                                [--out DIR] [--time-col C] [--force-col C] [--contra-col C]
                                [--side left|right] [--end-fraction F]
 
-Reads a CSV (with or without header) or an OpenSim .mot/.sto ground-reaction file, detects the
-stance phases of the prosthetic side, fits the simulated contact force to the measured one with
-the exact Jacobian of the compiled model (footsim.identification), prints a table and writes
-``identified.json``, ``fit.csv`` and ``fit.png`` to ``--out`` (default ``out/identify``).
+Reads a CSV (with or without header), an OpenSim .mot/.sto ground-reaction file or a C3D file
+(the vertical force of its force platforms, chosen by number: ``--force-col 1 --contra-col 2``,
+the default), detects the stance phases of the prosthetic side, fits the simulated contact force
+to the measured one with the exact Jacobian of the compiled model (footsim.identification),
+prints a table and writes ``identified.json``, ``fit.csv`` and ``fit.png`` to ``--out`` (default
+``out/identify``).
 
 Bad input is one line on stderr naming the file and line or column, exit status 2, and no output
 folder left behind.
@@ -38,16 +40,21 @@ class _Parser(argparse.ArgumentParser):
 
 def parser() -> argparse.ArgumentParser:
     p = _Parser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("data", help="CSV or OpenSim .mot/.sto file with time [s] and vertical GRF [N]")
+    p.add_argument("data", help="CSV or OpenSim .mot/.sto file with time [s] and vertical GRF [N], or a C3D "
+                                "file with force platforms")
     p.add_argument("--mass", type=float, help="body mass [kg]; without it estimated from whole strides")
     p.add_argument("--params", help="preset TOML (default: the paper's)")
     p.add_argument("--fit", default="E,K_T,K_theta,zeta", help="comma-separated parameters to fit")
     p.add_argument("--stance", default="all", help="stance number (1-based) or 'all' (default)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    p.add_argument("--time-col", help="time column (name or 0-based index)")
-    p.add_argument("--force-col", help="vertical force column of the prosthetic side")
-    p.add_argument("--contra-col", help="vertical force column of the other side")
-    p.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
+    p.add_argument("--time-col", help="time column (name or 0-based index); C3D: none, the analog rate is the "
+                                      "time base")
+    p.add_argument("--force-col", help="vertical force column of the prosthetic side; C3D: force platform "
+                                       "number (1-based, default 1)")
+    p.add_argument("--contra-col", help="vertical force column of the other side; C3D: force platform number "
+                                        "(default: the first other platform)")
+    p.add_argument("--side", choices=("left", "right"),
+                   help="prosthetic side (default: right / first plate); C3D platforms have no side: use --force-col")
     p.add_argument("--end-fraction", type=float, default=None,
                    help="fit the stance up to this fraction (default 0.9: the toe roll-off, where even the "
                         "smoothed contact differs from the paper's by up to 9 %% of the peak, is left out)")
