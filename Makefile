@@ -1,10 +1,10 @@
-# footsim: make derive | demo | test | bench. The first use creates .venv and installs footsim into it.
+# footsim: make derive | demo | test | bench | fmu. The first use creates .venv and installs footsim into it.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 export PYTHONHASHSEED := 0
 
-.PHONY: derive demo test bench clean
+.PHONY: derive demo test bench fmu clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,9 @@ test: derive
 
 bench: derive
 	$(PY) runners/benchmark.py --json out/benchmark.json
+
+fmu: derive
+	$(PY) -m footsim.fmu --out build/footsim.fmu
 
 clean:
 	rm -rf build out
