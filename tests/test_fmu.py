@@ -25,8 +25,9 @@ def built(tmp_path_factory) -> Path:
     return fmu.build(tmp_path_factory.mktemp("fmu") / "footsim.fmu")
 
 
-VARIANTS = {"preset": {}, "spheres": {"n_spheres": 16, "rolling": 1, "law": 1}}
-"""Parameter overrides: the preset; sphere mode with the incremental rolling and Hunt-Crossley."""
+VARIANTS = {"preset": {}, "spheres": {"n_spheres": 16, "law": 1}, "incremental": {"rolling": 1, "law": 2}}
+"""Parameter overrides (Integer and Enumeration): the preset; sphere mode with Hunt-Crossley; the
+incremental rolling with Lankarani-Nikravesh."""
 
 
 @cache
@@ -109,8 +110,9 @@ def test_walk_through_simulate_fmu_matches_the_walk(built):
     assert np.max(np.abs(res["contact_force_N"] - force)) < 5e-3 * force.max()
 
 
-@pytest.mark.parametrize("variant, derivatives", [("preset", False), ("preset", True), ("spheres", False)],
-                         ids=["held", "interpolated", "spheres-incremental-held"])
+@pytest.mark.parametrize("variant, derivatives", [("preset", False), ("preset", True), ("spheres", False),
+                                                 ("incremental", True)],
+                         ids=["held", "interpolated", "spheres-held", "incremental-interpolated"])
 def test_fmu_equals_footsim_given_the_same_inputs(built, tmp_path, variant, derivatives):
     """Held: the half-step and end-of-step inputs are the step's; interpolated: linear between the
     communication points, as fmi2SetRealInputDerivatives tells the FMU."""
@@ -125,6 +127,22 @@ def test_fmu_equals_footsim_given_the_same_inputs(built, tmp_path, variant, deri
     assert np.allclose(Y_fmu, Y, rtol=0, atol=1e-12 * np.abs(Y).max())
     if derivatives:   # the walk's own stages interpolate the same table linearly
         assert np.max(np.abs(Y_fmu[:, force] - case["result"].channels["contact_force_N"])) <= 1e-9 * peak
+
+
+def test_a_communication_step_of_ten_dt_is_ten_rk4_steps(built):
+    """Inputs held over 10 dt; the states (outputs without feedthrough) equal footsim's."""
+    case, every = walk(), 10
+    u = case["u"][:-1:every]
+    signals = np.array(list(zip(case["t"][:-1:every], u[:, 0], u[:, 1])),
+                       dtype=[("time", float), ("w", float), ("theta1", float)])
+    state = list(load().manifest.state)
+    res = simulate_fmu(built, input=signals, output=state, output_interval=every * case["dt"],
+                       stop_time=case["t"][-2])
+    held = np.repeat(u, every, axis=0)[:case["n"]]
+    Y = _footsim(case, np.hstack([held, held, held]))[::every]
+    outputs = list(load().manifest.outputs)
+    for name in state:
+        assert np.max(np.abs(res[name] - Y[:, outputs.index(name)])) <= 1e-12 * np.abs(Y[:, outputs.index(name)]).max()
 
 
 def test_a_step_that_is_not_a_multiple_of_dt_is_refused(built):
