@@ -97,9 +97,9 @@ def _range(name: str) -> dict:
     return {}
 
 
-def _setting(name: str, vr: int, kind: str, unit: str, description: str, start: float | None) -> Variable:
+def _parameter(name: str, vr: int, unit: str, description: str, start: float) -> Variable:
     choices = params.CHOICES.get(name, ())
-    kind = "integer" if choices or name in INTEGERS else kind
+    kind = "integer" if choices or name in INTEGERS else "real"
     return Variable(name, vr, kind, unit, description, start, choices, **_range(name))
 
 
@@ -113,12 +113,13 @@ def variables(values: dict[str, float]) -> list[Variable]:
             out.append(Variable(name, vr, "calculated", q["unit"], q["description"] + "; computed at the first "
                                 "step from the sole and the input theta1", None))
         elif name == "v_impact":
-            out.append(_setting(name, vr, "real", q["unit"], q["description"] + "; 0: v0 (the default)", 0.0))
+            out.append(_parameter(name, vr, q["unit"], q["description"] + "; 0: v0 (the default)",
+                                  values.get(name, 0.0)))
         else:
-            out.append(_setting(name, vr, "real", q["unit"], q["description"], values[name]))
+            out.append(_parameter(name, vr, q["unit"], q["description"], values[name]))
     for name in SETTINGS:
         unit, description = params.STANCE[name]
-        out.append(_setting(name, len(out), "real", unit, description, values[name]))
+        out.append(_parameter(name, len(out), unit, description, values[name]))
     w0, theta0 = simulation.case_setup("walk", values)[1].at(0.0)
     for (name, unit, description), start in zip(INPUTS, (float(w0), float(theta0))):
         out.append(Variable(name, len(out), "input", unit, description, start))
