@@ -95,7 +95,8 @@ def differentiable_indices() -> list[int]:
 
 
 class Solved(NamedTuple):
-    """Eq. 6 solved at one state: theta2, the residual there, the arc (sides) and sin, cos of theta."""
+    """Eq. 6 solved at one state: theta2, the model's residual there (its arc from the foot
+    angle), the arc Newton worked on (sides) and sin, cos of theta."""
 
     theta2: ca.SX
     residual: ca.SX
@@ -135,7 +136,11 @@ class Builder:
     def __init__(self, mode: str, rolling: str = "exact") -> None:
         self.mode, self.rolling = mode, rolling
         self.sided = mode != "spheres"
-        model = dynamics.build(mode, rolling, sides=self.sided, trig=True)
+        # Newton works on the arc the junction residuals choose (solver); the equations of motion
+        # and the outputs take the arc from the foot angle, the model's own definition (model): the
+        # same where the root lies on its arc; elsewhere the residual output says Eq. 6 is not met
+        solver = dynamics.build(mode, rolling, sides=self.sided, trig=True)
+        model = dynamics.build(mode, rolling, trig=True)
         s, t2, dq2 = _symbols(), ca.SX.sym("theta2"), ca.SX.sym("dq2")
         sides = ca.SX.sym("heel_side", len(dynamics.HEEL_SIDE))
         sin, cos = ca.SX.sym("sin_theta"), ca.SX.sym("cos_theta")
@@ -147,8 +152,10 @@ class Builder:
             tr.bind(h, v)
         args = [s.x, s.u, s.p, t2, dq2, sides, sin, cos]
         self.output_names = list(model.outputs)
-        self._residual = ca.Function("residual", args, [tr(model.residual), tr(model.residual_dtheta2)])
-        self._at_junctions = ca.Function("at_junctions", [s.x, s.u, s.p], [ca.vertcat(*[tr(r) for r in model.residual_at_junctions])])
+        self._residual = ca.Function("residual", args, [tr(solver.residual), tr(solver.residual_dtheta2)])
+        self._model_residual = ca.Function("model_residual", args, [tr(model.residual)])
+        self._at_junctions = ca.Function("at_junctions", [s.x, s.u, s.p],
+                                         [ca.vertcat(*[tr(r) for r in solver.residual_at_junctions])])
         self._rhs = ca.Function("rhs_at", args, [ca.vertcat(*[tr(r) for r in model.rhs])])
         self._outputs = ca.Function("outputs_at", args, [ca.vertcat(*[tr(v) for v in model.outputs.values()])])
         self.s = s
@@ -193,7 +200,7 @@ class Builder:
                 step = -_limit(r / dr)
                 t = t + step
                 sin, cos = rotate(sin, cos, step, NEWTON_TERMS)
-        return Solved(t, self._residual(x, u, p, t, dq2, sides, sin, cos)[0], sides, sin, cos)
+        return Solved(t, self._model_residual(x, u, p, t, dq2, sides, sin, cos), sides, sin, cos)
 
     def rhs(self, x, u, p, solved: Solved | None = None, dq2=0):
         q = self.theta2(x, u, p, dq2=dq2) if solved is None else solved

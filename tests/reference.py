@@ -165,14 +165,44 @@ def hysteresis_chi(p):
                      [0.0 * e, 1.5 * (1 - e), 0.75 * (1 - e**2), 1.6 * (1 - e) / e])
 
 
-def contact_force(delta, ddelta, R, p):
+def smootherstep(u):
+    c = np.clip(u, 0.0, 1.0)
+    return c**3 * (6 * c**2 - 15 * c + 10)
+
+
+def viscous_c(K, p):
+    """c_H / d^(1/4) of the viscous law for the Hertz stiffness K: 2 zeta sqrt(m_p 3/2 K)."""
+    return 2 * get(p, "zeta") * np.sqrt(get(p, "m_p") * 1.5 * K)
+
+
+def patch_blend(theta, delta, p, per_arc):
+    """A per-arc quantity of the contact patch at the foot angle theta (junction "patch", tangent
+    mode): each junction b_j between arcs j and j + 1 is crossed by the patch of half-width
+    sqrt(R delta) from the normal angle b_j - sqrt(delta / R_j) to b_j + sqrt(delta / R_(j+1))
+    (delta at least 1 um); over that span the value goes from arc j's to arc j + 1's along the
+    quintic smoothstep. ``per_arc(R)`` gives the value of an arc of radius R."""
+    A = arcs(p)
+    phi = -np.pi / 2 - np.asarray(theta, dtype=float)
+    v = [per_arc(A[..., i, 2]) for i in range(3)]
+    reach = np.sqrt(np.maximum(np.asarray(delta, dtype=float), 1e-6))
+    out = v[0] + 0.0 * phi
+    for j in range(2):
+        start = A[..., j, 4] - reach / np.sqrt(A[..., j, 2])
+        end = A[..., j, 4] + reach / np.sqrt(A[..., j + 1, 2])
+        out = out + smootherstep((phi - start) / (end - start)) * (v[j + 1] - v[j])
+    return out
+
+
+def contact_force(delta, ddelta, R, p, K=None, C=None):
     """F_C = max(K_H d^(3/2) (1 + chi ddelta / v_impact) + c_H ddelta, 0), d = max(delta, 0);
-    c_H = 2 zeta sqrt(m_p 3/2 K_H) d^(1/4) for the viscous law (regularized as the generated code)."""
+    c_H = C d^(1/4) for the viscous law (regularized as the generated code), C = 2 zeta
+    sqrt(m_p 3/2 K_H); K_H and C those of a sphere of radius R unless given."""
     d = np.maximum(delta, 0.0)
-    K = hertz_K(R, p)
+    K = hertz_K(R, p) if K is None else K
+    C = viscous_c(K, p) if C is None else C
     law = np.rint(get(p, "law"))
     hyst = K * d**1.5 * (1 + hysteresis_chi(p) * ddelta / get(p, "v_impact"))
-    c = 2 * get(p, "zeta") * np.sqrt(get(p, "m_p") * 1.5 * K) * ((d + DELTA_REG) ** 0.25 - DELTA_REG ** 0.25)
+    c = C * ((d + DELTA_REG) ** 0.25 - DELTA_REG ** 0.25)
     return np.maximum(hyst + np.where(law == 0, c, 0.0) * ddelta, 0.0)
 
 
@@ -185,12 +215,21 @@ def _geometry(theta, p, mode, n):
     return x, y, R, idx, lever_arm(x, y, theta), ankle_height(x, y, theta)
 
 
+def force(theta, x, p, mode, n, R):
+    """The contact force at the state x with the foot at theta: K_H of the patch (tangent mode,
+    junction patch), else of the active arc or sphere of radius R."""
+    patch = (mode == "tangent") & (np.rint(get(p, "junction")) == 0)
+    K = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: hertz_K(r, p)), hertz_K(R, p))
+    C = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: viscous_c(hertz_K(r, p), p)),
+                 viscous_c(hertz_K(R, p), p))
+    return contact_force(x[..., 0], x[..., 2], R, p, K, C)
+
+
 def residual(theta2, x, u, p, mode="tangent", n=0):
     """Eq. 6 as K_theta theta2 - F_C e (N m); x (N, 4), u (N, 2), p (N, 31) or broadcastable."""
     theta = u[..., 1] + theta2
     _, _, R, _, e, _ = _geometry(theta, p, mode, n)
-    F = contact_force(x[..., 0], x[..., 2], R, p)
-    return get(p, "K_theta") * theta2 - F * e
+    return get(p, "K_theta") * theta2 - force(theta, x, p, mode, n, R) * e
 
 
 def bisect(fun, lo, hi, iters: int = 200):
@@ -218,9 +257,9 @@ def bisect(fun, lo, hi, iters: int = 200):
 
 def residual_scale(theta2, x, u, p, mode="tangent", n=0):
     """Magnitude of the terms of Eq. 6, K_theta |theta2| + F_C |e| (+ K_theta 1e-12 rad), [N m]."""
-    _, _, R, _, e, _ = _geometry(u[..., 1] + theta2, p, mode, n)
-    F = contact_force(x[..., 0], x[..., 2], R, p)
-    return get(p, "K_theta") * (np.abs(theta2) + 1e-12) + F * np.abs(e)
+    theta = u[..., 1] + theta2
+    _, _, R, _, e, _ = _geometry(theta, p, mode, n)
+    return get(p, "K_theta") * (np.abs(theta2) + 1e-12) + force(theta, x, p, mode, n, R) * np.abs(e)
 
 
 def solve_theta2(x, u, p, mode="tangent", n=0, lo=-1.0, hi=1.0):
@@ -247,7 +286,7 @@ def rhs(x, u, theta2, p, mode="tangent", n=0, terms=False):
     M = effective_mass(u[..., 0], p)
     q2 = q1 + get(p, "H_ref") - H                      # Eq. 1 with the exact Delta q2
     spring = K_T * (q3 - q2)
-    F = contact_force(q1, u1, R, p)
+    F = force(theta, x, p, mode, n, R)
     C_T = 2 * zeta * np.sqrt(m_p * M / (m_p + M) * K_T)
     damper = C_T * (u1 - u3)
     a1 = (m_p * g + spring - F - damper) / m_p
@@ -265,7 +304,7 @@ def outputs(x, u, theta2, p, mode="tangent", n=0):
     q1, q3, u1, u3 = (x[..., i] for i in range(4))
     theta = u[..., 1] + theta2
     xc, _, R, idx, e, H = _geometry(theta, p, mode, n)
-    F = contact_force(q1, u1, R, p)
+    F = force(theta, x, p, mode, n, R)
     dq2 = get(p, "H_ref") - H
     res = get(p, "K_theta") * theta2 - F * e
     return np.stack(np.broadcast_arrays(q1, q1 + dq2, q3, u1, u3, u[..., 1], theta2, F, xc, e, idx,
@@ -363,6 +402,7 @@ def random_parameters(rng: np.random.Generator, base: np.ndarray, mode: str) -> 
     p[IDX["nu_ground"]] = rng.uniform(0.2, 0.45)
     p[IDX["restitution"]] = rng.uniform(0.3, 0.99)
     p[IDX["law"]] = float(rng.integers(0, 4))
+    p[IDX["junction"]] = float(rng.random() < 0.25)
     p[IDX["n_spheres"]] = float(rng.choice([3, 8])) if mode == "spheres" else 0.0
     A = arcs(base)
     radii = tuple(float(r) * factor() for r in A[:, 2])

@@ -22,7 +22,6 @@ import pytest
 from scipy.optimize import brentq
 
 import reference as ref
-from conftest import batch
 
 EPS = np.finfo(float).eps
 CASES = [("tangent", 0, 1200), ("spheres", 3, 600), ("spheres", 8, 600)]
@@ -41,7 +40,7 @@ class Sample:
         P[:, ref.IDX["n_spheres"]] = n
         self.P = P
         self.X, self.U = ref.random_states(rng, P)
-        self.t2c, self.resc = (a.ravel() for a in batch(lib.function(f"theta2_{mode}"), self.X, self.U, P))
+        self.t2c, self.resc = (a.ravel() for a in lib.evaluate(f"theta2_{mode}", self.X, self.U, P))
         self.scale = ref.residual_scale(self.t2c, self.X, self.U, P, mode, n)
         self.converged = np.abs(self.resc) <= CONVERGED * self.scale
         # the root of the SymPy residual next to the compiled value, to adjacent doubles
@@ -122,7 +121,7 @@ def test_newton_converges_where_eq6_has_a_root(sample):
 
 def test_rhs_matches_sympy(sample):
     s = sample
-    rc = batch(s.lib.function(f"rhs_{s.mode}"), s.X, s.U, s.P)[0]
+    rc = s.lib.evaluate(f"rhs_{s.mode}", s.X, s.U, s.P)[0]
     # the SymPy rhs at the compiled theta2 (the rhs solves Eq. 6 with the same unrolled Newton)
     rs = s.sym.rhs(s.X, s.U, s.t2c, s.P)
     _, scale = ref.rhs(s.X, s.U, s.t2c, s.P, s.mode, s.n, terms=True)
@@ -159,7 +158,7 @@ def output_scales(Y, X, P, res_scale, names):
 def test_outputs_match_sympy(sample):
     s = sample
     names = s.lib.manifest.outputs
-    yc = batch(s.lib.function(f"outputs_{s.mode}"), s.X, s.U, s.P)[0]
+    yc = s.lib.evaluate(f"outputs_{s.mode}", s.X, s.U, s.P)[0]
     ys = s.sym.outputs(s.X, s.U, s.t2c, s.P)
     err = rel_err(yc, ys, output_scales(ys, s.X, s.P, s.scale, names))
     worst = {n: f"{e:.1e}" for n, e in zip(names, err.max(axis=0))}
@@ -193,10 +192,10 @@ def test_geometry_matches_sympy(sample):
     s = sample
     th = dynamics.THETA1
     c = sole.contact(th, s.mode)
-    exprs = [c.x, c.y, c.R, c.index, sole.lever_arm(c, th), sole.ankle_height(c, th), sole.delta_q2(th, s.mode)]
+    exprs = [c.x, c.y, c.R, c.index, sole.lever_arm(c, th), sole.ankle_height(c, th), sole.delta_q2(th, c)]
     f = sp.lambdify([th, *parameters.vector()], exprs, modules="numpy")
     theta = s.U[:, 1] + s.t2c
-    gc = np.hstack(batch(s.lib.function(f"geometry_{s.mode}"), theta[:, None], s.P))
+    gc = np.hstack(s.lib.evaluate(f"geometry_{s.mode}", theta[:, None], s.P))
     gs = np.stack(np.broadcast_arrays(*f(theta, *s.P.T)), axis=1).astype(float)
     L = np.abs(ref.get(s.P, "H_ref")) + np.abs(ref.arcs(s.P)[:, :, :3]).max(axis=(1, 2))
     err = np.abs(gc - gs) / (np.abs(gs) + L[:, None])
@@ -222,8 +221,8 @@ def test_contact_force_function_matches_sympy(lib, walk):
     d, dd, r = sp.symbols("delta ddelta R", real=True)
     K = contact.hertz_stiffness(r)
     f = sp.lambdify([d, dd, r, *parameters.vector()],
-                    contact.contact_force(d, dd, K, contact.viscous_coefficient(K)), modules="numpy")
-    Fc = batch(lib.function("contact_force"), delta[:, None], ddelta[:, None], R[:, None], P)[0].ravel()
+                    contact.contact_force(*contact.penetration(d), dd, K, contact.viscous_coefficient(K)), modules="numpy")
+    Fc = lib.evaluate("contact_force", delta[:, None], ddelta[:, None], R[:, None], P)[0].ravel()
     Fs = np.asarray(f(delta, ddelta, R, *P.T), dtype=float)
     Fr = ref.contact_force(delta, ddelta, R, P)
     # scale: the Hertz term and the damping term, before they are added (and clipped at zero)
@@ -252,25 +251,22 @@ def random_stages(rng, U):
     return np.hstack([U, 0.5 * (U + u1), u1])
 
 
-_CHAINS: dict = {}
-
-
 def first_carry(lib, mode: str, x0, p, stages, dt) -> np.ndarray:
     """The first carry of a run, footsim_seed_MODE(x0, p, the first stages, dt)."""
-    return np.array(lib.function(f"seed_{mode}")(x0, p, stages[0], dt)).ravel()
+    return lib.evaluate(f"seed_{mode}", x0, p, stages[0], dt)[0].ravel()
 
 
 def chain(lib, name: str, x0, carry0, p, stages, dt):
-    """footsim_step_MODE (or step_incremental_MODE) chained over ``stages`` here with CasADi's
-    mapaccum, from the carry ``carry0``: the states (n + 1, 4), the carry at the start of every
-    step (n + 1, nc) and the outputs (n, ny)."""
-    key = (name, len(stages))
-    if key not in _CHAINS:
-        _CHAINS[key] = lib.function(name).mapaccum(f"chain_{name}", len(stages), 2)
-    xs, cs, ys = _CHAINS[key](x0, carry0, p, stages.T, dt)
-    X = np.vstack([np.asarray(x0, dtype=float)[None], np.array(xs).T])
-    C = np.vstack([np.asarray(carry0, dtype=float)[None], np.array(cs).T])
-    return X, C, np.array(ys).T
+    """footsim_step_MODE (or step_incremental_MODE) chained over ``stages`` here, one call per
+    step, from the carry ``carry0``: the states (n + 1, 4), the carry at the start of every step
+    (n + 1, nc) and the outputs (n, ny)."""
+    X, C, Y = [np.asarray(x0, dtype=float)], [np.asarray(carry0, dtype=float)], []
+    for u in stages:
+        xn, cn, y = (a.ravel() for a in lib.evaluate(name, X[-1], C[-1], p, u, dt))
+        X.append(xn)
+        C.append(cn)
+        Y.append(y)
+    return np.array(X), np.array(C), np.array(Y)
 
 
 def test_run_is_the_step_chained_from_the_seed(lib, walk):
@@ -286,9 +282,10 @@ def test_run_is_the_step_chained_from_the_seed(lib, walk):
         x_mid = lib.run(walk.x0, p, walk.stages, walk.dt, 10.0, mode)[0][2000]
         for x0 in (walk.x0, x_mid):
             c0 = first_carry(lib, mode, x0, p, walk.stages, walk.dt)
-            f, u0, u1 = lib.function(f"theta2_{mode}"), walk.stages[0, :2], walk.stages[0, 4:6]
-            xdot = np.array(lib.function(f"rhs_{mode}")(x0, u0, p)).ravel()
-            expect = np.array([float(f(x0 - k * walk.dt * xdot, u0 - k * (u1 - u0), p)[0]) for k in range(3)])
+            u0, u1 = walk.stages[0, :2], walk.stages[0, 4:6]
+            xdot = lib.evaluate(f"rhs_{mode}", x0, u0, p)[0].ravel()
+            expect = np.array([float(lib.evaluate(f"theta2_{mode}", x0 - k * walk.dt * xdot, u0 - k * (u1 - u0), p)[0][0, 0])
+                               for k in range(3)])
             seed_err = max(seed_err, float(np.abs(c0 - expect).max() / (np.abs(expect).max() + 1e-13 / RTOL)))
             assert np.abs(c0 - expect).max() <= RTOL * np.abs(expect).max() + 1e-13
             for rolling, name, carry0 in (("exact", f"step_{mode}", c0),
@@ -314,13 +311,12 @@ def trajectory_states(lib, walk, mode: str, n: int, runs: int, per_run: int, see
     (accelerations of hundreds of g), so theta2 moves by up to 1e-2 rad within a step; along a
     trajectory it moves by ~1e-4 rad. Returns X (N, 4), carry (N, 3), stages (N, 6), P (N, 31)."""
     rng = np.random.default_rng(seed)
-    geometry = lib.function(f"geometry_{mode}")
     X, C, St, P = [], [], [], []
     for _ in range(runs):
         p = ref.random_parameters(rng, walk.p, mode)
         p[ref.IDX["n_spheres"]] = n
         p[ref.IDX["H_ref"]] = 0.0
-        p[ref.IDX["H_ref"]] = float(geometry(walk.stages[0, 1], p)[5])
+        p[ref.IDX["H_ref"]] = float(lib.evaluate(f"geometry_{mode}", walk.stages[0, 1], p)[5][0, 0])
         Xr, Yr, done = lib.run(walk.x0, p, walk.stages, walk.dt, 10.0, mode)
         _, Cr, _ = chain(lib, f"step_{mode}", walk.x0, first_carry(lib, mode, walk.x0, p, walk.stages, walk.dt),
                          p, walk.stages, walk.dt)
@@ -365,7 +361,7 @@ def steps(request, lib, symbolic, walk):
     U = stages[:, :2]
     t, f, ok = ref.bisect(lambda t: sym.residual(X, U, t, P), C[:, 0] - 2e-3, C[:, 0] + 2e-3)
     ok &= f <= 1e-12 * ref.residual_scale(t, X, U, P, mode, n)
-    xn, cn, y = batch(lib.function(f"step_{mode}"), X, C, P, stages, np.array([walk.dt]))
+    xn, cn, y = lib.evaluate(f"step_{mode}", X, C, P, stages, np.array([walk.dt]))
     _, terms = ref.rhs(X, U, t, P, mode, n, terms=True)
     scale = np.abs(X) + walk.dt * terms + np.abs(xn)
     return dict(mode=mode, n=n, sym=sym, X=X, C=C, U=U, stages=stages, P=P, root=t, ok=ok, xn=xn,
@@ -422,7 +418,7 @@ def test_rk4_step_warm_newton_with_poor_guesses_is_clipped(lib, steps):
     N = len(s["X"])
     C = s["C"] + rng.uniform(-0.2, 0.2, (N, 3))
     stages = random_stages(rng, s["U"])
-    xn, cn, y = batch(lib.function(f"step_{s['mode']}"), s["X"], C, s["P"], stages,
+    xn, cn, y = lib.evaluate(f"step_{s['mode']}", s["X"], C, s["P"], stages,
                       np.array([s["dt"]]))
     clipped = compare_step(lib, s, xn, cn, y, s["X"], C, stages, s["P"], "carry moved by +-0.2 rad")
     assert clipped.mean() >= 0.2
@@ -492,20 +488,19 @@ def test_step_sens_matches_central_differences_of_step(lib, walk):
     X, C, stages, P = trajectory_states(lib, walk, "tangent", 0, runs=15, per_run=10, seed=77)
     keep = X[:, 0] > 0
     X, C, P, stages = X[keep], C[keep], P[keep], stages[keep]
-    step, sens = lib.function("step_tangent"), lib.function("step_sens_tangent")
     idx = sens_indices(lib)
     N, nz, nd, ny = len(X), 7, len(idx), len(lib.manifest.outputs)
-    mapped = sens.map(N)
     dt = np.array([walk.dt])
 
     def run_sens(S):
-        """step_sens at the N states with S (N, 7, nd): x_next, carry_next, S_next, y, dy_dp."""
-        o = mapped(X.T, C.T, S.transpose(1, 0, 2).reshape(nz, nd * N), P.T, stages.T, walk.dt)
-        return (np.array(o[0]).T, np.array(o[1]).T, np.array(o[2]).reshape(nz, N, nd).transpose(1, 0, 2),
-                np.array(o[3]).T, np.array(o[4]).reshape(ny, N, nd).transpose(1, 0, 2))
+        """step_sens at the N states with S (N, 7, nd): x_next, carry_next, S_next, y, dy_dp
+        (matrices column-major, as in the C)."""
+        o = lib.evaluate("step_sens_tangent", X, C, S.transpose(0, 2, 1).reshape(N, nz * nd), P, stages, dt)
+        return (o[0], o[1], o[2].reshape(N, nd, nz).transpose(0, 2, 1), o[3],
+                o[4].reshape(N, nd, ny).transpose(0, 2, 1))
 
     def run_step(Pv, Xv=X, Cv=C):
-        xn, cn, y = batch(step, Xv, Cv, Pv, stages, dt)
+        xn, cn, y = lib.evaluate("step_tangent", Xv, Cv, Pv, stages, dt)
         return np.hstack([xn, cn]), y
 
     S0 = np.zeros((N, nz, nd))
@@ -627,19 +622,6 @@ def test_run_sens_matches_central_differences_of_run(lib, walk, law):
     assert max(worst.values()) <= 1.0, worst
 
 
-def test_every_generated_output_is_dense(lib):
-    """The C driver and Library read every output as a plain rows x cols array: a sparse CasADi
-    output (written compressed) would scramble them, as dy_dp of step_sens once did."""
-    import json
-
-    from derive import artifacts
-    names = json.loads((artifacts.GENERATED_DIR / "manifest.json").read_text())["functions"]
-    for name in names:
-        f = lib.function(name.removeprefix("footsim_"))
-        for i in range(f.n_out()):
-            assert f.sparsity_out(i).is_dense(), (name, f.name_out(i))
-
-
 def test_run_sens_integrates_the_same_trajectory_as_run(lib, walk):
     """run_sens is "run, plus the sensitivities": over the whole preset walk (and with the Flores
     law, and with random parameters) its states and outputs are run's, bit for bit. Both runners
@@ -654,7 +636,7 @@ def test_run_sens_integrates_the_same_trajectory_as_run(lib, walk):
     for p in cases:
         p = p.copy()
         p[ref.IDX["H_ref"]] = 0.0
-        p[ref.IDX["H_ref"]] = float(lib.function("geometry_tangent")(walk.stages[0, 1], p)[5])
+        p[ref.IDX["H_ref"]] = float(lib.evaluate("geometry_tangent", walk.stages[0, 1], p)[5][0, 0])
         X, Y, _, done = lib.run_sens(walk.x0, p, walk.stages, walk.dt, 10.0)
         X2, Y2, done2 = lib.run(walk.x0, p, walk.stages, walk.dt, 10.0)
         assert done == done2

@@ -214,6 +214,10 @@ INLINE solved solve(const hand_constants *k, const penetration *c, double theta1
   s.S = S;
   s.C = C;
   rotate_short(&s.S, &s.C, step);
+  { /* the equations of motion take the arc from the foot angle (the same where the root is on its arc) */
+    double phi = -M_PI / 2 - (theta1 + s.theta2);
+    s.arc = phi < k->b[0] ? 0 : (phi < k->b[1] ? 1 : 2);
+  }
   s.at = residual(k, c, theta1, s.theta2, s.S, s.C, s.arc, 0);
   return s;
 }
