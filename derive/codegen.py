@@ -40,7 +40,7 @@ from derive.to_casadi import Translator
 
 NEWTON_STEPS = 3
 """Newton iterations on Eq. 6 from a cold start (one fixed-point step from theta2 = 0)."""
-WARM_NEWTON_STEPS = (1, 1, 1, 1)
+WARM_NEWTON_STEPS = (2, 1, 1, 1)
 """Newton iterations on Eq. 6 at the first RK4 stage and at the later ones, each from a guess
 with an O(dt^2) error (see rk4): the error left is O(dt^4), of RK4's order."""
 MAX_NEWTON_STEP = 0.05

@@ -66,8 +66,9 @@ class Translator:
         if isinstance(e, sp.Or):
             return _fold(args, ca.logic_or)
         if isinstance(e, sp.Heaviside):
-            at_zero = args[1] if len(args) > 1 else ca.SX(0.5)
-            return ca.if_else(args[0] > 0, 1, ca.if_else(args[0] < 0, 0, at_zero))
+            # d max(x, 0) / dx; its value at x = 0 exactly does not matter in derive/ (the contact
+            # force's damped part is zero there only without contact, where its slope is zero too)
+            return args[0] > 0
         if isinstance(e, sp.Not):
             return ca.logic_not(args[0])
         for kind, op in _RELATIONS.items():

@@ -1,7 +1,8 @@
 /* The benchmark's reference: the tangent-mode RK4 step of footsim written by hand in plain C.
  *
  * The same state, scheme and outputs as the generated footsim_step_tangent_fast (derive/codegen.py):
- * Eq. 6 by one clipped Newton step per RK4 stage on the arc chosen by the junction residuals,
+ * Eq. 6 by clipped Newton steps (two at the first RK4 stage, one at the others) on the arc chosen by
+ * the junction residuals,
  * warm-started from extrapolated guesses; sin and cos of the foot angle taken once per step and
  * turned along with Taylor polynomials; the expressions of the parameters alone computed once
  * (hand_prepare). It is NOT part of footsim: the model's one source is derive/; this file exists
@@ -127,7 +128,7 @@ INLINE eq6 residual(const hand_constants *k, const penetration *c, double theta1
   o.e = o.x * C - o.y * S;
   o.r = k->ktheta * theta2 - o.F * o.e;
   if (slope) {
-    double heav = Fd > 0.0 ? 1.0 : (Fd < 0.0 ? 0.0 : 0.5);
+    double heav = Fd > 0.0;
     double dF = heav * (dK * c->hertz + dV * c->visc);
     double de = -k->R[a] - o.x * S - o.y * C;
     o.dr = k->ktheta - dF * o.e - o.F * de;
@@ -202,18 +203,19 @@ typedef struct {
 } solved;
 
 INLINE solved solve(const hand_constants *k, const penetration *c, double theta1, double guess, double S,
-                    double C) {
+                    double C, int steps) {
   solved s;
-  eq6 r;
-  double step;
   s.arc = arc_of_root(k, c, theta1);
-  r = residual(k, c, theta1, guess, S, C, s.arc, 1);
-  step = -r.r / r.dr;
-  step = step > 0.05 ? 0.05 : (step < -0.05 ? -0.05 : step);
-  s.theta2 = guess + step;
+  s.theta2 = guess;
   s.S = S;
   s.C = C;
-  rotate_short(&s.S, &s.C, step);
+  for (int i = 0; i < steps; ++i) {
+    eq6 r = residual(k, c, theta1, s.theta2, s.S, s.C, s.arc, 1);
+    double step = -r.r / r.dr;
+    step = step > 0.05 ? 0.05 : (step < -0.05 ? -0.05 : step);
+    s.theta2 += step;
+    rotate_short(&s.S, &s.C, step);
+  }
   { /* the equations of motion take the arc from the foot angle (the same where the root is on its arc) */
     double phi = -M_PI / 2 - (theta1 + s.theta2);
     s.arc = phi < k->b[0] ? 0 : (phi < k->b[1] ? 1 : 2);
@@ -248,7 +250,7 @@ void hand_step(const double *x, const double *carry, const double *stages, const
   c = penetrate(k, x[0], x[2]);
   S = sin(stages[1] + carry[0]);
   C = cos(stages[1] + carry[0]);
-  s1 = solve(k, &c, stages[1], carry[0], S, C);
+  s1 = solve(k, &c, stages[1], carry[0], S, C, 2);
   t1 = s1.theta2;
   rhs(k, x, stages[0], &s1, k1, &M, &dq2);
   slope = (3.0 * t1 - 4.0 * carry[1] + carry[2]) / 2.0;
@@ -259,11 +261,11 @@ void hand_step(const double *x, const double *carry, const double *stages, const
   S = s1.S;
   C = s1.C;
   rotate_long(&S, &C, stages[3] - stages[1] + jump);
-  s2 = solve(k, &c, stages[3], t1 + jump, S, C);
+  s2 = solve(k, &c, stages[3], t1 + jump, S, C, 1);
   rhs(k, xs, stages[2], &s2, k2, &M_, &dq2_);
   for (int i = 0; i < 4; ++i) xs[i] = x[i] + k->dt2 * k2[i];
   c = penetrate(k, xs[0], xs[2]);
-  s3 = solve(k, &c, stages[3], s2.theta2, s2.S, s2.C);
+  s3 = solve(k, &c, stages[3], s2.theta2, s2.S, s2.C, 1);
   rhs(k, xs, stages[2], &s3, k3, &M_, &dq2_);
   for (int i = 0; i < 4; ++i) xs[i] = x[i] + k->dt * k3[i];
   c = penetrate(k, xs[0], xs[2]);
@@ -271,7 +273,7 @@ void hand_step(const double *x, const double *carry, const double *stages, const
   S = s1.S;
   C = s1.C;
   rotate_long(&S, &C, stages[5] - stages[1] + jump);
-  s4 = solve(k, &c, stages[5], t1 + jump, S, C);
+  s4 = solve(k, &c, stages[5], t1 + jump, S, C, 1);
   rhs(k, xs, stages[4], &s4, k4, &M_, &dq2_);
   for (int i = 0; i < 4; ++i) x_next[i] = x[i] + k->dt6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   carry_next[0] = s4.theta2;
