@@ -29,8 +29,43 @@ def smooth_max0(x: sp.Expr, eps: sp.Expr) -> sp.Expr:
     return (x + sp.sqrt(x**2 + eps**2)) / 2
 
 
+class Step(sp.Function):
+    """1 where x > 0, else 0: the slope of :class:`PositivePart` (its value at 0 exactly never
+    matters here: the damped contact force is zero there only without contact, where its slope is
+    zero too)."""
+
+    nargs = 1
+
+    @staticmethod
+    def casadi(x):  # noqa: ANN001, ANN205 (a CasADi expression)
+        return x > 0
+
+    @staticmethod
+    def _imp_(x):  # noqa: ANN001, ANN205 (NumPy arrays)
+        import numpy as np
+        return (np.asarray(x) > 0).astype(float)
+
+
+class PositivePart(sp.Function):
+    """max(x, 0), whose derivative is :class:`Step` (SymPy's Heaviside would be printed for NumPy as
+    a Piecewise folded over the whole argument, exponentially many conditions)."""
+
+    nargs = 1
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return Step(self.args[0])
+
+    def translated(self) -> sp.Expr:
+        return sp.Max(self.args[0], 0)
+
+    @staticmethod
+    def _imp_(x):  # noqa: ANN001, ANN205 (NumPy arrays)
+        import numpy as np
+        return np.maximum(x, 0.0)
+
+
 def _positive(x: sp.Expr, eps: sp.Expr, smooth: bool) -> sp.Expr:
-    return smooth_max0(x, eps) if smooth else sp.Max(x, 0)
+    return smooth_max0(x, eps) if smooth else PositivePart(x)
 
 
 def effective_modulus() -> sp.Expr:

@@ -37,8 +37,8 @@ class floor(sp.floor):
 class Contact:
     """Contact point in the foot frame, the radius that enters Hertz, and the active arc/sphere.
 
-    ``conditions[i]`` holds when arc i (0-based) is the active one; :meth:`select` picks a per-arc
-    value with them. ``smooth`` (smooth contact mode): the contact law uses smooth maxima.
+    ``conditions`` are in Piecewise order: arc i (0-based) is the active one when conditions[i] is
+    the first that holds; :meth:`select` picks a per-arc value with them. ``smooth`` (smooth contact mode): the contact law uses smooth maxima.
     ``normal_angle`` is phi_g, the foot-frame angle of the outward normal at the contact.
     """
 
@@ -99,9 +99,7 @@ def tangent_contact(theta: sp.Expr, heel_side: tuple[sp.Basic, ...] | None = Non
     contact that leaves the sole.
     """
     arcs = parameters.arcs()
-    sides = heel_side_conditions(theta) if heel_side is None else heel_side
-    conds = [sides[0]] + [sp.And(sp.Not(sides[j - 1]), sides[j]) for j in range(1, len(sides))] + [sp.true]
-    conds = tuple(conds)
+    conds = (*(heel_side_conditions(theta) if heel_side is None else heel_side), sp.true)
     cx, cy, R, index = (sp.Piecewise(*zip(column, conds))
                         for column in zip(*[(a[0], a[1], a[2], sp.Integer(i)) for i, a in enumerate(arcs, start=1)]))
     return Contact(cx - R * sp.sin(theta), cy - R * sp.cos(theta), R, index, conds,

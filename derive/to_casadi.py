@@ -50,6 +50,8 @@ class Translator:
             return self._piecewise(e)
         if hasattr(e, "translated"):   # a function of derive/ with its own expression for the code
             return self(e.translated())
+        if hasattr(e, "casadi"):       # ... or its own CasADi operation
+            return e.casadi(*[self(a) for a in e.args])
         args = [self(a) for a in e.args]
         if isinstance(e, sp.Add):
             return _fold(args, lambda a, b: a + b)
@@ -65,10 +67,6 @@ class Translator:
             return _fold(args, ca.logic_and)
         if isinstance(e, sp.Or):
             return _fold(args, ca.logic_or)
-        if isinstance(e, sp.Heaviside):
-            # d max(x, 0) / dx; its value at x = 0 exactly does not matter in derive/ (the contact
-            # force's damped part is zero there only without contact, where its slope is zero too)
-            return args[0] > 0
         if isinstance(e, sp.Not):
             return ca.logic_not(args[0])
         for kind, op in _RELATIONS.items():

@@ -45,16 +45,6 @@ def walk(lib, preset) -> Walk:
     return walk_case(lib, preset)
 
 
-def batch(fn, *args):
-    """Call a CasADi function on N columns at once: args are (N, k) arrays (or (k,) shared)."""
-    n = max(len(a) for a in args if np.ndim(a) == 2)
-    mapped = fn.map(n)
-    cols = [np.asarray(a, dtype=float).T if np.ndim(a) == 2 else np.tile(np.asarray(a, dtype=float)[:, None], n)
-            for a in args]
-    out = mapped(*cols)
-    return [np.array(o).T for o in (out if isinstance(out, (tuple, list)) else [out])]
-
-
 @dataclass(frozen=True)
 class Symbolic:
     """The SymPy model of one contact mode, lambdified with NumPy over sample arrays:

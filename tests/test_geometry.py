@@ -9,8 +9,8 @@ import pytest
 import sympy as sp
 
 import reference as ref
-from conftest import batch
 from derive import sole
+from footsim import sole as sole_checks
 from derive.parameters import NAMES
 from footsim import params, simulation
 
@@ -29,7 +29,7 @@ def soles(walk):
 
 def geometry(lib, mode, theta, p):
     """geometry_MODE at many theta: columns x_c, y_c, R, active, e, ankle_height, delta_q2."""
-    return np.hstack(batch(lib.function(f"geometry_{mode}"), np.asarray(theta)[:, None], p))
+    return np.hstack(lib.evaluate(f"geometry_{mode}", np.asarray(theta)[:, None], p))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -118,7 +118,7 @@ def test_derivative_of_delta_q2_is_the_lever_arm(lib, walk, symbolic):
     # and symbolically: d(Delta q2)/d(theta) - e vanishes on every arc
     th = sp.Symbol("theta", real=True)
     c = sole.contact(th, "tangent")
-    diff = sp.diff(sole.delta_q2(th, "tangent"), th) - sole.lever_arm(c, th)
+    diff = sp.diff(sole.delta_q2(th, c), th) - sole.lever_arm(c, th)
     f = sp.lambdify([th, *[sp.Symbol(nm, real=True) for nm in NAMES]], diff, modules="numpy")
     for p in soles(walk):
         lo, hi = sole_range(p)
@@ -293,10 +293,10 @@ def sole_values(preset):
 
 
 def test_check_sole_accepts_valid_soles(preset, walk):
-    assert sole.check_sole(sole_values(preset)) == []
-    assert sole.check_sole(ref.concentric_sole()) == []
+    assert sole_checks.check_sole(sole_values(preset)) == []
+    assert sole_checks.check_sole(ref.concentric_sole()) == []
     for p in soles(walk):
-        assert sole.check_sole({k: float(p[ref.IDX[k]]) for k in ref.IDX if k.startswith("arc")}) == []
+        assert sole_checks.check_sole({k: float(p[ref.IDX[k]]) for k in ref.IDX if k.startswith("arc")}) == []
 
 
 @pytest.mark.parametrize("change,message", [
@@ -314,14 +314,14 @@ def test_check_sole_refuses(preset, change, message):
             v[k] = -v[k]
         else:
             v[k] += d
-    problems = sole.check_sole(v)
+    problems = sole_checks.check_sole(v)
     assert any(message in q for q in problems), problems
 
 
 def test_check_sole_refuses_a_reversed_span(preset):
     v = sole_values(preset)
     v["arc2_phi_a"], v["arc2_phi_b"] = v["arc2_phi_b"], v["arc2_phi_a"]
-    problems = sole.check_sole(v)
+    problems = sole_checks.check_sole(v)
     assert any("arc2_phi_b must exceed arc2_phi_a" in q for q in problems), problems
 
 

@@ -17,7 +17,7 @@ def constant_stages(n, w, theta1):
 def with_h_ref(lib, p, theta):
     """p with H_ref the ankle height at the foot angle theta (Delta q2 = 0 there)."""
     q = ref.with_values(p, H_ref=0.0)
-    q[ref.IDX["H_ref"]] = float(lib.function("geometry_tangent")(theta, q)[5])
+    q[ref.IDX["H_ref"]] = float(lib.evaluate("geometry_tangent", theta, q)[5][0, 0])
     return q
 
 
@@ -223,11 +223,10 @@ def drops(lib, walk):
     K = ref.hertz_K(R, walk.p)
     t_hertz = 2.94 * (1.25 * m / (K * np.sqrt(v0))) ** 0.4        # elastic Hertz contact time
     dt = t_hertz / 2000
-    force = lib.function("contact_force").map(len(rows))
-    radius = np.full((1, len(rows)), R)
+    radius = np.full(len(rows), R)
 
     def acc(x, v):
-        return -np.array(force(x[None], v[None], radius, P.T)).ravel() / m
+        return -lib.evaluate("contact_force", x, v, radius, P)[0].ravel() / m
 
     x, v = np.zeros(len(rows)), v0.copy()
     exit_v = np.full(len(rows), np.nan)
@@ -280,18 +279,20 @@ def test_restitution_of_the_hysteresis_laws(drops):
 def test_hysteresis_damping_adds_on_compression_and_relieves_on_restitution(lib, walk):
     """F_C = K_H delta^(3/2) (1 + chi ddelta / v_impact) >= 0: above Hertz while the penetration
     grows, below it while it shrinks, never pulling; the viscous law adds c_H ddelta."""
-    cf = lib.function("contact_force")
+    def cf(delta, ddelta, R, p):
+        return float(lib.evaluate("contact_force", delta, ddelta, R, p)[0][0, 0])
+
     R, d = 0.05, 2e-3
     for law in (1, 2, 3):
         p = ref.with_values(walk.p, law=float(law), restitution=0.5, v_impact=0.2)
-        hertz = float(cf(d, 0.0, R, p))
+        hertz = (cf(d, 0.0, R, p))
         assert hertz == pytest.approx(float(ref.hertz_K(R, p)) * d**1.5, rel=1e-13)
-        assert float(cf(d, 0.1, R, p)) > hertz > float(cf(d, -0.05, R, p)) >= 0.0
-        assert float(cf(d, -10.0, R, p)) == 0.0
-        assert float(cf(-1e-3, 1.0, R, p)) == 0.0
+        assert (cf(d, 0.1, R, p)) > hertz > (cf(d, -0.05, R, p)) >= 0.0
+        assert (cf(d, -10.0, R, p)) == 0.0
+        assert (cf(-1e-3, 1.0, R, p)) == 0.0
     p = ref.with_values(walk.p, law=0.0)
     c_H = 2 * walk.values["zeta"] * np.sqrt(walk.values["m_p"] * 1.5 * float(ref.hertz_K(R, p))) * d**0.25
-    assert float(cf(d, 0.1, R, p)) - float(cf(d, 0.0, R, p)) == pytest.approx(c_H * 0.1, rel=1e-5)
+    assert (cf(d, 0.1, R, p)) - (cf(d, 0.0, R, p)) == pytest.approx(c_H * 0.1, rel=1e-5)
 
 
 @pytest.mark.parametrize("overrides", [["law=flores", "v0=0"], ["law=hunt-crossley", "v_impact=0"],
