@@ -109,8 +109,10 @@ class Printer:
         self._reciprocals()
 
     def _reciprocals(self) -> None:
-        """x / b becomes x * (1 / b) where 1 / b is computed once: for b invariant (then hoisted
-        with it) and for b divided by more than once (differs from x / b by at most an ulp)."""
+        """x / b becomes x * (1 / b) for every b but a literal, 1 / b computed once (with the
+        invariants when b is one): one division per divisor (CasADi writes x * (1 / b) as x / b).
+        Differs from x / b by at most an ulp, and the same way in every function that divides by b,
+        so that a step and its sensitivity step agree bit for bit."""
         uses: dict[int, int] = {}
         for v in self.values:
             if v.op == ca.OP_DIV and self.values[v.deps[1]].code:
@@ -120,8 +122,6 @@ class Printer:
             if v.op != ca.OP_DIV or v.deps[1] not in uses:
                 continue
             b = v.deps[1]
-            if not (self.values[b].invariant or uses[b] > 1):
-                continue
             if b not in recip:
                 recip[b] = len(self.values)
                 self.values.append(_Value(f"r{b}", False, self.values[b].invariant, (b,), ca.OP_INV,

@@ -53,7 +53,7 @@ amplify it)."""
 PREFIX = "footsim_"
 SENSITIVITY_MODES = ("tangent", "smooth")
 """Contact modes with a sensitivity step ``footsim_step_sens_MODE``."""
-INCREMENTAL_MODES = ("tangent", "spheres")
+INCREMENTAL_MODES = ("tangent", "spheres", "sharp")
 """Contact modes generated with the incremental rolling too (the smooth mode serves the
 identification, which uses the exact rolling)."""
 

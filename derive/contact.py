@@ -147,34 +147,30 @@ class Smootherstep(sp.Function):
         return c**3 * (10 + c * (-15 + 6 * c))
 
 
-def patch_share(phi: sp.Expr, b: sp.Expr, extent: sp.Expr, R_heel: sp.Expr, R_toe: sp.Expr) -> sp.Expr:
+def patch_share(phi: sp.Expr, b: sp.Expr, inv_extent: sp.Expr, R_heel: sp.Expr, R_toe: sp.Expr) -> sp.Expr:
     """Share of the contact patch beyond the junction at normal angle b, for the contact at the
-    normal angle phi: the patch (``extent`` from :func:`patch_extent`) starts to cross the junction
-    at phi = b - extent / sqrt(R_heel) and has crossed it at b + extent / sqrt(R_toe); in between
-    the share follows :class:`Smootherstep` of the position, so the stiffness is twice continuously
-    differentiable in the foot angle and Eq. 6 keeps a root (a real sole has no jump: near a
-    tangent-continuous junction the patch presses on both radii). Written so that at phi = b the
-    share depends on the radii alone."""
+    normal angle phi: the patch (``inv_extent`` = 1 / :func:`patch_extent`) starts to cross the
+    junction at phi = b - extent / sqrt(R_heel) and has crossed it at b + extent / sqrt(R_toe); in
+    between the share follows :class:`Smootherstep` of the position, so the stiffness is twice
+    continuously differentiable in the foot angle and Eq. 6 keeps a root (a real sole has no jump:
+    near a tangent-continuous junction the patch presses on both radii). Written so that at phi = b
+    the share depends on the radii alone, and with the one reciprocal of the extent."""
     heel, toe = 1 / sp.sqrt(R_heel), 1 / sp.sqrt(R_toe)
-    return Smootherstep((phi - b) / (extent * (heel + toe)) + heel / (heel + toe))
+    return Smootherstep((phi - b) * inv_extent / (heel + toe) + heel / (heel + toe))
 
 
 def stiffness(c: "sole.Contact", root: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """K_H and the viscous coefficient of the contact ``c``: of its sphere (sphere mode), of its arc
-    (``junction`` sharp), or blended over the arcs by :func:`patch_share` (``junction`` patch)."""
-    s = parameters.SYMBOLS
+    (mode sharp), or blended over the arcs by :func:`patch_share` (the coefficient like K_H)."""
     radii = [a[2] for a in parameters.arcs()]
     K = [hertz_stiffness(R) for R in radii]
     visc = [viscous_coefficient(k) for k in K]
-    sharp = c.select(K), c.select(visc)
-    if not c.arcs:
-        return sharp
-    extent = patch_extent(root)
-    shares = [patch_share(c.normal_angle, b, extent, radii[j], radii[j + 1])
+    if not c.arcs or c.sharp:
+        return c.select(K), c.select(visc)
+    inv_extent = 1 / patch_extent(root)
+    shares = [patch_share(c.normal_angle, b, inv_extent, radii[j], radii[j + 1])
               for j, b in enumerate(sole.junction_angles())]
-    blend = [v[0] + sp.Add(*[f * (v[j + 1] - v[j]) for j, f in enumerate(shares)]) for v in (K, visc)]
-    patch = s["junction"] < sp.Rational(1, 2)
-    return tuple(sp.Piecewise((b, patch), (a, True)) for a, b in zip(sharp, blend))
+    return tuple(v[0] + sp.Add(*[f * (v[j + 1] - v[j]) for j, f in enumerate(shares)]) for v in (K, visc))
 
 
 def hysteresis_factor() -> sp.Expr:

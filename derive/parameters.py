@@ -16,9 +16,9 @@ N_ARCS = 3
 DAMPING_LAWS = ("viscous", "hunt-crossley", "lankarani-nikravesh", "flores")
 """Contact damping laws, selected at run time by the parameter ``law`` (its index in this tuple)."""
 JUNCTIONS = ("patch", "sharp")
-"""Contact stiffness at an arc junction, parameter ``junction``: ``patch`` blends the arcs' Hertz
-stiffness while the contact patch spans the junction (derive.contact.patch_share), ``sharp``
-switches it with the arc (the paper's model)."""
+"""Contact stiffness at an arc junction, the runners' setting ``junction``: ``patch`` blends the
+arcs' Hertz stiffness while the contact patch spans the junction (derive.contact.patch_share; contact
+modes tangent and smooth), ``sharp`` switches it with the arc (the paper's model; contact mode sharp)."""
 
 
 @dataclass(frozen=True)
@@ -57,8 +57,6 @@ PARAMETERS: tuple[Parameter, ...] = (
     Parameter("n_spheres", "-", "spheres per arc discretizing the sole; 0: continuous tangent point", False),
     Parameter("H_ref", "m", "ankle height above the ground at touchdown, where Delta q2 = 0 (Eq. 12)", False),
     *[q for i in range(1, N_ARCS + 1) for q in _arc_parameters(i)],
-    Parameter("junction", "-", "contact stiffness at an arc junction: 0 patch (blended while the Hertz patch "
-              "spans both arcs), 1 sharp (switched with the arc, the paper's)", False),
 )
 
 NAMES: tuple[str, ...] = tuple(q.name for q in PARAMETERS)

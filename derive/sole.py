@@ -49,7 +49,8 @@ class Contact:
     conditions: tuple[sp.Basic, ...]
     normal_angle: sp.Expr
     smooth: bool = False
-    arcs: bool = True   # False: sphere mode (no junctions to blend over)
+    arcs: bool = True    # False: sphere mode (no junctions to blend over)
+    sharp: bool = False  # the Hertz stiffness switches with the arc at a junction (mode sharp)
 
     def select(self, per_arc: list[sp.Expr]) -> sp.Expr:
         """The value of the active arc out of one value per arc."""
@@ -87,7 +88,7 @@ def heel_side_conditions(theta: sp.Expr) -> tuple[sp.Basic, ...]:
 
 
 def tangent_contact(theta: sp.Expr, heel_side: tuple[sp.Basic, ...] | None = None,
-                    smooth: bool = False) -> Contact:
+                    smooth: bool = False, sharp: bool = False) -> Contact:
     """Continuous mode: the tangent point, one expression per arc, the arc chosen piecewise.
 
     On arc i the point with outward normal phi_g is c_i + R_i (cos phi_g, sin phi_g)
@@ -103,7 +104,7 @@ def tangent_contact(theta: sp.Expr, heel_side: tuple[sp.Basic, ...] | None = Non
     cx, cy, R, index = (sp.Piecewise(*zip(column, conds))
                         for column in zip(*[(a[0], a[1], a[2], sp.Integer(i)) for i, a in enumerate(arcs, start=1)]))
     return Contact(cx - R * sp.sin(theta), cy - R * sp.cos(theta), R, index, conds,
-                   ground_normal_angle(theta), smooth)
+                   ground_normal_angle(theta), smooth, sharp=sharp)
 
 
 def sphere_contact(theta: sp.Expr, n: sp.Expr) -> Contact:
@@ -127,18 +128,20 @@ def sphere_contact(theta: sp.Expr, n: sp.Expr) -> Contact:
                    phi, arcs=False)
 
 
-MODES = ("tangent", "spheres", "smooth")
+MODES = ("tangent", "spheres", "smooth", "sharp")
 """Contact modes; each is generated as its own set of C functions (``smooth`` with the exact
-rolling only). ``smooth`` is ``tangent`` with smooth maxima in the contact law (for the
-identification's gradients at touchdown and lift-off). New modes go at the end: the driver numbers
-them by their position here."""
+rolling only). ``tangent``: the tangent point, the Hertz stiffness blended over the contact patch at
+the arc junctions; ``smooth``: the same with smooth maxima in the contact law (for the
+identification's gradients at touchdown and lift-off); ``sharp``: the tangent point with the
+paper's stiffness switched with the arc. New modes go at the end: the driver numbers them by their
+position here."""
 
 
 def contact(theta: sp.Expr, mode: str, heel_side: tuple[sp.Basic, ...] | None = None) -> Contact:
     """The active contact: the continuous tangent point (``tangent``, ``smooth``; on the arcs
     chosen by ``heel_side``, see :func:`tangent_contact`) or the activated one of n spheres per arc."""
-    if mode in ("tangent", "smooth"):
-        return tangent_contact(theta, heel_side, smooth=mode == "smooth")
+    if mode in ("tangent", "smooth", "sharp"):
+        return tangent_contact(theta, heel_side, smooth=mode == "smooth", sharp=mode == "sharp")
     return sphere_contact(theta, parameters.SYMBOLS["n_spheres"])
 
 

@@ -21,7 +21,7 @@ from footsim import artifacts, params, simulation
 
 FINITE = sys.float_info.max
 """A range bound that only excludes infinity."""
-SETTINGS = ("v0", "dt", "rolling")
+SETTINGS = ("v0", "dt", "rolling", "junction")
 """Stance settings of the preset that the FMU needs (T is the importer's stop time)."""
 INTEGERS = ("n_spheres",)
 """Parameters that are whole numbers."""

@@ -24,12 +24,16 @@ STANCE: dict[str, tuple[str, str]] = {
     "impact_velocity_factor": ("-", "impact case: factor on v0 (Sec. 5, first case)"),
     "M_run": ("kg", "run case: constant effective mass (Sec. 5, second case)"),
     "rolling": ("-", "ankle drop Delta q2: 0 exact (support function), 1 the paper's incremental Eqs. 10-12"),
+    "junction": ("-", "Hertz stiffness at an arc junction: 0 patch (blended while the contact patch spans "
+                      "both arcs), 1 sharp (switched with the arc, the paper's)"),
 }
 OPTIONAL = {"v_impact": "defaults to the case's initial velocity"}
 DERIVED = {"H_ref": "the ankle height at heel strike, computed from the sole and theta1_start"}
 """Model parameters the runners compute; a preset may not set them."""
 DEFAULTS = {"junction": 0.0}
 """Filled in by :func:`load` when a preset does not give them (presets older than the parameter)."""
+MAX_STEPS = 2_000_000
+"""Longest stance in RK4 steps (200 s at dt = 1e-4 s; its 14 outputs take 224 MB)."""
 POSITIVE = ("m_p", "M_max", "M_min", "E", "E_ground", "K_T", "K_theta", "T", "dt", "M_run",
             "impact_velocity_factor", "v_impact")
 NON_NEGATIVE = ("zeta", "n_spheres", "g", "v0")
@@ -146,7 +150,14 @@ def _check_values(values: dict[str, float], where) -> None:
         raise InputError(f"{where('M_min')}: parameter M_min = {values['M_min']:g} kg must be below M_max")
     if values["dt"] >= values["T"]:
         raise InputError(f"{where('dt')}: parameter dt = {values['dt']:g} s must be below T = {values['T']:g} s")
+    steps = values["T"] / values["dt"]
+    if steps > MAX_STEPS:
+        culprit = next((n for n in ("dt", "T") if where(n).startswith("--set")), "dt")
+        raise InputError(f"{where(culprit)}: T / dt = {values['T']:g} s / {values['dt']:g} s asks for {steps:.3g} "
+                         f"RK4 steps, at most {MAX_STEPS:.0e} (every step's outputs are kept)")
     problems = check_sole(values)
     if problems:
-        raise InputError(f"{where('arc1_cx')}: sole: {problems[0]}")
+        arcs = sorted(n for n in values if n.startswith("arc"))
+        culprit = next((n for n in arcs if where(n).startswith("--set")), "arc1_cx")
+        raise InputError(f"{where(culprit)}: sole: {problems[0]}")
 

@@ -9,6 +9,7 @@ import numpy as np
 from footsim import inputs as inputs_mod
 from footsim.errors import DivergenceError
 from footsim.library import Library, load
+from footsim import params as params_mod
 from footsim.params import DEFAULTS as params_defaults
 from footsim.sole import foot_angle_range
 
@@ -19,6 +20,14 @@ THETA2_BOUND = 1.0
 """[rad] an ankle angle beyond this (57 deg) has diverged."""
 RESIDUAL_WARN = 1e-6
 """[N m] an Eq. 6 residual above this at some step is reported (no root: sphere mode)."""
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "impact_factor_pct": (0.0, 500.0, "ground reaction forces of walking and running stay below 3 body weights"),
+    "body_displacement_peak_mm": (-100.0, 50.0, "the body sinks a few millimetres on a prosthesis"),
+    "foot_displacement_peak_mm": (-10.0, 20.0, "a sole deforms by a few millimetres"),
+    "theta2_min_deg": (-30.0, 30.0, "prosthetic ankles turn by a few degrees (Perry 2005: -7 to +10 deg)"),
+    "theta2_max_deg": (-30.0, 30.0, "prosthetic ankles turn by a few degrees (Perry 2005: -7 to +10 deg)"),
+}
+"""Ranges of the summary beyond which a result is reported as absurd (its parameters are likely wrong)."""
 
 
 @dataclass
@@ -48,8 +57,11 @@ def case_setup(case: str, values: dict[str, float]) -> tuple[dict[str, float], i
 
 
 def mode(values: dict[str, float]) -> str:
-    """Contact mode: ``spheres`` when n_spheres > 0, else the continuous ``tangent`` point."""
-    return "spheres" if values["n_spheres"] > 0 else "tangent"
+    """Contact mode: ``spheres`` when n_spheres > 0, else the continuous tangent point with the
+    stiffness blended at the arc junctions (``tangent``) or switched there (``sharp``)."""
+    if values["n_spheres"] > 0:
+        return "spheres"
+    return "sharp" if params_mod.CHOICES["junction"][int(values.get("junction", 0))] == "sharp" else "tangent"
 
 
 def parameter_vector(values: dict[str, float], theta_ref: float, lib: Library,
@@ -94,6 +106,16 @@ def simulate(case: str, values: dict[str, float], lib: Library | None = None) ->
     result = Result(case, np.arange(n) * dt, channels, v)
     result.summary = summarize(result)
     return result
+
+
+def implausible(summary: dict[str, float]) -> list[str]:
+    """One line per summary number outside :data:`PLAUSIBLE`."""
+    out = []
+    for key, (lo, hi, why) in PLAUSIBLE.items():
+        v = summary[key]
+        if not lo <= v <= hi:
+            out.append(f"{key} = {v:.4g} is outside the plausible {lo:g} to {hi:g} ({why}): check the parameters")
+    return out
 
 
 def body_weight(values: dict[str, float]) -> float:

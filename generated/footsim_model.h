@@ -4,36 +4,36 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-#define FOOTSIM_MODEL_ND_MAX 107  /* the longest derived vector d */
+#define FOOTSIM_MODEL_ND_MAX 101  /* the longest derived vector d */
 
-/* footsim_theta2_tangent: x[4], w_theta1[2], p[32] -> theta2[1], residual[1] */
+/* footsim_theta2_tangent: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_TANGENT_NNZ_X 4
 #define FOOTSIM_THETA2_TANGENT_NNZ_W_THETA1 2
-#define FOOTSIM_THETA2_TANGENT_NNZ_P 32
+#define FOOTSIM_THETA2_TANGENT_NNZ_P 31
 #define FOOTSIM_THETA2_TANGENT_NNZ_THETA2 1
 #define FOOTSIM_THETA2_TANGENT_NNZ_RESIDUAL 1
 void footsim_theta2_tangent(const double *x, const double *w_theta1, const double *p, double *theta2, double *residual);
 void footsim_theta2_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_rhs_tangent: x[4], w_theta1[2], p[32] -> xdot[4] */
+/* footsim_rhs_tangent: x[4], w_theta1[2], p[31] -> xdot[4] */
 #define FOOTSIM_RHS_TANGENT_NNZ_X 4
 #define FOOTSIM_RHS_TANGENT_NNZ_W_THETA1 2
-#define FOOTSIM_RHS_TANGENT_NNZ_P 32
+#define FOOTSIM_RHS_TANGENT_NNZ_P 31
 #define FOOTSIM_RHS_TANGENT_NNZ_XDOT 4
 void footsim_rhs_tangent(const double *x, const double *w_theta1, const double *p, double *xdot);
 void footsim_rhs_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_outputs_tangent: x[4], w_theta1[2], p[32] -> y[14] */
+/* footsim_outputs_tangent: x[4], w_theta1[2], p[31] -> y[14] */
 #define FOOTSIM_OUTPUTS_TANGENT_NNZ_X 4
 #define FOOTSIM_OUTPUTS_TANGENT_NNZ_W_THETA1 2
-#define FOOTSIM_OUTPUTS_TANGENT_NNZ_P 32
+#define FOOTSIM_OUTPUTS_TANGENT_NNZ_P 31
 #define FOOTSIM_OUTPUTS_TANGENT_NNZ_Y 14
 void footsim_outputs_tangent(const double *x, const double *w_theta1, const double *p, double *y);
 void footsim_outputs_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_geometry_tangent: theta[1], p[32] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
+/* footsim_geometry_tangent: theta[1], p[31] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
 #define FOOTSIM_GEOMETRY_TANGENT_NNZ_THETA 1
-#define FOOTSIM_GEOMETRY_TANGENT_NNZ_P 32
+#define FOOTSIM_GEOMETRY_TANGENT_NNZ_P 31
 #define FOOTSIM_GEOMETRY_TANGENT_NNZ_X_C 1
 #define FOOTSIM_GEOMETRY_TANGENT_NNZ_Y_C 1
 #define FOOTSIM_GEOMETRY_TANGENT_NNZ_R 1
@@ -44,11 +44,11 @@ void footsim_outputs_tangent_batch(long n, const double *const *in, const long *
 void footsim_geometry_tangent(const double *theta, const double *p, double *x_c, double *y_c, double *R, double *active, double *e, double *ankle_height, double *delta_q2);
 void footsim_geometry_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_tangent: x[4], carry[3], p[32], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
-#define FOOTSIM_STEP_TANGENT_ND 55
+/* footsim_step_tangent: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
+#define FOOTSIM_STEP_TANGENT_ND 50
 #define FOOTSIM_STEP_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_TANGENT_NNZ_CARRY 3
-#define FOOTSIM_STEP_TANGENT_NNZ_P 32
+#define FOOTSIM_STEP_TANGENT_NNZ_P 31
 #define FOOTSIM_STEP_TANGENT_NNZ_STAGES 6
 #define FOOTSIM_STEP_TANGENT_NNZ_DT 1
 #define FOOTSIM_STEP_TANGENT_NNZ_X_NEXT 4
@@ -59,21 +59,21 @@ void footsim_step_tangent_batch(long n, const double *const *in, const long *str
 void footsim_step_tangent_prepare(const double *p, const double *dt, double *d);
 void footsim_step_tangent_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
 
-/* footsim_seed_tangent: x[4], p[32], stages[6], dt[1] -> carry[3] */
+/* footsim_seed_tangent: x[4], p[31], stages[6], dt[1] -> carry[3] */
 #define FOOTSIM_SEED_TANGENT_NNZ_X 4
-#define FOOTSIM_SEED_TANGENT_NNZ_P 32
+#define FOOTSIM_SEED_TANGENT_NNZ_P 31
 #define FOOTSIM_SEED_TANGENT_NNZ_STAGES 6
 #define FOOTSIM_SEED_TANGENT_NNZ_DT 1
 #define FOOTSIM_SEED_TANGENT_NNZ_CARRY 3
 void footsim_seed_tangent(const double *x, const double *p, const double *stages, const double *dt, double *carry);
 void footsim_seed_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_sens_tangent: x[4], carry[3], S[70], p[32], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
-#define FOOTSIM_STEP_SENS_TANGENT_ND 101
+/* footsim_step_sens_tangent: x[4], carry[3], S[70], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
+#define FOOTSIM_STEP_SENS_TANGENT_ND 95
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_CARRY 3
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_S 70
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_P 32
+#define FOOTSIM_STEP_SENS_TANGENT_NNZ_P 31
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_STAGES 6
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_DT 1
 #define FOOTSIM_STEP_SENS_TANGENT_NNZ_X_NEXT 4
@@ -86,34 +86,34 @@ void footsim_step_sens_tangent_batch(long n, const double *const *in, const long
 void footsim_step_sens_tangent_prepare(const double *p, const double *dt, double *d);
 void footsim_step_sens_tangent_fast(const double *x, const double *carry, const double *S, const double *stages, const double *d, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
 
-/* footsim_theta2_spheres: x[4], w_theta1[2], p[32] -> theta2[1], residual[1] */
+/* footsim_theta2_spheres: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_SPHERES_NNZ_X 4
 #define FOOTSIM_THETA2_SPHERES_NNZ_W_THETA1 2
-#define FOOTSIM_THETA2_SPHERES_NNZ_P 32
+#define FOOTSIM_THETA2_SPHERES_NNZ_P 31
 #define FOOTSIM_THETA2_SPHERES_NNZ_THETA2 1
 #define FOOTSIM_THETA2_SPHERES_NNZ_RESIDUAL 1
 void footsim_theta2_spheres(const double *x, const double *w_theta1, const double *p, double *theta2, double *residual);
 void footsim_theta2_spheres_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_rhs_spheres: x[4], w_theta1[2], p[32] -> xdot[4] */
+/* footsim_rhs_spheres: x[4], w_theta1[2], p[31] -> xdot[4] */
 #define FOOTSIM_RHS_SPHERES_NNZ_X 4
 #define FOOTSIM_RHS_SPHERES_NNZ_W_THETA1 2
-#define FOOTSIM_RHS_SPHERES_NNZ_P 32
+#define FOOTSIM_RHS_SPHERES_NNZ_P 31
 #define FOOTSIM_RHS_SPHERES_NNZ_XDOT 4
 void footsim_rhs_spheres(const double *x, const double *w_theta1, const double *p, double *xdot);
 void footsim_rhs_spheres_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_outputs_spheres: x[4], w_theta1[2], p[32] -> y[14] */
+/* footsim_outputs_spheres: x[4], w_theta1[2], p[31] -> y[14] */
 #define FOOTSIM_OUTPUTS_SPHERES_NNZ_X 4
 #define FOOTSIM_OUTPUTS_SPHERES_NNZ_W_THETA1 2
-#define FOOTSIM_OUTPUTS_SPHERES_NNZ_P 32
+#define FOOTSIM_OUTPUTS_SPHERES_NNZ_P 31
 #define FOOTSIM_OUTPUTS_SPHERES_NNZ_Y 14
 void footsim_outputs_spheres(const double *x, const double *w_theta1, const double *p, double *y);
 void footsim_outputs_spheres_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_geometry_spheres: theta[1], p[32] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
+/* footsim_geometry_spheres: theta[1], p[31] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
 #define FOOTSIM_GEOMETRY_SPHERES_NNZ_THETA 1
-#define FOOTSIM_GEOMETRY_SPHERES_NNZ_P 32
+#define FOOTSIM_GEOMETRY_SPHERES_NNZ_P 31
 #define FOOTSIM_GEOMETRY_SPHERES_NNZ_X_C 1
 #define FOOTSIM_GEOMETRY_SPHERES_NNZ_Y_C 1
 #define FOOTSIM_GEOMETRY_SPHERES_NNZ_R 1
@@ -124,11 +124,11 @@ void footsim_outputs_spheres_batch(long n, const double *const *in, const long *
 void footsim_geometry_spheres(const double *theta, const double *p, double *x_c, double *y_c, double *R, double *active, double *e, double *ankle_height, double *delta_q2);
 void footsim_geometry_spheres_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_spheres: x[4], carry[3], p[32], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
+/* footsim_step_spheres: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
 #define FOOTSIM_STEP_SPHERES_ND 48
 #define FOOTSIM_STEP_SPHERES_NNZ_X 4
 #define FOOTSIM_STEP_SPHERES_NNZ_CARRY 3
-#define FOOTSIM_STEP_SPHERES_NNZ_P 32
+#define FOOTSIM_STEP_SPHERES_NNZ_P 31
 #define FOOTSIM_STEP_SPHERES_NNZ_STAGES 6
 #define FOOTSIM_STEP_SPHERES_NNZ_DT 1
 #define FOOTSIM_STEP_SPHERES_NNZ_X_NEXT 4
@@ -139,43 +139,43 @@ void footsim_step_spheres_batch(long n, const double *const *in, const long *str
 void footsim_step_spheres_prepare(const double *p, const double *dt, double *d);
 void footsim_step_spheres_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
 
-/* footsim_seed_spheres: x[4], p[32], stages[6], dt[1] -> carry[3] */
+/* footsim_seed_spheres: x[4], p[31], stages[6], dt[1] -> carry[3] */
 #define FOOTSIM_SEED_SPHERES_NNZ_X 4
-#define FOOTSIM_SEED_SPHERES_NNZ_P 32
+#define FOOTSIM_SEED_SPHERES_NNZ_P 31
 #define FOOTSIM_SEED_SPHERES_NNZ_STAGES 6
 #define FOOTSIM_SEED_SPHERES_NNZ_DT 1
 #define FOOTSIM_SEED_SPHERES_NNZ_CARRY 3
 void footsim_seed_spheres(const double *x, const double *p, const double *stages, const double *dt, double *carry);
 void footsim_seed_spheres_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_theta2_smooth: x[4], w_theta1[2], p[32] -> theta2[1], residual[1] */
+/* footsim_theta2_smooth: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_SMOOTH_NNZ_X 4
 #define FOOTSIM_THETA2_SMOOTH_NNZ_W_THETA1 2
-#define FOOTSIM_THETA2_SMOOTH_NNZ_P 32
+#define FOOTSIM_THETA2_SMOOTH_NNZ_P 31
 #define FOOTSIM_THETA2_SMOOTH_NNZ_THETA2 1
 #define FOOTSIM_THETA2_SMOOTH_NNZ_RESIDUAL 1
 void footsim_theta2_smooth(const double *x, const double *w_theta1, const double *p, double *theta2, double *residual);
 void footsim_theta2_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_rhs_smooth: x[4], w_theta1[2], p[32] -> xdot[4] */
+/* footsim_rhs_smooth: x[4], w_theta1[2], p[31] -> xdot[4] */
 #define FOOTSIM_RHS_SMOOTH_NNZ_X 4
 #define FOOTSIM_RHS_SMOOTH_NNZ_W_THETA1 2
-#define FOOTSIM_RHS_SMOOTH_NNZ_P 32
+#define FOOTSIM_RHS_SMOOTH_NNZ_P 31
 #define FOOTSIM_RHS_SMOOTH_NNZ_XDOT 4
 void footsim_rhs_smooth(const double *x, const double *w_theta1, const double *p, double *xdot);
 void footsim_rhs_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_outputs_smooth: x[4], w_theta1[2], p[32] -> y[14] */
+/* footsim_outputs_smooth: x[4], w_theta1[2], p[31] -> y[14] */
 #define FOOTSIM_OUTPUTS_SMOOTH_NNZ_X 4
 #define FOOTSIM_OUTPUTS_SMOOTH_NNZ_W_THETA1 2
-#define FOOTSIM_OUTPUTS_SMOOTH_NNZ_P 32
+#define FOOTSIM_OUTPUTS_SMOOTH_NNZ_P 31
 #define FOOTSIM_OUTPUTS_SMOOTH_NNZ_Y 14
 void footsim_outputs_smooth(const double *x, const double *w_theta1, const double *p, double *y);
 void footsim_outputs_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_geometry_smooth: theta[1], p[32] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
+/* footsim_geometry_smooth: theta[1], p[31] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
 #define FOOTSIM_GEOMETRY_SMOOTH_NNZ_THETA 1
-#define FOOTSIM_GEOMETRY_SMOOTH_NNZ_P 32
+#define FOOTSIM_GEOMETRY_SMOOTH_NNZ_P 31
 #define FOOTSIM_GEOMETRY_SMOOTH_NNZ_X_C 1
 #define FOOTSIM_GEOMETRY_SMOOTH_NNZ_Y_C 1
 #define FOOTSIM_GEOMETRY_SMOOTH_NNZ_R 1
@@ -186,11 +186,11 @@ void footsim_outputs_smooth_batch(long n, const double *const *in, const long *s
 void footsim_geometry_smooth(const double *theta, const double *p, double *x_c, double *y_c, double *R, double *active, double *e, double *ankle_height, double *delta_q2);
 void footsim_geometry_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_smooth: x[4], carry[3], p[32], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
-#define FOOTSIM_STEP_SMOOTH_ND 55
+/* footsim_step_smooth: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
+#define FOOTSIM_STEP_SMOOTH_ND 50
 #define FOOTSIM_STEP_SMOOTH_NNZ_X 4
 #define FOOTSIM_STEP_SMOOTH_NNZ_CARRY 3
-#define FOOTSIM_STEP_SMOOTH_NNZ_P 32
+#define FOOTSIM_STEP_SMOOTH_NNZ_P 31
 #define FOOTSIM_STEP_SMOOTH_NNZ_STAGES 6
 #define FOOTSIM_STEP_SMOOTH_NNZ_DT 1
 #define FOOTSIM_STEP_SMOOTH_NNZ_X_NEXT 4
@@ -201,21 +201,21 @@ void footsim_step_smooth_batch(long n, const double *const *in, const long *stri
 void footsim_step_smooth_prepare(const double *p, const double *dt, double *d);
 void footsim_step_smooth_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
 
-/* footsim_seed_smooth: x[4], p[32], stages[6], dt[1] -> carry[3] */
+/* footsim_seed_smooth: x[4], p[31], stages[6], dt[1] -> carry[3] */
 #define FOOTSIM_SEED_SMOOTH_NNZ_X 4
-#define FOOTSIM_SEED_SMOOTH_NNZ_P 32
+#define FOOTSIM_SEED_SMOOTH_NNZ_P 31
 #define FOOTSIM_SEED_SMOOTH_NNZ_STAGES 6
 #define FOOTSIM_SEED_SMOOTH_NNZ_DT 1
 #define FOOTSIM_SEED_SMOOTH_NNZ_CARRY 3
 void footsim_seed_smooth(const double *x, const double *p, const double *stages, const double *dt, double *carry);
 void footsim_seed_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_sens_smooth: x[4], carry[3], S[70], p[32], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
-#define FOOTSIM_STEP_SENS_SMOOTH_ND 107
+/* footsim_step_sens_smooth: x[4], carry[3], S[70], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
+#define FOOTSIM_STEP_SENS_SMOOTH_ND 101
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_X 4
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_CARRY 3
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_S 70
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_P 32
+#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_P 31
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_STAGES 6
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_DT 1
 #define FOOTSIM_STEP_SENS_SMOOTH_NNZ_X_NEXT 4
@@ -228,11 +228,73 @@ void footsim_step_sens_smooth_batch(long n, const double *const *in, const long 
 void footsim_step_sens_smooth_prepare(const double *p, const double *dt, double *d);
 void footsim_step_sens_smooth_fast(const double *x, const double *carry, const double *S, const double *stages, const double *d, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
 
-/* footsim_step_incremental_tangent: x[4], carry[4], p[32], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
-#define FOOTSIM_STEP_INCREMENTAL_TANGENT_ND 54
+/* footsim_theta2_sharp: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
+#define FOOTSIM_THETA2_SHARP_NNZ_X 4
+#define FOOTSIM_THETA2_SHARP_NNZ_W_THETA1 2
+#define FOOTSIM_THETA2_SHARP_NNZ_P 31
+#define FOOTSIM_THETA2_SHARP_NNZ_THETA2 1
+#define FOOTSIM_THETA2_SHARP_NNZ_RESIDUAL 1
+void footsim_theta2_sharp(const double *x, const double *w_theta1, const double *p, double *theta2, double *residual);
+void footsim_theta2_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+
+/* footsim_rhs_sharp: x[4], w_theta1[2], p[31] -> xdot[4] */
+#define FOOTSIM_RHS_SHARP_NNZ_X 4
+#define FOOTSIM_RHS_SHARP_NNZ_W_THETA1 2
+#define FOOTSIM_RHS_SHARP_NNZ_P 31
+#define FOOTSIM_RHS_SHARP_NNZ_XDOT 4
+void footsim_rhs_sharp(const double *x, const double *w_theta1, const double *p, double *xdot);
+void footsim_rhs_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+
+/* footsim_outputs_sharp: x[4], w_theta1[2], p[31] -> y[14] */
+#define FOOTSIM_OUTPUTS_SHARP_NNZ_X 4
+#define FOOTSIM_OUTPUTS_SHARP_NNZ_W_THETA1 2
+#define FOOTSIM_OUTPUTS_SHARP_NNZ_P 31
+#define FOOTSIM_OUTPUTS_SHARP_NNZ_Y 14
+void footsim_outputs_sharp(const double *x, const double *w_theta1, const double *p, double *y);
+void footsim_outputs_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+
+/* footsim_geometry_sharp: theta[1], p[31] -> x_c[1], y_c[1], R[1], active[1], e[1], ankle_height[1], delta_q2[1] */
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_THETA 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_P 31
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_X_C 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_Y_C 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_R 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_ACTIVE 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_E 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_ANKLE_HEIGHT 1
+#define FOOTSIM_GEOMETRY_SHARP_NNZ_DELTA_Q2 1
+void footsim_geometry_sharp(const double *theta, const double *p, double *x_c, double *y_c, double *R, double *active, double *e, double *ankle_height, double *delta_q2);
+void footsim_geometry_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+
+/* footsim_step_sharp: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
+#define FOOTSIM_STEP_SHARP_ND 44
+#define FOOTSIM_STEP_SHARP_NNZ_X 4
+#define FOOTSIM_STEP_SHARP_NNZ_CARRY 3
+#define FOOTSIM_STEP_SHARP_NNZ_P 31
+#define FOOTSIM_STEP_SHARP_NNZ_STAGES 6
+#define FOOTSIM_STEP_SHARP_NNZ_DT 1
+#define FOOTSIM_STEP_SHARP_NNZ_X_NEXT 4
+#define FOOTSIM_STEP_SHARP_NNZ_CARRY_NEXT 3
+#define FOOTSIM_STEP_SHARP_NNZ_Y 14
+void footsim_step_sharp(const double *x, const double *carry, const double *p, const double *stages, const double *dt, double *x_next, double *carry_next, double *y);
+void footsim_step_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+void footsim_step_sharp_prepare(const double *p, const double *dt, double *d);
+void footsim_step_sharp_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
+
+/* footsim_seed_sharp: x[4], p[31], stages[6], dt[1] -> carry[3] */
+#define FOOTSIM_SEED_SHARP_NNZ_X 4
+#define FOOTSIM_SEED_SHARP_NNZ_P 31
+#define FOOTSIM_SEED_SHARP_NNZ_STAGES 6
+#define FOOTSIM_SEED_SHARP_NNZ_DT 1
+#define FOOTSIM_SEED_SHARP_NNZ_CARRY 3
+void footsim_seed_sharp(const double *x, const double *p, const double *stages, const double *dt, double *carry);
+void footsim_seed_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+
+/* footsim_step_incremental_tangent: x[4], carry[4], p[31], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
+#define FOOTSIM_STEP_INCREMENTAL_TANGENT_ND 49
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_CARRY 4
-#define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_P 32
+#define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_P 31
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_STAGES 6
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_DT 1
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_X_NEXT 4
@@ -243,11 +305,11 @@ void footsim_step_incremental_tangent_batch(long n, const double *const *in, con
 void footsim_step_incremental_tangent_prepare(const double *p, const double *dt, double *d);
 void footsim_step_incremental_tangent_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
 
-/* footsim_step_incremental_spheres: x[4], carry[4], p[32], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
+/* footsim_step_incremental_spheres: x[4], carry[4], p[31], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_ND 47
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_X 4
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_CARRY 4
-#define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_P 32
+#define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_P 31
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_STAGES 6
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_DT 1
 #define FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_X_NEXT 4
@@ -258,11 +320,26 @@ void footsim_step_incremental_spheres_batch(long n, const double *const *in, con
 void footsim_step_incremental_spheres_prepare(const double *p, const double *dt, double *d);
 void footsim_step_incremental_spheres_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
 
-/* footsim_contact_force: delta[1], ddelta[1], R[1], p[32] -> F_C[1] */
+/* footsim_step_incremental_sharp: x[4], carry[4], p[31], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_ND 43
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_X 4
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_CARRY 4
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_P 31
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_STAGES 6
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_DT 1
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_X_NEXT 4
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_CARRY_NEXT 4
+#define FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_Y 14
+void footsim_step_incremental_sharp(const double *x, const double *carry, const double *p, const double *stages, const double *dt, double *x_next, double *carry_next, double *y);
+void footsim_step_incremental_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
+void footsim_step_incremental_sharp_prepare(const double *p, const double *dt, double *d);
+void footsim_step_incremental_sharp_fast(const double *x, const double *carry, const double *stages, const double *d, double *x_next, double *carry_next, double *y);
+
+/* footsim_contact_force: delta[1], ddelta[1], R[1], p[31] -> F_C[1] */
 #define FOOTSIM_CONTACT_FORCE_NNZ_DELTA 1
 #define FOOTSIM_CONTACT_FORCE_NNZ_DDELTA 1
 #define FOOTSIM_CONTACT_FORCE_NNZ_R 1
-#define FOOTSIM_CONTACT_FORCE_NNZ_P 32
+#define FOOTSIM_CONTACT_FORCE_NNZ_P 31
 #define FOOTSIM_CONTACT_FORCE_NNZ_F_C 1
 void footsim_contact_force(const double *delta, const double *ddelta, const double *R, const double *p, double *F_C);
 void footsim_contact_force_batch(long n, const double *const *in, const long *stride, double *const *out);

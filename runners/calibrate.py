@@ -1,6 +1,7 @@
 """Calibrate the preset's unknown parameters to the paper's reported results (Secs. 4 and 5).
 
-    python runners/calibrate.py [--params FILE] [--free E,K_T,...] [--generations N] [--seed S]
+    python runners/calibrate.py [--params FILE] [--free E,K_T,...] [--weight "LABEL=W" ...]
+                                [--generations N] [--seed S]
 
 A global search (SciPy differential_evolution within plausible bounds), polished by least squares
 (log-scaled positive parameters, finite differences), on the residuals (ours - paper) / tolerance
@@ -20,9 +21,9 @@ from scipy.optimize import differential_evolution, least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from footsim import cli, params, simulation  # noqa: E402
-from footsim.errors import DivergenceError  # noqa: E402
+from footsim.errors import DivergenceError, InputError  # noqa: E402
 from footsim.paper import TARGETS  # noqa: E402
-from derive.sole import join_tangent  # noqa: E402
+from footsim.sole import join_tangent  # noqa: E402
 
 POSITIVE_FREE = ("E", "K_T", "K_theta", "zeta", "v0")
 BOUNDS = {"theta1_start": (0.2, 0.45), "theta1_end": (-0.6, -0.2), "arc2_cx": (0.0, 0.06),
@@ -51,16 +52,34 @@ def residuals(values: dict[str, float]) -> np.ndarray:
     return np.array([(t.ours(ours) - t.paper) / t.tolerance for t in TARGETS])
 
 
+def weights(items: list[str]) -> np.ndarray:
+    """Weights of the table's numbers in the cost, 1 unless ``LABEL=W`` (a TARGETS label) says otherwise."""
+    labels = [t.label for t in TARGETS]
+    out = np.ones(len(TARGETS))
+    for item in items:
+        label, _, w = item.rpartition("=")
+        if label not in labels:
+            raise InputError(f"--weight {item!r}: no number {label!r} in the table ({', '.join(labels)})")
+        try:
+            out[labels.index(label)] = float(w)
+        except ValueError:
+            raise InputError(f"--weight {item!r}: {w!r} is not a number") from None
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", type=Path, help="preset to start from (default: the embedded one)")
     ap.add_argument("--free", default="E,K_T,K_theta,zeta,v0,theta1_start,theta1_end",
                     help="comma-separated parameters to calibrate")
+    ap.add_argument("--weight", action="append", default=[], metavar="LABEL=W",
+                    help='weight of one number of the table, e.g. "walk theta2 min=4"')
     ap.add_argument("--generations", type=int, default=40, help="generations of the global search")
     ap.add_argument("--seed", type=int, default=1, help="seed of the global search")
     args = ap.parse_args()
     base = params.load(args.params)
     free = args.free.split(",")
+    w = weights(args.weight)
     to_x = [math.log(base[n]) if n in POSITIVE_FREE else base[n] for n in free]
 
     def values_of(x: np.ndarray) -> dict[str, float]:
@@ -71,7 +90,7 @@ def main() -> int:
 
     def fun(x: np.ndarray) -> np.ndarray:
         try:
-            return residuals(values_of(x))
+            return w * residuals(values_of(x))
         except DivergenceError:
             return np.full(len(TARGETS), 1e3)
 
@@ -84,7 +103,7 @@ def main() -> int:
     best = values_of(sol.x)
     for n in free + ["arc2_cy"] + [f"arc{i}_{k}" for i in (1, 3) for k in ("cx", "cy")]:
         print(f"{n} = {best[n]:.9g}")
-    for t, r in zip(TARGETS, sol.fun):
+    for t, r in zip(TARGETS, sol.fun / w):
         print(f"  {t.label}: {r:+.2f} tolerances")
     return 0
 

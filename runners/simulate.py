@@ -44,6 +44,8 @@ def main() -> int:
     cases = simulation.CASES if args.case == "all" else (args.case,)
     results = {c: simulation.simulate(c, values) for c in cases}
     for c, r in results.items():
+        for line in simulation.implausible(r.summary):
+            print(f"warning: case {c}: {line}", file=sys.stderr)
         if r.summary["contact_left_sole"]:
             print(f"warning: case {c}: the foot angle left the sole's range; the end arcs were extended",
                   file=sys.stderr)

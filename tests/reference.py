@@ -124,7 +124,9 @@ def sphere_contact(theta, p, n: int):
 
 
 def contact_point(theta, p, mode: str, n: int = 0):
-    if mode == "tangent":
+    """Contact modes tangent (the patch stiffness at the junctions) and sharp (the arc's) share the
+    tangent point; spheres: the lowest of n per arc."""
+    if mode in ("tangent", "sharp"):
         return tangent_contact(theta, p)
     return sphere_contact(theta, p, n)
 
@@ -176,8 +178,7 @@ def viscous_c(K, p):
 
 
 def patch_blend(theta, delta, p, per_arc):
-    """A per-arc quantity of the contact patch at the foot angle theta (junction "patch", tangent
-    mode): each junction b_j between arcs j and j + 1 is crossed by the patch of half-width
+    """A per-arc quantity of the contact patch at the foot angle theta (tangent mode): each junction b_j between arcs j and j + 1 is crossed by the patch of half-width
     sqrt(R delta) from the normal angle b_j - sqrt(delta / R_j) to b_j + sqrt(delta / R_(j+1))
     (delta at least 1 um); over that span the value goes from arc j's to arc j + 1's along the
     quintic smoothstep. ``per_arc(R)`` gives the value of an arc of radius R."""
@@ -216,9 +217,9 @@ def _geometry(theta, p, mode, n):
 
 
 def force(theta, x, p, mode, n, R):
-    """The contact force at the state x with the foot at theta: K_H of the patch (tangent mode,
-    junction patch), else of the active arc or sphere of radius R."""
-    patch = (mode == "tangent") & (np.rint(get(p, "junction")) == 0)
+    """The contact force at the state x with the foot at theta: K_H of the patch (tangent mode),
+    else of the active arc (sharp mode) or sphere of radius R."""
+    patch = mode == "tangent"
     K = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: hertz_K(r, p)), hertz_K(R, p))
     C = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: viscous_c(hertz_K(r, p), p)),
                  viscous_c(hertz_K(R, p), p))
@@ -333,7 +334,7 @@ def rk4(x, stages, dt, rhs_fn, root_fn):
 
 # The generated step's Eq. 6 solver (derive/codegen.py, Builder.rk4 and Builder.theta2), written
 # out here from its documentation: test_consistency checks these constants against codegen's.
-WARM_NEWTON_STEPS = (1, 1, 1, 1)
+WARM_NEWTON_STEPS = (2, 1, 1, 1)
 """Newton steps on Eq. 6 at each RK4 stage."""
 MAX_NEWTON_STEP = 0.05
 """[rad] each warm Newton step is clipped to +-this."""
@@ -402,7 +403,6 @@ def random_parameters(rng: np.random.Generator, base: np.ndarray, mode: str) -> 
     p[IDX["nu_ground"]] = rng.uniform(0.2, 0.45)
     p[IDX["restitution"]] = rng.uniform(0.3, 0.99)
     p[IDX["law"]] = float(rng.integers(0, 4))
-    p[IDX["junction"]] = float(rng.random() < 0.25)
     p[IDX["n_spheres"]] = float(rng.choice([3, 8])) if mode == "spheres" else 0.0
     A = arcs(base)
     radii = tuple(float(r) * factor() for r in A[:, 2])

@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 import reference as ref
 
 EPS = np.finfo(float).eps
-CASES = [("tangent", 0, 1200), ("spheres", 3, 600), ("spheres", 8, 600)]
+CASES = [("tangent", 0, 1200), ("sharp", 0, 600), ("spheres", 3, 600), ("spheres", 8, 600)]
 RTOL = 1e-10
 CONVERGED = 1e-11
 """A compiled theta2 counts as converged when |residual| <= CONVERGED (K_theta |theta2| + F |e|)."""
@@ -329,6 +329,22 @@ def trajectory_states(lib, walk, mode: str, n: int, runs: int, per_run: int, see
     return np.concatenate(X), np.concatenate(C), np.concatenate(St), np.concatenate(P)
 
 
+def arc_sides(sym, X, U, P):
+    """The arc Eq. 6's solver works on (derive.codegen.Builder.sides), written out: junction j is
+    passed (its side 0) when the residual at its foot angle -pi/2 - b_j, on the arc before it, is
+    >= 0. Sphere mode: None (the arc from the foot angle)."""
+    if sym.mode == "spheres":
+        return None
+    A = ref.arcs(P)
+    n = A.shape[-2] - 1
+    out = np.zeros((len(X), n))
+    for j in range(n):
+        on_arc = np.array([0.0] * j + [1.0] * (n - j))
+        t2 = -np.pi / 2 - A[:, j, 4] - U[:, 1]
+        out[:, j] = sym.residual(X, U, t2, P, np.tile(on_arc, (len(X), 1))) < 0
+    return out
+
+
 def warm_newton_rk4(sym, mode, n, X, carry, stages, P, dt):
     """The generated step written here over the SymPy model: RK4 over its rhs, Eq. 6 at every
     stage by reference.WARM_NEWTON_STEPS Newton steps on its residual, each clipped to
@@ -339,8 +355,9 @@ def warm_newton_rk4(sym, mode, n, X, carry, stages, P, dt):
 
     def newton(i, xs, u, t2s):
         g = ref.stage_guess(i, t2s, carry)
-        res = lambda t: sym.residual(xs, u, t, P)            # noqa: E731
-        dres = lambda t: sym.residual_dtheta2(xs, u, t, P)    # noqa: E731
+        sides = arc_sides(sym, xs, u, P)
+        res = lambda t: sym.residual(xs, u, t, P, sides)            # noqa: E731
+        dres = lambda t: sym.residual_dtheta2(xs, u, t, P, sides)    # noqa: E731
         clipped[:] |= np.abs(res(g) / dres(g)) > ref.MAX_NEWTON_STEP
         t = ref.warm_newton(res, dres, g, ref.WARM_NEWTON_STEPS[i])
         return t, np.abs(res(t)) <= 1e-9 * ref.residual_scale(t, xs, u, P, mode, n)

@@ -166,7 +166,7 @@ SPHERES = (4, 16, 64, 256)
 
 def test_sphere_geometry_converges_to_the_tangent_point(lib, walk):
     """Ankle height error ~ R (span / 2n)^2 / 2 (the sampled point is above the lowest one), lever
-    arm error ~ R span / 2n."""
+    arm error ~ R span / 2n (next to a junction, of both arcs)."""
     out = []
     for p in soles(walk):
         lo, hi = sole_range(p)
@@ -180,7 +180,10 @@ def test_sphere_geometry_converges_to_the_tangent_point(lib, walk):
             assert dH.min() >= -1e-15              # a sampled point is never below the tangent point
             half = (A[:, 4] - A[:, 3]) / (2 * n)
             assert dH.max() <= np.max(A[:, 2] * (1 - np.cos(half))) + 1e-15
-            assert de.max() <= np.max(A[:, 2] * np.sin(half)) + 1e-15
+            # within half a sphere spacing of the tangent point; next to a junction the lowest
+            # sphere may lie on the neighbouring arc, within half of its own spacing of the junction
+            reach = A[:, 2] * np.sin(half)
+            assert de.max() <= np.max(reach[:-1] + reach[1:]) + 1e-15
             errs.append((dH.max(), de.max()))
         errs = np.array(errs)
         order = np.log(errs[:-1] / errs[1:]) / np.log(4)

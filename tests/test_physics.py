@@ -164,9 +164,10 @@ def test_energy_is_conserved_without_damping(lib, walk, start):
     X, Y, done = lib.run(x0, p, stages, dt, 10.0)
     assert done == n
     names = lib.manifest.outputs
-    assert np.all(Y[:, names.index("theta2_rad")] == 0.0)
+    # e = x cos(theta) - y sin(theta) = -R sin cos + R cos sin: zero but for rounding
+    assert np.abs(Y[:, names.index("theta2_rad")]).max() <= 1e-16
     assert np.abs(Y[:, names.index("delta_q2_m")]).max() <= 1e-15
-    assert np.all(Y[:, names.index("lever_arm_m")] == 0.0)
+    assert np.abs(Y[:, names.index("lever_arm_m")]).max() <= 1e-17
     E = ref.energy(X, w, p)
     drift = np.abs(E - E[0]).max() / (E[0] - E_eq)
     opened = bool(X[:, 0].min() < 0)

@@ -3,7 +3,7 @@
 The default contact ("patch", derive/contact.py) blends the arcs' Hertz stiffness while the contact
 patch spans a junction, so that Eq. 6 keeps a root and the force does not chatter where the sole's
 radius drops from 0.288 m (mid-foot) to 0.03 m (toe); the paper's sharp switch stays available
-(parameter ``junction = "sharp"``) and is the control here. The smooth mode is the patch contact with
+(setting ``junction = "sharp"``, contact mode sharp) and is the control here. The smooth mode is the patch contact with
 smooth maxima in the contact law (the identification's gradients at touchdown and lift-off).
 
 Measured (preset): the Eq. 6 residual stays below 3e-14 N m at every step of walk, impact and run
@@ -123,20 +123,22 @@ def test_smooth_sensitivities_match_central_differences(name):
 
 @pytest.mark.parametrize("name", FITTED)
 def test_no_gradient_jump_at_the_arc_switch(name):
-    """Step-to-step change of p dF/dp within 10 ms of the roll onto the toe arc, relative to its
-    largest value: below 2 % with the patch contact (measured 0.2-0.9 %), and at least 5 times that
-    with the sharp switch (the control; measured 9-10 %)."""
-    lib = load()
-    _, Y, _ = run("tangent")
-    _, _, _, dt, n, _ = walk()
-    active = channel(Y, "active")
-    near = np.abs(np.arange(n) - np.argmax(active == 3)) * dt < 0.01
-    j = lib.manifest.sensitivity_parameters.index(name)
-    i_force = lib.manifest.outputs.index("contact_force_N")
+    """Step-to-step change of p dF/dp (central differences, relative step 1e-5) within 10 ms of the
+    roll onto the toe arc, relative to its largest value: below 2 % with the patch contact, and at
+    least 5 times that with the sharp switch (the control)."""
+    lib, v, stages, dt, n, theta_ref = walk()
+    near = np.abs(np.arange(n) - np.argmax(channel(run("tangent")[1], "active") == 3)) * dt < 0.01
     jumps = {}
-    for junction in ("patch", "sharp"):
-        p, _, dY = run("tangent", sens=True, junction=params.CHOICES["junction"].index(junction))
-        g = dY[:, i_force, j] * p[lib.manifest.parameters.index(name)]
-        jumps[junction] = float(np.max(np.abs(np.diff(g))[near[:-1]]) / np.max(np.abs(g)))
-    assert jumps["patch"] < 0.02, jumps
-    assert jumps["sharp"] > 5 * jumps["patch"], jumps
+    for mode in ("tangent", "sharp"):
+        p = simulation.parameter_vector(v, theta_ref, lib, mode)
+        i = lib.manifest.parameters.index(name)
+        forces = []
+        for sign in (1, -1):
+            q = p.copy()
+            q[i] *= 1 + sign * 1e-5
+            forces.append(channel(lib.run(simulation.initial_state(v["v0"]), q, stages, dt, simulation.BOUND,
+                                          mode)[1], "contact_force_N"))
+        g = (forces[0] - forces[1]) / 2e-5
+        jumps[mode] = float(np.max(np.abs(np.diff(g))[near[:-1]]) / np.max(np.abs(g)))
+    assert jumps["tangent"] < 0.02, jumps
+    assert jumps["sharp"] > 5 * jumps["tangent"], jumps

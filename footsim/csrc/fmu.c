@@ -14,7 +14,8 @@
  *   evaluated when read.
  * - At the first step: H_ref = the ankle height at the foot angle theta1(t0) (a calculated
  *   parameter), v_impact = v0 where v_impact is 0, x0 = (0, 0, v0, v0), the carry seeded.
- * - The contact mode follows n_spheres (0: tangent point, else spheres), the step the rolling.
+ * - The contact mode follows n_spheres (0: tangent point, else spheres) and the junction (patch or
+ *   sharp), the step the rolling.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -46,14 +47,18 @@ typedef struct {
   geometry_fn geometry;
 } stepper;
 
-/* [rolling][contact]: exact or incremental rolling; tangent point or spheres (modes 0, 1, 3, 4 of run.c) */
-static const stepper STEPPERS[2][2] = {
+/* [rolling][contact]: exact or incremental rolling; tangent point with the patch junction, spheres,
+ * tangent point with the sharp junction (modes 0, 1, 3 and 4, 5, 7 of run.c) */
+static const stepper STEPPERS[2][3] = {
     {{footsim_step_tangent_prepare, footsim_step_tangent_fast, footsim_seed_tangent, footsim_geometry_tangent},
-     {footsim_step_spheres_prepare, footsim_step_spheres_fast, footsim_seed_spheres, footsim_geometry_spheres}},
+     {footsim_step_spheres_prepare, footsim_step_spheres_fast, footsim_seed_spheres, footsim_geometry_spheres},
+     {footsim_step_sharp_prepare, footsim_step_sharp_fast, footsim_seed_sharp, footsim_geometry_sharp}},
     {{footsim_step_incremental_tangent_prepare, footsim_step_incremental_tangent_fast, footsim_seed_tangent,
       footsim_geometry_tangent},
      {footsim_step_incremental_spheres_prepare, footsim_step_incremental_spheres_fast, footsim_seed_spheres,
-      footsim_geometry_spheres}}};
+      footsim_geometry_spheres},
+     {footsim_step_incremental_sharp_prepare, footsim_step_incremental_sharp_fast, footsim_seed_sharp,
+      footsim_geometry_sharp}}};
 
 typedef enum { INSTANTIATED, INITIALIZING, STEPPING, TERMINATED, FAILED } phase;
 
@@ -122,7 +127,7 @@ static void stages_at(const model *m, double offset, double *stages) {
 static void begin(model *m) {
   double xc, yc, R, active, e, height, dq2, stages[6];
   const double v0 = m->v[FMU_V0], *dt = &m->v[FMU_DT];
-  m->st = &STEPPERS[(int)m->v[FMU_ROLLING]][m->v[FMU_N_SPHERES] > 0];
+  m->st = &STEPPERS[(int)m->v[FMU_ROLLING]][m->v[FMU_N_SPHERES] > 0 ? 1 : (m->v[FMU_JUNCTION] > 0.5 ? 2 : 0)];
   memcpy(m->p, m->v, sizeof m->p);
   if (m->p[FMU_V_IMPACT] == 0.0) m->p[FMU_V_IMPACT] = v0;
   m->p[FMU_H_REF] = 0.0;

@@ -32,20 +32,26 @@ typedef struct {
   int nd, nc;
 } stepper;
 
-/* mode = contact mode + 3 x rolling, in the order of derive.sole.MODES and derive.dynamics.ROLLING:
- * 0: tangent point, 1: spheres, 2: smooth (exact rolling); 3, 4: tangent and spheres with the
- * incremental rolling of Eq. 12 (5, smooth incremental, is not generated). */
-static const stepper STEPPERS[5] = {
+/* mode = contact mode + 4 x rolling, in the order of derive.sole.MODES and derive.dynamics.ROLLING:
+ * 0: tangent point, 1: spheres, 2: smooth, 3: sharp (exact rolling); 4, 5, 7: tangent, spheres and
+ * sharp with the incremental rolling of Eq. 12 (6, smooth incremental, is not generated). */
+#define N_MODES 8
+static const stepper STEPPERS[N_MODES] = {
     {footsim_step_tangent_prepare, footsim_step_tangent_fast, footsim_seed_tangent, FOOTSIM_STEP_TANGENT_ND,
      FOOTSIM_STEP_TANGENT_NNZ_CARRY},
     {footsim_step_spheres_prepare, footsim_step_spheres_fast, footsim_seed_spheres, FOOTSIM_STEP_SPHERES_ND,
      FOOTSIM_STEP_SPHERES_NNZ_CARRY},
     {footsim_step_smooth_prepare, footsim_step_smooth_fast, footsim_seed_smooth, FOOTSIM_STEP_SMOOTH_ND,
      FOOTSIM_STEP_SMOOTH_NNZ_CARRY},
+    {footsim_step_sharp_prepare, footsim_step_sharp_fast, footsim_seed_sharp, FOOTSIM_STEP_SHARP_ND,
+     FOOTSIM_STEP_SHARP_NNZ_CARRY},
     {footsim_step_incremental_tangent_prepare, footsim_step_incremental_tangent_fast, footsim_seed_tangent,
      FOOTSIM_STEP_INCREMENTAL_TANGENT_ND, FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_CARRY},
     {footsim_step_incremental_spheres_prepare, footsim_step_incremental_spheres_fast, footsim_seed_spheres,
-     FOOTSIM_STEP_INCREMENTAL_SPHERES_ND, FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_CARRY}};
+     FOOTSIM_STEP_INCREMENTAL_SPHERES_ND, FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_CARRY},
+    {0, 0, 0, 0, 0},
+    {footsim_step_incremental_sharp_prepare, footsim_step_incremental_sharp_fast, footsim_seed_sharp,
+     FOOTSIM_STEP_INCREMENTAL_SHARP_ND, FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_CARRY}};
 
 static int out_of_range(const double *x, double bound) {
   for (int i = 0; i < NX; ++i)
@@ -58,7 +64,7 @@ long footsim_run(int mode, long n, const double *x0, const double *p, const doub
   double carry[2][NC_MAX] = {{0.0}}, d[ND_MAX];
   const stepper *st;
   long k;
-  if (mode < 0 || mode > 4) return -1;
+  if (mode < 0 || mode >= N_MODES || !STEPPERS[mode].step) return -1;
   st = &STEPPERS[mode];
   st->seed(x0, p, stages, &dt, carry[0]); /* Delta q2 (incremental) stays zero */
   st->prepare(p, &dt, d);

@@ -1,4 +1,5 @@
-/* The benchmark's reference: the tangent-mode RK4 step of footsim written by hand in plain C.
+/* The benchmark's reference: the tangent-mode RK4 step of footsim written by hand in plain C
+ * (contact mode tangent: the Hertz stiffness blended over the contact patch at the arc junctions).
  *
  * The same state, scheme and outputs as the generated footsim_step_tangent_fast (derive/codegen.py):
  * Eq. 6 by clipped Newton steps (two at the first RK4 stage, one at the others) on the arc chosen by
@@ -16,14 +17,13 @@
 enum { M_P, M_MAX, M_MIN, G, E, NU, E_GROUND, NU_GROUND, K_T, K_THETA, ZETA, RESTITUTION, V_IMPACT,
        LAW, N_SPHERES, H_REF, ARC1 };
 #define ARC(i, k) (ARC1 + 5 * (i) + (k)) /* k: 0 cx, 1 cy, 2 R, 3 phi_a, 4 phi_b */
-#define JUNCTION (ARC1 + 15)
 
 typedef struct {
   double kt, ktheta, mp, g, mmax, mmin, zeta2, inv_mp, mpg, kt_mp, hrefv;
   double cx[3], cy[3], R[3], K[3], V[3];
   double b[2], inv_sum[2], c[2]; /* patch share u = (phi - b) / m * inv_sum + c */
   double theta_b[2], e_b[2], s_own[2]; /* at each junction: foot angle, lever arm, own share */
-  double chi_v, visc_on, patch, dt, dt2, dt6;
+  double chi_v, visc_on, dt, dt2, dt6;
 } hand_constants;
 
 INLINE double smootherstep(double u) {
@@ -60,7 +60,6 @@ void hand_prepare(const double *p, double dt, hand_constants *k) {
   chi = law < 0.5 ? 0.0 : law < 1.5 ? 1.5 * (1.0 - e) : law < 2.5 ? 0.75 * (1.0 - e * e) : 8.0 * (1.0 - e) / (5.0 * e);
   k->chi_v = chi / p[V_IMPACT];
   k->visc_on = law < 0.5;
-  k->patch = p[JUNCTION] < 0.5;
   for (int j = 0; j < 2; ++j) {
     double h = 1.0 / sqrt(k->R[j]), t = 1.0 / sqrt(k->R[j + 1]), th, s, c;
     k->b[j] = p[ARC(j, 4)];
@@ -105,21 +104,16 @@ INLINE eq6 residual(const hand_constants *k, const penetration *c, double theta1
                     double C, int a, int slope) {
   eq6 o;
   double phi = -M_PI / 2 - (theta1 + theta2), K, V, dK = 0.0, dV = 0.0, Fd;
-  if (k->patch) {
-    double u0 = (phi - k->b[0]) * c->im * k->inv_sum[0] + k->c[0];
-    double u1 = (phi - k->b[1]) * c->im * k->inv_sum[1] + k->c[1];
-    double s0 = smootherstep(u0), s1 = smootherstep(u1);
-    K = k->K[0] + s0 * (k->K[1] - k->K[0]) + s1 * (k->K[2] - k->K[1]);
-    V = k->V[0] + s0 * (k->V[1] - k->V[0]) + s1 * (k->V[2] - k->V[1]);
-    if (slope) { /* d/dtheta2: du/dtheta2 = -im inv_sum */
-      double d0 = -smootherstep_slope(u0) * c->im * k->inv_sum[0];
-      double d1 = -smootherstep_slope(u1) * c->im * k->inv_sum[1];
-      dK = d0 * (k->K[1] - k->K[0]) + d1 * (k->K[2] - k->K[1]);
-      dV = d0 * (k->V[1] - k->V[0]) + d1 * (k->V[2] - k->V[1]);
-    }
-  } else {
-    K = k->K[a];
-    V = k->V[a];
+  double u0 = (phi - k->b[0]) * c->im * k->inv_sum[0] + k->c[0];
+  double u1 = (phi - k->b[1]) * c->im * k->inv_sum[1] + k->c[1];
+  double s0 = smootherstep(u0), s1 = smootherstep(u1);
+  K = k->K[0] + s0 * (k->K[1] - k->K[0]) + s1 * (k->K[2] - k->K[1]);
+  V = k->V[0] + s0 * (k->V[1] - k->V[0]) + s1 * (k->V[2] - k->V[1]);
+  if (slope) { /* d/dtheta2: du/dtheta2 = -im inv_sum */
+    double d0 = -smootherstep_slope(u0) * c->im * k->inv_sum[0];
+    double d1 = -smootherstep_slope(u1) * c->im * k->inv_sum[1];
+    dK = d0 * (k->K[1] - k->K[0]) + d1 * (k->K[2] - k->K[1]);
+    dV = d0 * (k->V[1] - k->V[0]) + d1 * (k->V[2] - k->V[1]);
   }
   Fd = damped(c, K, V);
   o.F = Fd > 0.0 ? Fd : 0.0;
@@ -140,14 +134,11 @@ INLINE eq6 residual(const hand_constants *k, const penetration *c, double theta1
 INLINE int arc_of_root(const hand_constants *k, const penetration *c, double theta1) {
   int side[2];
   for (int j = 0; j < 2; ++j) {
-    double K = k->K[j], V = k->V[j], Fd, F;
-    if (k->patch) {
-      int o = 1 - j; /* the other junction's share at phi = b_j */
-      double so = smootherstep((k->b[j] - k->b[o]) * c->im * k->inv_sum[o] + k->c[o]);
-      double s0 = j == 0 ? k->s_own[0] : so, s1 = j == 1 ? k->s_own[1] : so;
-      K = k->K[0] + s0 * (k->K[1] - k->K[0]) + s1 * (k->K[2] - k->K[1]);
-      V = k->V[0] + s0 * (k->V[1] - k->V[0]) + s1 * (k->V[2] - k->V[1]);
-    }
+    int o = 1 - j; /* the other junction's share at phi = b_j */
+    double so = smootherstep((k->b[j] - k->b[o]) * c->im * k->inv_sum[o] + k->c[o]);
+    double s0 = j == 0 ? k->s_own[0] : so, s1 = j == 1 ? k->s_own[1] : so, Fd, F;
+    double K = k->K[0] + s0 * (k->K[1] - k->K[0]) + s1 * (k->K[2] - k->K[1]);
+    double V = k->V[0] + s0 * (k->V[1] - k->V[0]) + s1 * (k->V[2] - k->V[1]);
     Fd = damped(c, K, V);
     F = Fd > 0.0 ? Fd : 0.0;
     side[j] = k->ktheta * (k->theta_b[j] - theta1) - F * k->e_b[j] < 0.0;
