@@ -7,7 +7,15 @@ from pathlib import Path
 from typing import Callable
 
 from footsim.errors import DivergenceError, InputError
-from footsim.library import StaleBuildError
+
+
+def _expected(exc: BaseException) -> bool:
+    """Bad input, a diverged run, or a stale build (whose class is looked up only if the library
+    was loaded: importing it pulls in SymPy, too slow for a runner that refuses a file first)."""
+    if isinstance(exc, (InputError, DivergenceError)):
+        return True
+    library = sys.modules.get("footsim.library")
+    return library is not None and isinstance(exc, library.StaleBuildError)
 
 
 def run(main: Callable[[], int], out_dir: Path | None = None) -> None:
@@ -16,7 +24,9 @@ def run(main: Callable[[], int], out_dir: Path | None = None) -> None:
     existed = out_dir is not None and out_dir.exists()
     try:
         code = main()
-    except (InputError, DivergenceError, StaleBuildError) as exc:
+    except Exception as exc:
+        if not _expected(exc):
+            raise
         if out_dir is not None and not existed and out_dir.exists():
             shutil.rmtree(out_dir)
         print(f"error: {exc}", file=sys.stderr)
