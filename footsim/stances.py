@@ -29,19 +29,35 @@ def detect_stances(
     Stances cut off by either end of the recording and stances shorter than
     ``min_duration_s`` are dropped; ``source`` names the recording in the error message.
     """
-    time, force = _signal(time, force)
-    threshold = contact_threshold(force) if threshold_N is None else float(threshold_N)
-    stances = [
-        (i0, i1)
-        for i0, i1 in _runs(force, threshold)
-        if i0 > 0 and i1 < len(force) and time[i1] - time[i0] >= min_duration_s
-    ]
+    runs = stance_runs(time, force, threshold_N, min_duration_s)
+    stances = [(i0, i1) for i0, i1, cut_start, cut_end in runs if not (cut_start or cut_end)]
     if not stances:
+        threshold = contact_threshold(np.asarray(force, dtype=float)) if threshold_N is None else float(threshold_N)
         raise InputError(
             f"{source or 'force signal'}: no complete stance (force above {threshold:.0f} N "
             f"for at least {min_duration_s:g} s, not cut off by the start or end)"
         )
     return stances
+
+
+def stance_runs(
+    time: np.ndarray,
+    force: np.ndarray,
+    threshold_N: float | None = None,
+    min_duration_s: float = MIN_STANCE_S,
+) -> list[tuple[int, int, bool, bool]]:
+    """Index ranges [i0, i1) where force > threshold [N], with flags: cut off by the start, by the
+    end of the recording. Complete ranges shorter than ``min_duration_s`` are dropped, cut ones
+    are kept whatever their length (their duration is not known)."""
+    time, force = _signal(time, force)
+    threshold = contact_threshold(force) if threshold_N is None else float(threshold_N)
+    n = len(force)
+    out = []
+    for i0, i1 in _runs(force, threshold):
+        cut_start, cut_end = i0 == 0, i1 == n
+        if cut_start or cut_end or time[i1] - time[i0] >= min_duration_s:
+            out.append((i0, i1, cut_start, cut_end))
+    return out
 
 
 def estimate_body_mass(
