@@ -1,58 +1,22 @@
 """What the identification fits to: stance windows, measured samples, noise level and model inputs.
 
-From a :class:`~footsim.readers.Recording` this module builds, for each selected stance phase, a
-:class:`Stance`: the measured vertical GRF samples of the prosthetic side between heel strike and
-toe-off, a robust estimate of their noise level, and the model's prescribed inputs on that stance
-(:class:`~footsim.inputs.Inputs`: weight share ``w(t)`` and leg angle ``theta1(t)``).
+    stances, skipped = fit_inputs.build(rec, values, body_mass_kg, "all", n_fitted)
 
-Definitions (documented here once, used by :mod:`footsim.identification`):
-
-* **Stance window.** Stances are found by :func:`footsim.stances.detect_stances` (force above 5 % of
-  the robust peak). The heel strike is refined to the force onset: between the last sample at or
-  below the onset level ``L = max(2 % of the stance peak, 10 N)`` after the swing before the stance
-  and the first sample above it, the straight line through these two samples is extrapolated to
-  zero force (and clamped to that interval); the toe-off likewise at the end. A stance without
-  20 ms of swing before and after it in the recording is not used. The model's stance starts at the heel
-  strike (state ``(0, 0, v0, v0)``) and lasts ``T = toe-off - heel strike``.
-* **Heel strike and duration are fitted too.** A sampled onset is known only to within a sample
-  interval, the simulated impact transient rises within a millisecond, and the roll-over (hence
-  K_theta) depends on the stance duration through the leg-angle schedule (a 0.2 % error in T moved
-  K_theta by 12 % in a linearised round trip). So each stance has two nuisance parameters: the
-  shift of the model's start, within +-max(2 sample intervals, 5 ms) of the estimated heel strike,
-  and the change of T, within +-max(3 sample intervals, 5 ms). The weight share from a
-  contralateral force stays tied to the estimated heel strike (it changes little over a few ms);
-  the template and the leg angle are scaled to the fitted T.
-* **Samples.** The measured samples with heel strike - shift bound <= t <= heel strike + 0.9 T
-  are fitted at their own times (before the model's start its contact force is zero: the foot is
-  in the air). The last 10 % of the (estimated) stance are left out by default (``end_fraction``): there the
-  model rolls onto the toe arc, where the paper's contact stiffness jumps with the arc's radius.
-  The fit runs the smooth contact mode (arcs blended over ``smooth_angle``, see
-  :mod:`footsim.identification`), whose sensitivities do see the roll, but its force differs from
-  the sharp one by up to 9 % of the peak at the switch: fitting through it biased K_theta by 4 %
-  in round trips against the sharp model, leaving it out keeps the bias near 1 %. The model output, computed on its RK4
-  grid ``k dt``, is interpolated linearly to the measured times (and so is its Jacobian).
-  The measured force is never resampled, so the residuals keep the
-  recording's own (independent) noise, and the number of residuals is the number of samples used.
-* **Effective mass.** ``M(t) = max(M_max w(t), M_min)`` with ``M_max = body mass - m_p`` (so that
-  ``(M_max + m_p) g`` is the body weight). With a contralateral force ``F_c`` the weight share is
-  the share of body weight the other foot does not carry, ``w = clip(1 - F_c / (m g), 0, 1)``
-  (:func:`footsim.stances.weight_share`), at the measured times. Without it ``w`` is the walking
-  template of :func:`footsim.inputs.walk` (ensemble mean of the treadmill recording) scaled to the
-  stance duration ``T``.
-* **Leg angle.** Not measured by a force plate: ``theta1`` falls linearly from ``theta1_start`` at
-  heel strike to ``theta1_end`` at toe-off (the preset's values), as in :func:`footsim.inputs.walk`.
-* **Noise level.** ``sigma = 1.4826 MAD(diff(F, 2)) / sqrt(6)`` over the stance (white noise of
-  standard deviation sigma has second differences of standard deviation sqrt(6) sigma), floored at
-  0.1 % of the stance peak. At low sampling rates (100 Hz) the second differences also contain the
-  signal's curvature, so this is an upper bound there; the confidence intervals are scaled by the
-  reduced chi-square of the fit and do not depend on its absolute level (see identification).
+From a :class:`~footsim.readers.Recording` it builds, for each selected stance, a :class:`Stance`:
+the samples of the prosthetic side from heel strike to ``end_fraction`` of the stance, their noise
+level, the interval each sample stands for, the model's inputs on the stance (weight share and leg
+angle, :class:`~footsim.inputs.Inputs`) and what was assumed (a cropped start or end, a weight
+share completed where the other plate missed the foot). The definitions and their reasons are in
+docs/identification.md ("Stance windows and inputs").
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from footsim import contralateral
 from footsim import inputs as inputs_mod
 from footsim import stances as stances_mod
 from footsim.errors import InputError
@@ -70,20 +34,31 @@ MIN_STANCE_SAMPLES = 25
 """Fewer samples than this in one stance cannot resolve its transients (0.75 s at 33 Hz)."""
 SAMPLES_PER_PARAMETER = 5
 END_FRACTION = 0.9
-"""Samples after this fraction of the stance (the toe roll-off) are not fitted; see below."""
+"""Samples after this fraction of the stance (the toe roll-off) are not fitted."""
 SHIFT_SAMPLES = 2
 SHIFT_MIN_S = 0.005
 """The heel-strike shift is fitted within +-max(2 sample intervals, 5 ms)."""
 DURATION_SAMPLES = 3
 DURATION_MIN_S = 0.005
 """The change of the stance duration is fitted within +-max(3 sample intervals, 5 ms)."""
+CROPPED_START_MAX_FRACTION = 0.15
+"""A recording that starts inside a stance is used when its first sample is below 15 % of the
+stance's peak (still in the loading's first milliseconds); the heel strike is extrapolated."""
+CROPPED_EXTRAPOLATION_MAX_S = 0.03
+"""[s] the extrapolated heel strike lies at most this far before the first sample."""
+CROPPED_END_MAX_FRACTION = 0.5
+"""A recording that ends inside a stance is used when its last sample is below half the stance's
+peak (the unloading has begun)."""
+CROPPED_END_EXTRA_FRACTION = 0.15
+"""A stance cut off by the recording's end may have lasted up to 15 % longer than recorded: its
+duration change is fitted within [-bound, +bound + 15 % of T]."""
 
 
 @dataclass(frozen=True)
 class Stance:
     """One stance phase prepared for fitting."""
 
-    number: int                # 1-based, in the order of the recording
+    number: int                # 1-based, in the order of its recording
     heel_strike_s: float       # estimated heel strike, absolute time of the recording [s]
     duration_s: float          # estimated T [s]
     index: np.ndarray          # indices of the fitted samples in the recording
@@ -93,22 +68,56 @@ class Stance:
     share_time: np.ndarray | None  # weight share table from the contralateral force, time after
     share: np.ndarray | None       # the heel strike [s] and w [-]; None: the walking template
     shift_bound_s: float = 0.0     # the fitted heel-strike shift lies in [-bound, bound]
-    duration_bound_s: float = 0.0  # the fitted change of T lies in [-bound, bound]
+    duration_bound_s: float = 0.0  # the fitted change of T lies in [-bound, bound] ...
+    duration_upper_s: float | None = None  # ... or [-bound, upper] for a stance cut off by the end
+    sample_interval_s: float = 0.0  # the interval each sample stands for (0: their median spacing)
+    source: str = ""                # the recording's path
+    body_mass_kg: float | None = None  # the recording's body mass (None: M_max of the values)
+    assumptions: tuple[str, ...] = ()  # what was assumed about a cropped start or end
+    completion: tuple[dict, ...] = field(default=())  # weight-share spans completed from the template
+    share_completed: np.ndarray | None = None  # where in share_time the template stands in (scaled to T)
 
     @property
     def mass_source(self) -> str:
-        return "walking template" if self.share is None else "contralateral force"
+        if self.share is None:
+            return "walking template"
+        if self.completion:
+            where = " and ".join(c["where"] for c in self.completion)
+            return f"contralateral force, completed from the walking template at the {where}"
+        return "contralateral force"
 
-    def inputs(self, T: float, theta1_start: float, theta1_end: float) -> inputs_mod.Inputs:
-        """w(t) and theta1(t) of this stance for a stance duration T [s]."""
+    @property
+    def label(self) -> str:
+        """'stance 2' or 'walk.mot stance 2'."""
+        return f"{Path(self.source).name} stance {self.number}" if self.source else f"stance {self.number}"
+
+    def inputs(self, T: float, theta1_start: float, theta1_end: float, shift: float = 0.0) -> inputs_mod.Inputs:
+        """w(t) and theta1(t) of this stance for a stance duration T [s], t after the model's start,
+        which lies ``shift`` after the estimated heel strike: a weight share from the other plate
+        keeps to the recording's clock, the template (also where it completes one) and the leg angle
+        to the model's."""
         if self.share is None:
             return inputs_mod.walk(T, theta1_start, theta1_end)
-        t = self.share_time
-        return inputs_mod.Inputs(t, self.share, theta1_start + (theta1_end - theta1_start) * t / T)
+        t, w = self.share_time - shift, self.share
+        if self.share_completed is not None and self.share_completed.any():
+            s_t, w_t = inputs_mod.walk_weight_share()
+            w = np.where(self.share_completed, np.interp(t / T, s_t, w_t), w)
+        return inputs_mod.Inputs(t, w, theta1_start + (theta1_end - theta1_start) * t / T)
+
+
+@dataclass(frozen=True)
+class _Edges:
+    """Heel strike and toe-off of one stance and what they assume."""
+
+    heel_strike: float
+    toe_off: float
+    assumptions: tuple[str, ...] = ()
+    extrapolated_s: float = 0.0     # how far the heel strike lies before the first sample
+    cut_end: bool = False           # the recording ends before the force returns to zero
 
 
 def noise_sigma(force: np.ndarray) -> float:
-    """Robust white-noise level [N] from second differences (see the module docstring)."""
+    """Robust white-noise level [N] from second differences (docs/identification.md)."""
     force = np.asarray(force, dtype=float)
     d2 = np.diff(force, 2)
     mad = float(np.median(np.abs(d2 - np.median(d2)))) if d2.size else 0.0
@@ -125,35 +134,110 @@ def _zero_crossing(t: np.ndarray, f: np.ndarray, a: int, b: int) -> float:
     return float(np.clip(tz, t[lo], t[hi]))
 
 
-def stance_window(time: np.ndarray, force: np.ndarray, i0: int, i1: int) -> tuple[float, float] | None:
-    """Heel strike and toe-off times [s] of the stance [i0, i1) found by detect_stances, or None
-    when the recording does not show the foot in the air before or after it.
+def _edges(time: np.ndarray, force: np.ndarray, i0: int, i1: int, lo: int, hi: int) -> _Edges | str:
+    """Heel strike and toe-off of the stance [i0, i1) between the previous stance's end ``lo`` and
+    the next one's start ``hi``, or why the stance cannot be used.
 
-    From the stance outwards, the onset is the first sample above the level ``L`` after a quiet
-    stretch of :data:`ONSET_QUIET_S` (the swing), all judged on a running median over
-    :data:`ONSET_MEDIAN_S` (noise does not stop the search early, and neither does the dip after an
-    impact transient); the extrapolation to zero force uses the raw samples.
-    """
-    level = max(ONSET_FRACTION * float(np.max(force[i0:i1])), ONSET_MIN_N)
+    Outwards from the stance, the onset is the first sample above the level ``L`` after a quiet
+    stretch of :data:`ONSET_QUIET_S` (the swing), judged on a running median; the extrapolation to
+    zero force uses the raw samples. Where the recording begins or ends first, the stance is
+    cropped (docs/identification.md, "Cropped recordings")."""
+    peak = float(np.max(force[i0:i1]))
+    level = max(ONSET_FRACTION * peak, ONSET_MIN_N)
     quiet = running_median(time, force) <= level
     step = float(np.median(np.diff(time)))
     width = max(2, int(round(ONSET_QUIET_S / step)))
     n = len(force)
+    notes: list[str] = []
     a = i0
-    while a >= width and not np.all(quiet[a - width:a]):
+    while a - width >= lo and not np.all(quiet[a - width:a]):
         a -= 1
-    if a < width:
-        return None
-    while quiet[a] and a < i0:
-        a += 1
+    extrapolated = 0.0
+    if a - width >= lo:
+        while quiet[a] and a < i0:
+            a += 1
+        hs = _zero_crossing(time, force, a - 1, a)
+    elif lo > 0:
+        return f"not preceded by {ONSET_QUIET_S * 1e3:.0f} ms of swing"
+    else:
+        start = _cropped_start(time, force, i0, level, peak, quiet)
+        if isinstance(start, str):
+            return start
+        hs, note = start
+        extrapolated = max(float(time[0]) - hs, 0.0)
+        notes.append(note)
     b = i1 - 1
-    while b + width < n and not np.all(quiet[b + 1:b + 1 + width]):
+    while b + 1 + width <= hi and not np.all(quiet[b + 1:b + 1 + width]):
         b += 1
-    if b + width >= n:
-        return None
-    while quiet[b] and b > i1 - 1:
-        b -= 1
-    return _zero_crossing(time, force, a - 1, a), _zero_crossing(time, force, b + 1, b)
+    cut_end = False
+    if b + 1 + width <= hi:
+        while quiet[b] and b > i1 - 1:
+            b -= 1
+        to = _zero_crossing(time, force, b + 1, b)
+    elif hi < n:
+        return f"not followed by {ONSET_QUIET_S * 1e3:.0f} ms of swing"
+    else:
+        end = _cropped_end(time, force, i1, level, peak, quiet)
+        if isinstance(end, str):
+            return end
+        to, note, cut_end = end
+        notes.append(note)
+    return _Edges(hs, to, tuple(notes), extrapolated, cut_end)
+
+
+def _cropped_start(time, force, i0, level, peak, quiet) -> tuple[float, str] | str:
+    """Heel strike of a stance the recording starts in (or just before), and the assumption: the
+    rise after the last quiet sample (running median), else the line through the first two
+    samples extrapolated to zero force."""
+    below = np.flatnonzero(quiet[:i0 + 1])
+    if below.size:
+        j = min(int(below[-1]), i0 - 1)
+        hs = _zero_crossing(time, force, j, j + 1)
+        return hs, (f"the recording starts {1e3 * (hs - time[0]):.0f} ms before the heel strike (less than "
+                    f"{ONSET_QUIET_S * 1e3:.0f} ms of swing): heel strike where the rise through "
+                    f"{level:.0f} N extrapolates to zero force")
+    f0 = float(force[0])
+    if f0 > CROPPED_START_MAX_FRACTION * peak:
+        return (f"cut off by the recording's start in mid-stance (first sample {f0:.0f} N, "
+                f"{100 * f0 / peak:.0f} % of its peak; at most {100 * CROPPED_START_MAX_FRACTION:.0f} % is used)")
+    slope = float((force[1] - force[0]) / (time[1] - time[0]))
+    if not slope > 0:
+        return f"cut off by the recording's start at {f0:.0f} N with the force not rising"
+    back = min(f0 / slope, CROPPED_EXTRAPOLATION_MAX_S)
+    return float(time[0]) - back, (
+        f"the recording starts in the loading at {f0:.0f} N ({100 * f0 / peak:.0f} % of the peak): heel strike "
+        f"assumed {1e3 * back:.1f} ms before the first sample, where the initial rise "
+        f"({slope / 1e3:.1f} N/ms) extrapolates to zero force; the heel-strike shift is fitted at least as widely")
+
+
+def _cropped_end(time, force, i1, level, peak, quiet) -> tuple[float, str, bool] | str:
+    """Toe-off of a stance the recording ends in (or just after), the assumption, and whether the
+    force was still on at the end."""
+    n = len(force)
+    below = np.flatnonzero(quiet[i1:])
+    if below.size:
+        j = i1 + int(below[0])
+        to = _zero_crossing(time, force, j, j - 1)
+        return to, (f"the recording ends {1e3 * (time[-1] - to):.0f} ms after the toe-off (less than "
+                    f"{ONSET_QUIET_S * 1e3:.0f} ms of swing)"), False
+    f_end = float(force[n - 1])
+    if f_end > CROPPED_END_MAX_FRACTION * peak:
+        return (f"cut off by the recording's end in mid-stance (last sample {f_end:.0f} N, "
+                f"{100 * f_end / peak:.0f} % of its peak; at most {100 * CROPPED_END_MAX_FRACTION:.0f} % is used)")
+    return float(time[-1]), (
+        f"the recording ends before the force returns to zero ({f_end:.0f} N, {100 * f_end / peak:.0f} % of the "
+        f"peak): toe-off assumed at the last sample ({time[-1]:.4f} s); the stance duration is fitted up to "
+        f"{100 * CROPPED_END_EXTRA_FRACTION:.0f} % longer"), True
+
+
+def share_from_contra(contra: np.ndarray, weight_N: float) -> np.ndarray:
+    """``w = max(1 - F_contra / BW, 0)``: :func:`footsim.stances.weight_share` without its upper clip,
+    so that the other plate's noise in its swing (w about 1) averages out instead of pulling w
+    below 1 (a clip at 1 biases w by -0.4 sigma / BW, the fitted stiffnesses by up to 3 standard
+    errors in round trips with 0.5 % plate noise); M(t) = max(M_max w, M_min) bounds it below."""
+    if not weight_N > 0:
+        raise InputError(f"body weight must be positive, got {weight_N} N")
+    return np.maximum(1.0 - contra / weight_N, 0.0)
 
 
 def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
@@ -167,17 +251,18 @@ def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
     return np.median(windows, axis=1)
 
 
-def select(found: list[tuple[int, int]], which: str, source: str) -> list[int]:
+def select(count: int, which: str, source: str, cropped: int = 0) -> list[int]:
     """0-based indices of the stances chosen by ``--stance K|all`` (K is 1-based)."""
     if which == "all":
-        return list(range(len(found)))
+        return list(range(count))
     try:
         k = int(which)
     except ValueError:
-        raise InputError(f"--stance {which!r}: give a stance number (1-{len(found)}) or 'all'") from None
-    if not 1 <= k <= len(found):
-        raise InputError(f"--stance {k}: {source} has {len(found)} complete stance"
-                         f"{'s' * (len(found) != 1)} (1-{len(found)})")
+        raise InputError(f"--stance {which!r}: give a stance number (1-{count}) or 'all'") from None
+    if not 1 <= k <= count:
+        what = (f"{count} complete stance{'s' * (count != 1)}" if not cropped
+                else f"{count} stance{'s' * (count != 1)} ({cropped} cropped)")
+        raise InputError(f"--stance {k}: {source} has {what} (1-{count})")
     return [k - 1]
 
 
@@ -197,48 +282,101 @@ def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]
     return float(estimate), f"estimated: {method}"
 
 
+def _merged(time: np.ndarray, force: np.ndarray, runs: list) -> list:
+    """Stance runs joined where the force between them never goes quiet (a stance whose force
+    hovers about the detection threshold, e.g. after an impact transient or before toe-off)."""
+    if not runs:
+        return runs
+    median = running_median(time, force)
+    width = max(2, int(round(ONSET_QUIET_S / float(np.median(np.diff(time))))))
+    out = [list(runs[0])]
+    for i0, i1, cut0, cut1 in runs[1:]:
+        a = out[-1][1]
+        level = max(ONSET_FRACTION * float(max(np.max(force[out[-1][0]:a]), np.max(force[i0:i1]))), ONSET_MIN_N)
+        quiet = median[a:i0] <= level
+        stretch = np.lib.stride_tricks.sliding_window_view(quiet, width).all(axis=1).any() if quiet.size >= width else False
+        if stretch:
+            out.append([i0, i1, cut0, cut1])
+        else:
+            out[-1][1], out[-1][3] = i1, cut1
+    return [tuple(r) for r in out]
+
+
+def _candidates(rec: Recording, source: str) -> tuple[list[tuple[int, int, _Edges | str]], list[dict]]:
+    """The recording's stances in order with their edges (or why not usable), and the fragments
+    cut off in mid-stance by its start or end, which get no number."""
+    runs = _merged(rec.time, rec.force, stances_mod.stance_runs(rec.time, rec.force))
+    out, fragments = [], []
+    for k, (i0, i1, cut0, cut1) in enumerate(runs):
+        lo = runs[k - 1][1] if k > 0 else 0
+        hi = runs[k + 1][0] if k + 1 < len(runs) else len(rec.force)
+        edges = _edges(rec.time, rec.force, i0, i1, lo, hi)
+        if (cut0 or cut1) and isinstance(edges, str):
+            fragments.append({"stance": None, "time_s": [float(rec.time[i0]), float(rec.time[i1 - 1])],
+                              "reason": edges})
+            continue
+        out.append((i0, i1, edges))
+    if not out:
+        threshold = stances_mod.contact_threshold(np.asarray(rec.force, dtype=float))
+        extra = f"; {fragments[0]['reason']}" if fragments else ""
+        raise InputError(f"{source}: no complete stance (force above {threshold:.0f} N for at least "
+                         f"{stances_mod.MIN_STANCE_S:g} s, not cut off by the start or end){extra}")
+    return out, fragments
+
+
 def build(rec: Recording, values: dict[str, float], mass_kg: float, which: str = "all",
-          n_fitted: int = 4, end_fraction: float = END_FRACTION) -> tuple[list[Stance], list[int]]:
+          n_fitted: int = 4, end_fraction: float = END_FRACTION) -> tuple[list[Stance], list[dict]]:
     """The stances of ``rec`` chosen by ``which`` ('all' or a 1-based number), ready for fitting
     (the samples from the heel strike, less the shift bound, to ``end_fraction`` of the stance),
-    and the numbers of the stances left out because no swing delimits them."""
+    and those left out, with the reason (``{"stance": number or None, "reason": ...}``)."""
     if not 0.5 <= end_fraction <= 1.0:
         raise InputError(f"--end-fraction {end_fraction:g}: fit at least half of the stance (0.5-1)")
     source = f"{rec.path}, column {rec.force_label!r}"
-    found = stances_mod.detect_stances(rec.time, rec.force, source=source)
-    out = []
-    weight = mass_kg * values["g"]
-    chosen = select(found, which, rec.path)
-    windows = {k: stance_window(rec.time, rec.force, *found[k]) for k in chosen}
-    if which != "all" and windows[chosen[0]] is None:
-        raise InputError(f"{source}: stance {chosen[0] + 1} is not preceded and followed by "
-                         f"{ONSET_QUIET_S * 1e3:.0f} ms of swing (cut off by the recording?)")
-    skipped = [k + 1 for k in chosen if windows[k] is None]
-    chosen = [k for k in chosen if windows[k] is not None]
+    found, skipped = _candidates(rec, source)
+    cropped = sum(1 for *_, e in found if isinstance(e, _Edges) and e.assumptions)
+    chosen = select(len(found), which, rec.path, cropped)
+    if which != "all" and isinstance(found[chosen[0]][2], str):
+        raise InputError(f"{source}: stance {chosen[0] + 1} is {found[chosen[0]][2]} (cut off by the recording?)")
+    skipped += [{"stance": k + 1, "reason": found[k][2]} for k in chosen if isinstance(found[k][2], str)]
+    chosen = [k for k in chosen if not isinstance(found[k][2], str)]
     if not chosen:
         raise InputError(f"{source}: no stance is preceded and followed by {ONSET_QUIET_S * 1e3:.0f} ms "
-                         "of swing (the foot in the air)")
-    for k in chosen:
-        hs, to = windows[k]
-        step = float(np.median(np.diff(rec.time)))
-        shift = max(SHIFT_SAMPLES * step, SHIFT_MIN_S)
-        inside = np.flatnonzero((rec.time >= hs) & (rec.time <= to))
-        need = max(MIN_STANCE_SAMPLES, SAMPLES_PER_PARAMETER * n_fitted)
-        if inside.size < need:
-            raise InputError(
-                f"{source}: stance {k + 1} ({hs:.3f}-{to:.3f} s) has only {inside.size} samples "
-                f"({1 / step:.0f} Hz), need at least {need}")
-        index = np.flatnonzero((rec.time >= hs - shift) & (rec.time <= hs + end_fraction * (to - hs)))
-        T = to - hs
-        stretch = max(DURATION_SAMPLES * step, DURATION_MIN_S)
-        share_time = share = None
-        if rec.contra is not None:
-            near = (rec.time >= hs - shift) & (rec.time <= to + stretch)
-            share_time = np.unique(np.concatenate(([-shift], rec.time[near] - hs, [T + stretch])))
-            w = stances_mod.weight_share(rec.force, rec.contra, weight)
-            share = np.interp(share_time + hs, rec.time, w)
-        force = np.array(rec.force[index], dtype=float)
-        sigma = noise_sigma(np.array(rec.force[inside], dtype=float))
-        out.append(Stance(k + 1, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share,
-                          shift, stretch))
-    return out, skipped
+                         "of swing (the foot in the air) or cropped near its heel strike")
+    weight = mass_kg * values["g"]
+    g = contralateral.gait(rec.time, rec.force, rec.contra, weight) if rec.contra is not None else None
+    return [_stance(rec, k + 1, found[k][2], weight, g, source, n_fitted, end_fraction, mass_kg)
+            for k in chosen], skipped
+
+
+def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: str, n_fitted: int,
+            end_fraction: float, mass_kg: float) -> Stance:
+    """One Stance from its edges: samples, noise, bounds of the nuisances, weight share."""
+    hs, to = e.heel_strike, e.toe_off
+    step = float(np.median(np.diff(rec.time)))
+    shift = max(SHIFT_SAMPLES * step, SHIFT_MIN_S, e.extrapolated_s)
+    inside = np.flatnonzero((rec.time >= hs) & (rec.time <= to))
+    need = max(MIN_STANCE_SAMPLES, SAMPLES_PER_PARAMETER * n_fitted)
+    if inside.size < need:
+        raise InputError(f"{source}: stance {number} ({hs:.3f}-{to:.3f} s) has only {inside.size} samples "
+                         f"({1 / step:.0f} Hz), need at least {need}")
+    T = to - hs
+    index = np.flatnonzero((rec.time >= hs - shift) & (rec.time <= hs + end_fraction * T))
+    stretch = max(DURATION_SAMPLES * step, DURATION_MIN_S)
+    upper = stretch + CROPPED_END_EXTRA_FRACTION * T if e.cut_end else None
+    share_time = share = mask = None
+    completion: list[dict] = []
+    if rec.contra is not None:
+        near = (rec.time >= hs - shift) & (rec.time <= to + stretch)
+        share_time = np.unique(np.concatenate(([-shift], rec.time[near] - hs, [T + (upper or stretch)])))
+        w = share_from_contra(np.asarray(rec.contra, dtype=float), weight)
+        share = np.interp(share_time + hs, rec.time, w)
+        contra = np.interp(share_time + hs, rec.time, rec.contra)
+        share, completion, mask = contralateral.complete(share_time, share, contra, T, g, weight, not e.cut_end)
+        for c in completion:
+            t0, t1 = c["span_after_heel_strike_s"]
+            c["span_s"] = [hs + t0, hs + t1]
+            c["fitted_samples"] = int(np.count_nonzero((rec.time[index] - hs >= t0) & (rec.time[index] - hs <= t1)))
+    force = np.array(rec.force[index], dtype=float)
+    sigma = noise_sigma(np.array(rec.force[inside], dtype=float))
+    return Stance(number, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share, shift, stretch,
+                  upper, step, rec.path, mass_kg, e.assumptions, tuple(completion), mask)

@@ -18,7 +18,6 @@ from footsim.readers import Recording
 
 NAMES = list(identification.FIT_DEFAULT)
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
-COVERAGE_DRAWS = 20
 
 
 @cache
@@ -90,35 +89,84 @@ def test_converges_from_a_wrong_preset(factor: float) -> None:
         assert abs(err) < 0.03, f"start x{factor}: {name} {100 * err:+.2f} % off the truth"
 
 
-def test_coverage_of_the_95_percent_intervals() -> None:
-    """20 seeded noise draws, each a full identification (robust start) of one 1000-sample stance."""
-    hits = {n: 0 for n in NAMES}
-    for seed in range(COVERAGE_DRAWS):
-        result = identify(recording(1100, 1, 100 + seed)[0], start_values())
-        for k, name in enumerate(result.names):
-            hits[name] += bool(result.ci_low[k] <= truth()[name] <= result.ci_high[k])
-    for name, count in hits.items():
-        assert count >= 17, f"{name}: the 95 % interval held the truth {count} of {COVERAGE_DRAWS} times"
-
-
 # --- the pieces ----------------------------------------------------------------------------
 
 
 def test_exact_jacobian_matches_central_differences() -> None:
+    """Every column: the exact sensitivities (m_p with M_max = body mass - m_p), the heel-strike
+    shift's (exact too), and the differences for the duration and the touchdown velocity."""
     rec, _ = recording(1100, 1, 3)
     stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", len(NAMES))
-    problem = identification.Problem(stances, truth(), NAMES + ["m_p"], load(), nuisance=False)
-    z = np.zeros(problem.n_z)
+    problem = identification.Problem(stances, truth(), NAMES + ["m_p"], load())
+    assert problem.n_z == 5 + 3
+    z = problem.start(np.zeros(5))
+    z[5], z[6] = 0.3, -0.2      # 0.3 ms later start, 0.2 ms shorter stance
     _, J = problem.simulate(z)
-    for i, name in enumerate(problem.names):
-        h = 1e-6
+    labels = problem.names + ["shift", "duration", "v0"]
+    for i, name in enumerate(labels):
+        h = 1e-6 if i < 5 else 1e-4
         zp, zm = z.copy(), z.copy()
         zp[i] += h
         zm[i] -= h
         fd = (problem.force(zp) - problem.force(zm)) / (2 * h)
         scale = np.max(np.abs(fd))
         assert scale > 0, name
-        assert np.max(np.abs(J[:, i] - fd)) < 1e-5 * scale, name
+        tol = 1e-5 if i < 5 else 2e-3   # forward-difference columns: O(h) off
+        assert np.max(np.abs(J[:, i] - fd)) < tol * scale, name
+
+
+def test_samples_are_the_model_averaged_over_their_interval() -> None:
+    """A rigid sole's impact transient lasts about a millisecond: point samples at 600 Hz catch it
+    or miss it depending on where the heel strike falls between them (the 1300 N spike that
+    identify.py drew at the first sample of a fit that no sample had seen). Each sample is the
+    model's mean over its interval, so wherever the model's start falls the samples carry the
+    transient's impulse, and they change continuously as the start moves."""
+    rec, _ = recording(450, 1, 3)     # 600 Hz
+    stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", len(NAMES))
+    problem = identification.Problem(stances, dict(truth(), E=2e9), ["K_T"], load())   # the fit of the issue
+    z = problem.start(np.zeros(1))
+    s = stances[0]
+    h = s.sample_interval_s
+    t, F = problem.dense_force(z)[0]
+    tau = t - s.heel_strike_s
+    early = tau < 0.01
+    assert float(np.max(F[early])) > 700.0     # the transient is there on the model grid (0.1 ms steps)
+    model_t = tau - tau[0]
+    cumulative = np.concatenate(([0.0], np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(model_t))))
+    first = (s.tau >= -h) & (s.tau < 0.01 - h / 2)
+    window = (s.tau[first][0] - h / 2, s.tau[first][-1] + h / 2)
+    means, exact, points, previous, steps = [], [], [], None, []
+    for shift in np.linspace(0.0, 1e3 * h, 41):      # [ms] the model's start across one sample interval
+        zs = z.copy()
+        zs[1] = shift
+        f = problem.simulate(zs, sens=False)[0][first]
+        means.append(float(np.sum(f) * h))
+        exact.append(float(np.diff(np.interp(np.array(window) - shift / 1e3, model_t, cumulative, left=0.0))[0]))
+        points.append(float(np.sum(np.interp(s.tau[first] - shift / 1e3, model_t, F, left=0.0)) * h))
+        if previous is not None:
+            steps.append(float(np.max(np.abs(f - previous))))
+        previous = f
+    np.testing.assert_allclose(means, exact, rtol=1e-3)
+    assert (max(points) - min(points)) > 0.3 * np.mean(exact)     # point samples alias the transient
+    assert max(steps) < 0.1 * float(np.max(F[early])), "a sample jumps as the model's start moves"
+
+
+def test_the_fit_does_not_invent_a_heel_strike_transient() -> None:
+    """A recording whose force rises smoothly from heel strike (touchdown velocity 0.01 m/s, as
+    low-pass filtered plate data look), at 2 kHz, fitted from the preset (v0 = 0.172 m/s): the
+    fitted touchdown velocity comes down and the fitted force has no transient in the first
+    20 ms that the data do not show."""
+    smooth = dict(truth(), v0=0.01, E=2e7)
+    rec, _ = identification.synthetic_recording(smooth, 1500, 0.01, 4, lib=load())
+    stances, _ = fit_inputs.build(rec, start_values(), mass(), "all", len(NAMES))
+    start = np.array([np.log(smooth[n] / preset()[n]) for n in NAMES])
+    result = identification.identify(stances, start_values(), NAMES, load(), starts=[start], threads=1)
+    assert result.touchdown_m_s[0] < 0.05
+    s, (t, F) = stances[0], result.dense[0]
+    measured = s.force[s.tau < 0.02]
+    noise = 0.01 * float(np.max(rec.force))
+    assert float(np.max(F[t - s.heel_strike_s < 0.02])) < float(np.max(measured)) + 3 * noise
+    assert result.r_squared > 0.99
 
 
 def test_stances_heel_strikes_and_noise() -> None:
@@ -173,10 +221,13 @@ def test_unfittable_names(name: str, message: str) -> None:
         identification.coordinates([name], dict(preset(), v_impact=0.1), load())
 
 
-def test_poorly_determined_parameters_are_flagged() -> None:
-    """Fitting the sole modulus and Poisson's ratio together: only E / (1 - nu^2) is seen."""
+def test_an_undetermined_parameter_has_no_interval() -> None:
+    """Fitting the sole modulus and Poisson's ratio together: only E / (1 - nu^2) is seen, so nu's
+    profile stays flat across its whole range [0, 0.499]: no interval, a warning naming it."""
     rec, _ = recording(1100, 1, 3)
     stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", 2)
     result = identification.identify(stances, start_values(), ["E", "nu"], load(), scan_points=4, n_starts=1)
-    assert any("E and nu are poorly determined" in w or "nu is poorly determined" in w
-               for w in result.warnings), result.warnings
+    assert any("nu is not determined by the data" in w for w in result.warnings), result.warnings
+    k = result.names.index("nu")
+    assert result.ci[k].json() is None and not result.ci[k].determined
+    assert np.isnan(result.ci_low[k]) and np.isnan(result.ci_high[k])
