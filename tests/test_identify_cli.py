@@ -76,9 +76,16 @@ def test_full_run_writes_json_csv_png_and_a_table(tmp_path: Path) -> None:
         assert key in report, key
     assert np.array(report["correlation"]).shape == (4, 4)
     assert report["converged"] and report["r_squared"] > 0.99
+    assert [r["recording"] for r in report["recordings"]] == [report["recording"]] == [str(data)]
+    for entry in report["parameters"].values():
+        assert entry["determined"] and entry["ci95_method"] in ("wald", "profile likelihood")
+        assert entry["bounds"][0] <= entry["ci95"][0] and entry["ci95"][1] <= entry["bounds"][1]
+    (stance,) = report["stances_used"]
+    assert stance["effective_mass_completed"] == [] and stance["assumptions"] == []
+    assert 0.1 < stance["touchdown_velocity_m_s"] < 0.25
     assert report["force_column"] == "force_R" and report["contra_column"] == "force_L"
     table = np.genfromtxt(out / "fit.csv", delimiter=",", names=True)
-    assert table.dtype.names == ("time_s", "measured_N", "simulated_N", "residual_N", "stance")
+    assert table.dtype.names == ("time_s", "measured_N", "simulated_N", "residual_N", "stance", "recording")
     assert len(table) == report["samples_used"]
     np.testing.assert_allclose(table["residual_N"], table["simulated_N"] - table["measured_N"], atol=2e-4)
     assert (out / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -259,4 +266,108 @@ def test_bad_arguments(tmp_path: Path, args: tuple[str, ...], message: str) -> N
     assert run.returncode == 2, run.stdout + run.stderr
     assert "Traceback" not in run.stderr and "\n" not in run.stderr.strip()
     assert message in run.stderr
+    assert not out.exists()
+
+
+# --- several recordings, per-file options, search ranges -----------------------------------------
+
+
+def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> None:
+    """A two-plate CSV and a one-plate .mot of the same foot: one fit, the table, identified.json
+    and fit.png per file and per stance; --mass for both, --side for one file only."""
+    rec, mass = synthetic(True)
+    a = write(tmp_path / "a.csv", csv_lines())
+    b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [rec.time, rec.force]))
+    out = tmp_path / "o"
+    run = cli(a, b, "--mass", f"{mass:.4f}", "--side", "b.mot=left",
+              "--bounds", "zeta=0.05:1.5", "--out", out)
+    assert run.returncode == 0, run.stderr
+    assert f"{a}: R^2" in run.stdout and f"{b}: R^2" in run.stdout
+    report = json.loads((out / "identified.json").read_text())
+    assert [r["recording"] for r in report["recordings"]] == [str(a), str(b)]
+    assert report["recordings"][1]["side"] == "left" and report["recordings"][1]["force_column"] == "L_ground_force_vy"
+    assert [r["contra_column"] for r in report["recordings"]] == ["force_L", None]
+    assert all(r["r_squared"] > 0.99 and r["stances"] == [1] for r in report["recordings"])
+    assert [(s["recording"], s["number"]) for s in report["stances_used"]] == [(str(a), 1), (str(b), 1)]
+    assert report["search_ranges"]["zeta"] == {"bounds": [0.05, 1.5], "space": "log", "source": "--bounds"}
+    assert report["search_ranges"]["K_theta"]["source"] == "default"
+    assert "recording" not in report     # one recording's keys only for a single file
+    for s in report["stances_used"]:
+        assert 0.0 <= s["touchdown_velocity_m_s"] <= 1.0 and s["r_squared"] > 0.99
+    table = np.genfromtxt(out / "fit.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert set(table["recording"]) == {str(a), str(b)}
+    assert (out / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_result_at_a_bound_is_flagged(tmp_path: Path) -> None:
+    """K_T alone (the other parameters at the preset) fits at about 140 kN/m; with --bounds
+    K_T=2e5:1e6 it ends at the lower bound, said in a warning, in the table and in identified.json."""
+    rec, mass = synthetic(True)
+    data = write(tmp_path / "walk.csv", csv_lines())
+    out = tmp_path / "o"
+    run = cli(data, "--mass", f"{mass:.4f}", "--fit", "K_T", "--bounds", "K_T=2e5:1e6", "--out", out)
+    assert run.returncode == 0, run.stderr
+    assert "(at lower bound)" in run.stdout
+    assert "warning: K_T ended at the lower bound of its physical range [2e+05, 1e+06] N/m" in run.stdout
+    entry = json.loads((out / "identified.json").read_text())["parameters"]["K_T"]
+    assert entry["at_bound"] == "lower" and entry["value"] == pytest.approx(2e5, rel=1e-6)
+    assert entry["bounds"] == [2e5, 1e6] and entry["ci95"][0] == pytest.approx(2e5)
+
+
+def test_simulated_walk_round_trip(tmp_path: Path) -> None:
+    """simulate.py's walk.csv starts at heel strike and ends with the force not back at zero;
+    resampled to 1 kHz with 1 % noise it is identified with the body mass M_max + m_p: the
+    preset's parameters lie inside the reported 95 % intervals, and the assumptions are said."""
+    sim = tmp_path / "sim"
+    done = subprocess.run([sys.executable, str(ROOT / "runners" / "simulate.py"), "--case", "walk", "--out", str(sim)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    table = np.genfromtxt(sim / "walk.csv", delimiter=",", names=True)
+    t = np.arange(0.0, table["time_s"][-1] + 1e-9, 1e-3)
+    force = np.interp(t, table["time_s"], table["contact_force_N"])
+    force += np.random.default_rng(1).normal(0.0, 0.01 * force.max(), force.size)
+    data = write(tmp_path / "walk_1khz.csv", ["time_s,contact_force_N"] + [f"{a:.6f},{b:.4f}" for a, b in zip(t, force)])
+    v = params.load()
+    out = tmp_path / "o"
+    run = cli(data, "--force-col", "contact_force_N", "--mass", f"{v['M_max'] + v['m_p']:g}", "--out", out)
+    assert run.returncode == 0, run.stderr
+    report = json.loads((out / "identified.json").read_text())
+    for name, entry in report["parameters"].items():
+        lo, hi = entry["ci95"]
+        assert lo <= v[name] <= hi, (name, entry["value"], v[name], lo, hi)
+    (stance,) = report["stances_used"]
+    assert any("toe-off assumed at the last sample" in a for a in stance["assumptions"])
+    assert any("heel strike" in a for a in stance["assumptions"])
+    assert any("toe-off assumed at the last sample" in w for w in report["warnings"])
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--bounds", "stiffness=1:2"), "--bounds stiffness: unknown parameter"),
+    (("--bounds", "K_T=2e5:1e5"), "--bounds 'K_T=2e5:1e5': LO must be below HI"),
+    (("--bounds", "K_T=0:1e5"), "K_T is fitted in log space, LO must be positive"),
+    (("--bounds", "K_T=abc:1e5"), "LO and HI must be numbers"),
+    (("--bounds", "K_T=1e5"), "give NAME=LO:HI"),
+    (("--bounds", "law=0:1"), "--bounds law: cannot be fitted"),
+    (("--mass", "abc"), "--mass 'abc': not a number"),
+    (("--mass", "70", "--mass", "80"), "--mass: two values for every file"),
+    (("--mass", "other.csv=70"), "other.csv is not one of the recordings"),
+    (("--side", "walk.csv=up"), "invalid choice: 'up'"),
+    (("--intervals", "bayes"), "invalid choice: 'bayes'"),
+])
+def test_bad_options(tmp_path: Path, args: tuple[str, ...], message: str) -> None:
+    data = write(tmp_path / "walk.csv", csv_lines())
+    out = tmp_path / "out"
+    run = cli(data, "--out", out, *args, cwd=tmp_path)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert "Traceback" not in run.stderr and "\n" not in run.stderr.strip()
+    assert message in run.stderr
+    assert not out.exists()
+
+
+def test_a_missing_file_among_several(tmp_path: Path) -> None:
+    data = write(tmp_path / "walk.csv", csv_lines())
+    out = tmp_path / "out"
+    run = cli(data, tmp_path / "missing.mot", "--mass", "70", "--out", out)
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert run.stderr.strip() == f"error: {tmp_path / 'missing.mot'}: file not found"
     assert not out.exists()
