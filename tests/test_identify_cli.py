@@ -35,8 +35,18 @@ def synthetic(contra: bool = True, stances: int = 1):
     return rec, truth["M_max"] + truth["m_p"]
 
 
-def csv_lines(header: str | None = "time,force_R,force_L", sep: str = ",", contra: bool = True) -> list[str]:
-    rec, _ = synthetic(contra)
+@cache
+def synthetic_zeta(seed: int = 12):
+    """The preset with zeta x0.6 (one parameter to fit: cheap), with the other foot's force."""
+    v = params.load()
+    truth = dict(v, zeta=v["zeta"] * 0.6)
+    rec, _ = identification.synthetic_recording(truth, 1100, 0.01, seed, 1, contra=True, lib=load())
+    return rec, truth["M_max"] + truth["m_p"], truth["zeta"]
+
+
+def csv_lines(header: str | None = "time,force_R,force_L", sep: str = ",", contra: bool = True,
+              rec=None) -> list[str]:
+    rec = rec if rec is not None else synthetic(contra)[0]
     cols = [rec.time, rec.force] + ([rec.contra] if contra else [])
     lines = [header.replace(",", sep)] if header else []
     lines += [sep.join(f"{c[i]:.6f}" for c in cols) for i in range(len(rec.time))]
@@ -275,11 +285,12 @@ def test_bad_arguments(tmp_path: Path, args: tuple[str, ...], message: str) -> N
 def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> None:
     """A two-plate CSV and a one-plate .mot of the same foot: one fit, the table, identified.json
     and fit.png per file and per stance; --mass for both, --side for one file only."""
-    rec, mass = synthetic(True)
-    a = write(tmp_path / "a.csv", csv_lines())
-    b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [rec.time, rec.force]))
+    rec, mass, zeta = synthetic_zeta(12)
+    other, _, _ = synthetic_zeta(13)
+    a = write(tmp_path / "a.csv", csv_lines(rec=rec))
+    b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [other.time, other.force]))
     out = tmp_path / "o"
-    run = cli(a, b, "--mass", f"{mass:.4f}", "--side", "b.mot=left",
+    run = cli(a, b, "--mass", f"{mass:.4f}", "--side", "b.mot=left", "--fit", "zeta",
               "--bounds", "zeta=0.05:1.5", "--out", out)
     assert run.returncode == 0, run.stderr
     assert f"{a}: R^2" in run.stdout and f"{b}: R^2" in run.stdout
@@ -289,8 +300,9 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
     assert [r["contra_column"] for r in report["recordings"]] == ["force_L", None]
     assert all(r["r_squared"] > 0.99 and r["stances"] == [1] for r in report["recordings"])
     assert [(s["recording"], s["number"]) for s in report["stances_used"]] == [(str(a), 1), (str(b), 1)]
-    assert report["search_ranges"]["zeta"] == {"bounds": [0.05, 1.5], "space": "log", "source": "--bounds"}
-    assert report["search_ranges"]["K_theta"]["source"] == "default"
+    assert report["search_ranges"] == {"zeta": {"bounds": [0.05, 1.5], "space": "log", "source": "--bounds"}}
+    lo, hi = report["parameters"]["zeta"]["ci95"]
+    assert lo < zeta < hi
     assert "recording" not in report     # one recording's keys only for a single file
     for s in report["stances_used"]:
         assert 0.0 <= s["touchdown_velocity_m_s"] <= 1.0 and s["r_squared"] > 0.99
@@ -300,18 +312,19 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
 
 
 def test_a_result_at_a_bound_is_flagged(tmp_path: Path) -> None:
-    """K_T alone (the other parameters at the preset) fits at about 140 kN/m; with --bounds
-    K_T=2e5:1e6 it ends at the lower bound, said in a warning, in the table and in identified.json."""
-    rec, mass = synthetic(True)
-    data = write(tmp_path / "walk.csv", csv_lines())
+    """zeta's truth 0.44 below --bounds zeta=0.5:1: zeta ends at the lower bound, said in a
+    warning, in the table and in identified.json."""
+    rec, mass, _ = synthetic_zeta()
+    data = write(tmp_path / "walk.csv", csv_lines(rec=rec))
     out = tmp_path / "o"
-    run = cli(data, "--mass", f"{mass:.4f}", "--fit", "K_T", "--bounds", "K_T=2e5:1e6", "--out", out)
+    run = cli(data, "--mass", f"{mass:.4f}", "--fit", "zeta", "--bounds", "zeta=0.5:1", "--out", out)
     assert run.returncode == 0, run.stderr
     assert "(at lower bound)" in run.stdout
-    assert "warning: K_T ended at the lower bound of its physical range [2e+05, 1e+06] N/m" in run.stdout
-    entry = json.loads((out / "identified.json").read_text())["parameters"]["K_T"]
-    assert entry["at_bound"] == "lower" and entry["value"] == pytest.approx(2e5, rel=1e-6)
-    assert entry["bounds"] == [2e5, 1e6] and entry["ci95"][0] == pytest.approx(2e5)
+    assert "warning: zeta ended at the lower bound of its physical range [0.5, 1] -" in run.stdout
+    entry = json.loads((out / "identified.json").read_text())["parameters"]["zeta"]
+    assert entry["at_bound"] == "lower" and entry["value"] == pytest.approx(0.5, rel=1e-6)
+    assert entry["bounds"] == [0.5, 1.0] and entry["ci95"][0] == pytest.approx(0.5)
+    assert "cut at the bound" in entry["ci95_note"]
 
 
 def test_simulated_walk_round_trip(tmp_path: Path) -> None:
