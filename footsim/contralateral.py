@@ -7,7 +7,8 @@ missed the foot.
 Walking has no flight phase: while this foot loads or unloads, the other one is on the ground.
 If the other plate reads nothing at this foot's heel strike or toe-off, the other foot was off the
 plates, ``w = 1 - F_contra / BW`` says 1 (full body mass) where the other foot carried most of
-it, and the share is completed there from the walking template (README.md, "Effective mass").
+it, and the share is completed there from the walking template (docs/identification.md,
+"Effective mass").
 Running (flight phases: both plates read nothing between the stances) is never completed.
 """
 from __future__ import annotations

@@ -5,7 +5,7 @@ determined".
     iv = intervals.compute(problem, z_hat, mode="auto")   # after identification's least squares
     iv.white[k].low, iv.white[k].high, iv.white[k].method, iv.correlated[k] ...
 
-The rules are in README.md ("What the intervals mean"); in short: the Wald interval
+The rules and their calibration are in docs/identification.md ("Intervals"); in short: the Wald interval
 ``z +- t sqrt(cov_ii)`` is kept where the profile chi-square along the parameter's conditional
 direction rises as a quadratic predicts (checked at both ends with two extra model runs);
 elsewhere (nonlinear, near or beyond a bound, undetermined directions, ``mode="profile"``) the

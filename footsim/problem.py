@@ -6,7 +6,7 @@
 ``z`` holds the fitted parameters' coordinates (:mod:`footsim.coordinates`), then per stance the
 shift of the model's start and the change of its duration (both in ms) and its touchdown velocity
 ``v0`` (in 0.1 m/s; shared and fitted like a parameter with ``--fit v0``). Each measured sample is
-compared with the model's mean over the sample's interval (README.md, "Identifying a foot"):
+compared with the model's mean over the sample's interval (docs/identification.md, "The heel strike"):
 transients shorter than a sample cannot hide between samples, and the samples move continuously
 with the model's start. Jacobian columns are exact (``footsim_run_sens``) for the manifest's
 sensitivity parameters, forward differences of ``footsim_run`` otherwise and for the durations;
