@@ -154,15 +154,15 @@ class Result:
         if self.shift_ms is not None:
             sh, dT = float(self.shift_ms[k]), float(self.duration_change_ms[k])
             out["heel_strike_shift_ms"] = sh
-            out["heel_strike_shift_ci95_ms"] = [sh - float(self.shift_ci_ms[k]), sh + float(self.shift_ci_ms[k])]
+            out["heel_strike_shift_ci95_ms"] = _around(sh, float(self.shift_ci_ms[k]))
             out["duration_change_ms"] = dT
-            out["duration_change_ci95_ms"] = [dT - float(self.duration_ci_ms[k]), dT + float(self.duration_ci_ms[k])]
+            out["duration_change_ci95_ms"] = _around(dT, float(self.duration_ci_ms[k]))
             out["fitted_heel_strike_s"] = s.heel_strike_s + sh / 1e3
             out["fitted_duration_s"] = s.duration_s + dT / 1e3
         if self.touchdown_m_s is not None:
             v0, h = float(self.touchdown_m_s[k]), float(self.touchdown_ci_m_s[k])
             out["touchdown_velocity_m_s"] = v0
-            out["touchdown_velocity_ci95_m_s"] = [max(v0 - h, 0.0), v0 + h] if np.isfinite(h) else None
+            out["touchdown_velocity_ci95_m_s"] = _around(v0, h, 0.0)
         return out
 
     def to_json(self) -> dict:
@@ -206,6 +206,27 @@ class Result:
             "starts": self.starts,
             "warnings": self.warnings,
         }
+
+
+def _around(x: float, half: float, floor: float = -math.inf) -> list[float] | None:
+    """``[x - half, x + half]`` (not below ``floor``), or None when ``half`` is not finite (a
+    direction the data do not determine)."""
+    return [max(x - half, floor), x + half] if math.isfinite(half) else None
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no inf or nan)."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
 
 
 def _interval(c: Interval) -> str:

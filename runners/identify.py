@@ -191,8 +191,9 @@ def run(argv: list[str]) -> int:
         print(f"warning: {warning}")
     report = _report(args, files, result, values, names, end, bounds)
     from footsim.output import staged
+    from footsim.results import json_safe
     with staged(out) as tmp:
-        (tmp / "identified.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        (tmp / "identified.json").write_text(json.dumps(json_safe(report), indent=2, allow_nan=False) + "\n")
         _write_csv(tmp / "fit.csv", result)
         _plot(tmp / "fit.png", result)
     print(f"wrote {out / 'identified.json'}, {out / 'fit.csv'}, {out / 'fit.png'}")
@@ -266,11 +267,11 @@ def _plot(path: Path, result) -> None:
     import matplotlib.pyplot as plt
     files = result.files()
     fig = plt.figure(figsize=(9, 5.2 * len(files) + 1.0))
-    grid = fig.add_gridspec(2 * len(files), 1, height_ratios=[3, 1.3] * len(files), hspace=0.35)
+    grid = fig.add_gridspec(3 * len(files) - 1, 1, height_ratios=([3, 1.3, 0.5] * len(files))[:-1], hspace=0.3)
     per = {f["recording"]: f for f in result.per_file()}
     for row, name in enumerate(files):
-        top = fig.add_subplot(grid[2 * row])
-        bottom = fig.add_subplot(grid[2 * row + 1], sharex=top)
+        top = fig.add_subplot(grid[3 * row])
+        bottom = fig.add_subplot(grid[3 * row + 1], sharex=top)
         members = [k for k, s in enumerate(result.stances) if s.source == name]
         for j, k in enumerate(members):
             s, sl = result.stances[k], result.slices()[k]

@@ -6,6 +6,7 @@ the identification fits) and get Gaussian noise of 1 % of the peak force.
 """
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import numpy as np
@@ -231,3 +232,14 @@ def test_an_undetermined_parameter_has_no_interval() -> None:
     k = result.names.index("nu")
     assert result.ci[k].json() is None and not result.ci[k].determined
     assert np.isnan(result.ci_low[k]) and np.isnan(result.ci_high[k])
+
+
+def test_undetermined_numbers_are_null_in_json() -> None:
+    """A nuisance whose variance is infinite (an undetermined direction) gets a null interval;
+    no inf or nan reaches identified.json."""
+    import json
+    from footsim import results
+    assert results._around(1.0, math.inf) is None and results._around(0.1, 0.3, 0.0) == [0.0, 0.4]
+    out = results.json_safe({"a": [1.0, -math.inf], "b": np.float64(np.nan), "c": (np.int64(2), np.bool_(True))})
+    assert out == {"a": [1.0, None], "b": None, "c": [2, True]}
+    json.dumps(out, allow_nan=False)
