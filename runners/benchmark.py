@@ -42,7 +42,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from derive import artifacts  # noqa: E402
+from footsim import artifacts  # noqa: E402
 from footsim import cli, params, simulation  # noqa: E402
 from footsim.inputs import Inputs  # noqa: E402
 from footsim.library import Library, load  # noqa: E402

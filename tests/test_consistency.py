@@ -366,8 +366,8 @@ def warm_newton_rk4(sym, mode, n, X, carry, stages, P, dt):
     return x_next, ref.next_carry(t2s, carry), t2s, clipped, conv
 
 
-@pytest.fixture(scope="module", params=[("tangent", 0), ("spheres", 3), ("spheres", 8)],
-                ids=["tangent", "spheres3", "spheres8"])
+@pytest.fixture(scope="module", params=[("tangent", 0), ("sharp", 0), ("spheres", 3), ("spheres", 8)],
+                ids=["tangent", "sharp", "spheres3", "spheres8"])
 def steps(request, lib, symbolic, walk):
     """1200 walk states with their carries; the compiled step; Eq. 6 solved exactly at the first
     stage, the root within 2e-3 rad of carry[0] (the branch the run follows: next to a change of
@@ -403,14 +403,17 @@ def compare_step(lib, s, xn, cn, y, X, C, stages, P, label):
     cerr = rel_err(cn, c_ref, np.abs(c_ref) + 1e-13 / RTOL)
     names = lib.manifest.outputs
     ys = sym.outputs(X, U, t2s[0], P)
-    res_scale = ref.residual_scale(t2s[0], X, U, P, mode, n)
+    # theta2 = guess + the Newton steps: its rounding is eps at the scale of those terms
+    steps = ref.MAX_NEWTON_STEP * ref.WARM_NEWTON_STEPS[0]
+    res_scale = ref.residual_scale(t2s[0], X, U, P, mode, n) + ref.get(P, "K_theta") * (np.abs(C[:, 0]) + steps)
     yerr = rel_err(y, ys, output_scales(ys, X, P, res_scale, names))
     print(f"\n[{mode}{n or ''}] {label}: compiled step vs warm-Newton RK4 over SymPy at {len(X)} states "
           f"(a Newton step clipped at {clipped.sum()}, Newton within 1e-9 at every stage at {conv.mean():.1%}): "
           f"x_next max rel {err.max():.2e}, carry_next {cerr.max():.2e}, y {yerr.max():.2e}")
     assert err.max() <= RTOL
     assert cerr.max() <= RTOL
-    assert yerr.max() <= RTOL
+    worst = {n: f"{e:.1e}" for n, e in zip(names, yerr.max(axis=0))}
+    assert yerr.max() <= RTOL, str(worst)
     return clipped
 
 
@@ -576,7 +579,9 @@ def test_step_sens_matches_central_differences_of_step(lib, walk):
         expect = J @ S
         # rounding of the differences: eps (|value| + H_ref) / hz, times |S|
         noise = 1e3 * EPS * (np.abs(val)[:, :, None] + Hv) * (np.abs(S) / hz[None, :, None]).sum(axis=1)[:, None, :]
-        tol = 1e-6 * np.abs(expect).max(axis=2, keepdims=True) + noise
+        # plus the compiled product's own rounding, eps at the scale of S (a quantity that is exactly
+        # zero, theta2 on a concentric part of a stance, has J = 0 by differences but 1e-18 compiled)
+        tol = 1e-6 * np.abs(expect).max(axis=2, keepdims=True) + noise + 100 * EPS * np.abs(S).max(axis=1)[:, None, :]
         err = np.abs(A - expect)
         ratio = np.divide(err, tol, out=np.where(err > 0, np.inf, 0.0), where=tol > 0)  # 0/0: both exactly 0
         if name == "dy_dp":
