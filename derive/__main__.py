@@ -19,9 +19,12 @@ def generate(out: Path) -> None:
     functions, output_names = codegen.all_functions()
     printers = [c_printer.Printer(f, codegen.invariant_inputs(f)) for f in functions]
     source, header = c_printer.module(printers, artifacts.C_NAME)
+    lanes = [p for f, p in zip(functions, printers) if f.name() in codegen.LANES_FUNCTIONS]
+    lanes_source, lanes_header = c_printer.lanes_module(lanes, artifacts.LANES_NAME)
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"{artifacts.C_NAME}.c").write_text(source)
-    (out / f"{artifacts.C_NAME}.h").write_text(header)
+    for name, text in ((f"{artifacts.C_NAME}.c", source), (f"{artifacts.C_NAME}.h", header),
+                       (f"{artifacts.LANES_NAME}.c", lanes_source), (f"{artifacts.LANES_NAME}.h", lanes_header)):
+        (out / name).write_text(text)
     manifest = {
         "derive_sources_sha256": artifacts.sources_hash(),
         "versions": artifacts.tool_versions(),
@@ -39,6 +42,7 @@ def generate(out: Path) -> None:
         "choices": {"law": list(parameters.DAMPING_LAWS), "junction": list(parameters.JUNCTIONS),
                     "rolling": list(dynamics.ROLLING)},
         "n_arcs": parameters.N_ARCS,
+        "lanes_functions": list(codegen.LANES_FUNCTIONS),
         "smooth_maxima": {"eps_penetration_m": float(contact.SMOOTH_DELTA), "eps_force_N": float(contact.SMOOTH_FORCE)},
         "functions": {f.name(): {"inputs": [[f.name_in(i), f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())],
                                  "outputs": [[f.name_out(i), f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())],

@@ -1,8 +1,9 @@
 """Print CasADi SX functions as C: straight-line code over named values, invariants hoisted.
 
 The generic half of the code generator (the model-specific half is :mod:`derive.codegen`): it
-reads a function's algorithm (``instruction_id/input/output``) and prints one C function per
-CasADi function, plain pointer arguments in the order of its inputs and then its outputs::
+reads a function's algorithm (``instruction_id/input/output``) into a graph of values and prints one
+C function per CasADi function, plain pointer arguments in the order of its inputs and then its
+outputs::
 
     from derive.c_printer import Printer
     text = Printer(f, invariant=("p", "dt")).c()
@@ -10,9 +11,13 @@ CasADi function, plain pointer arguments in the order of its inputs and then its
 With ``invariant`` inputs, the values that depend on them alone (the parameters' constants: K_H
 per arc, E*, damping coefficients, dt / 6, ...) are computed once by ``NAME_prepare(inputs...,
 d)`` into a derived vector ``d``, and ``NAME_fast(other inputs..., d, outputs...)`` computes the
-rest; ``NAME(all inputs..., outputs...)`` is the two in one. Every value is a ``const`` local,
-so that the C compiler allocates registers; ``if_else`` is a ternary, ``fmin``/``fmax`` compare
-and select (no calls through the PLT), comparisons are ``int``.
+rest; ``NAME(all inputs..., outputs...)`` is the two in one. Every value is a ``const`` local, so
+that the C compiler allocates registers; ``if_else`` is a select, ``fmin``/``fmax`` compare and
+select (no calls through the PLT), every division by a value is a multiplication by its reciprocal.
+
+Two flavours print the same graph: :class:`Scalar` (doubles) and :class:`Lanes` (``NAME_lanes``:
+GCC vectors of ``FS_LANES`` doubles, one stance per lane, branch-free; the vector helpers are in
+footsim/csrc/lanes.h), so that a batch of stances runs the very operations of the scalar step.
 """
 from __future__ import annotations
 
@@ -21,38 +26,32 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-REAL = "double"
-
 _BINARY = {
     ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",
-    ca.OP_POW: "pow({0}, {1})", ca.OP_CONSTPOW: "pow({0}, {1})", ca.OP_ATAN2: "atan2({0}, {1})",
-    ca.OP_FMIN: "({0} < {1} ? {0} : {1})", ca.OP_FMAX: "({0} > {1} ? {0} : {1})",
-    ca.OP_FMOD: "fmod({0}, {1})", ca.OP_COPYSIGN: "copysign({0}, {1})", ca.OP_HYPOT: "hypot({0}, {1})",
 }
-_UNARY = {
-    ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "{0} + {0}",
-    ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "sqrt({0})", ca.OP_EXP: "exp({0})", ca.OP_LOG: "log({0})",
-    ca.OP_SIN: "sin({0})", ca.OP_COS: "cos({0})", ca.OP_TAN: "tan({0})", ca.OP_ASIN: "asin({0})",
-    ca.OP_ACOS: "acos({0})", ca.OP_ATAN: "atan({0})", ca.OP_SINH: "sinh({0})", ca.OP_COSH: "cosh({0})",
-    ca.OP_TANH: "tanh({0})", ca.OP_FABS: "fabs({0})", ca.OP_FLOOR: "floor({0})", ca.OP_CEIL: "ceil({0})",
-    ca.OP_SIGN: "(double)(({0} > 0) - ({0} < 0))", ca.OP_ERF: "erf({0})", ca.OP_LOG1P: "log1p({0})",
-    ca.OP_EXPM1: "expm1({0})",
-}
-_COMPARE = {ca.OP_LT: "{0} < {1}", ca.OP_LE: "{0} <= {1}", ca.OP_EQ: "{0} == {1}", ca.OP_NE: "{0} != {1}"}
-_LOGIC = {ca.OP_AND: "{0} && {1}", ca.OP_OR: "{0} || {1}"}
+_CALL2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_ATAN2: "atan2", ca.OP_FMOD: "fmod",
+          ca.OP_COPYSIGN: "copysign", ca.OP_HYPOT: "hypot"}
+_CALL1 = {ca.OP_SQRT: "sqrt", ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SIN: "sin", ca.OP_COS: "cos",
+          ca.OP_TAN: "tan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_ATAN: "atan", ca.OP_SINH: "sinh",
+          ca.OP_COSH: "cosh", ca.OP_TANH: "tanh", ca.OP_FABS: "fabs", ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil",
+          ca.OP_ERF: "erf", ca.OP_LOG1P: "log1p", ca.OP_EXPM1: "expm1"}
+_COMPARE = {ca.OP_LT: "<", ca.OP_LE: "<=", ca.OP_EQ: "==", ca.OP_NE: "!="}
+SELECT = -1
+"""Pseudo-operation: CasADi's if_else(c, a, b), read from if_else_zero(c, a) + if_else_zero(!c, b)."""
 
 
 @dataclass
 class _Value:
-    """One value of the algorithm: a C expression (a literal, or the name of a local)."""
+    """One value of the algorithm: an operation on other values (``deps``), a constant or an input."""
 
-    expr: str
+    op: int
+    deps: tuple[int, ...] = ()
+    constant: float = 0.0
+    source: tuple[int, int] = (0, 0)   # OP_INPUT: (input, nonzero)
     is_bool: bool = False
     invariant: bool = False
-    deps: tuple[int, ...] = ()   # the values its code reads
-    op: int = -1
-    code: str = ""               # the right-hand side that defines the local (empty: a literal)
-    position: float = 0.0        # where it is defined in the printed body
+    name: str = ""                     # the local's name (empty: a literal)
+    position: float = 0.0              # where it is defined in the printed body
 
 
 def literal(v: float) -> str:
@@ -63,6 +62,69 @@ def literal(v: float) -> str:
         return "INFINITY" if v > 0 else "-INFINITY"
     text = repr(float(v))
     return text if any(c in text for c in ".en") else text + ".0"
+
+
+class Scalar:
+    """C doubles; comparisons are ints."""
+
+    real, boolean, suffix = "double", "int", ""
+
+    def literal(self, v: float) -> str:
+        return literal(v)
+
+    def arg(self, e: str, is_literal: bool) -> str:
+        return e
+
+    def to_real(self, e: str) -> str:
+        return e
+
+    def select(self, c: str, a: str, b: str) -> str:
+        return f"{c} ? {a} : {b}"
+
+    def compare(self, op: str, a: str, b: str) -> str:
+        return f"{a} {op} {b}"
+
+    def logic(self, op: int, a: str, b: str = "") -> str:
+        return {ca.OP_AND: f"{a} && {b}", ca.OP_OR: f"{a} || {b}", ca.OP_NOT: f"!{a}"}[op]
+
+    def minmax(self, op: int, a: str, b: str) -> str:
+        return f"({a} < {b} ? {a} : {b})" if op == ca.OP_FMIN else f"({a} > {b} ? {a} : {b})"
+
+    def call(self, name: str, *args: str) -> str:
+        return f"{name}({', '.join(args)})"
+
+    def sign(self, a: str) -> str:
+        return f"(double)(({a} > 0) - ({a} < 0))"
+
+
+class Lanes(Scalar):
+    """GCC vectors (fs_vd of FS_LANES doubles, fs_vl masks), with footsim/csrc/lanes.h."""
+
+    real, boolean, suffix = "fs_vd", "fs_vl", "_lanes"
+
+    def arg(self, e: str, is_literal: bool) -> str:
+        return f"FS_V({e})" if is_literal else e
+
+    def to_real(self, e: str) -> str:
+        return f"fs_b2d({e})"
+
+    def select(self, c: str, a: str, b: str) -> str:
+        return f"fs_sel({c}, {a}, {b})"
+
+    def compare(self, op: str, a: str, b: str) -> str:
+        return f"(fs_vl)({a} {op} {b})"
+
+    def logic(self, op: int, a: str, b: str = "") -> str:
+        return {ca.OP_AND: f"{a} & {b}", ca.OP_OR: f"{a} | {b}", ca.OP_NOT: f"~{a}"}[op]
+
+    def minmax(self, op: int, a: str, b: str) -> str:
+        return f"fs_sel((fs_vl)({a} {'<' if op == ca.OP_FMIN else '>'} {b}), {a}, {b})"
+
+    def call(self, name: str, *args: str) -> str:
+        return f"fs_{name}({', '.join(args)})"
+
+    def sign(self, a: str) -> str:
+        return f"(fs_b2d((fs_vl)({a} > 0)) - fs_b2d((fs_vl)({a} < 0)))"
 
 
 @dataclass
@@ -82,7 +144,7 @@ class Printer:
         self._invariant_inputs = {names.index(n) for n in self.invariant}
         self._read()
 
-    # --- reading the algorithm -------------------------------------------------------------
+    # --- the graph -------------------------------------------------------------------------
 
     def _read(self) -> None:
         f = self.f
@@ -92,85 +154,57 @@ class Printer:
             if op == ca.OP_OUTPUT:
                 self.outputs.append((outs[0], outs[1], slot[ins[0]]))
                 continue
-            if op == ca.OP_CONST:
-                v = _Value(literal(f.instruction_constant(k)), invariant=True, op=op)
-            elif op == ca.OP_INPUT:
-                v = _Value("", invariant=ins[0] in self._invariant_inputs, op=op,
-                           code=f"{self._arg(ins[0])}[{ins[1]}]")
-            else:
-                args = tuple(slot[i] for i in ins)
-                v = self._operation(op, args)
             index = len(self.values)
-            if v.code:
-                v.expr = f"a{index}"
+            if op == ca.OP_CONST:
+                v = _Value(op, constant=f.instruction_constant(k), invariant=True)
+            elif op == ca.OP_INPUT:
+                v = _Value(op, source=(ins[0], ins[1]), invariant=ins[0] in self._invariant_inputs)
+            else:
+                v = self._operation(op, tuple(slot[i] for i in ins))
+            if v.op != ca.OP_CONST:
+                v.name = f"a{index}"
             v.position = index
             self.values.append(v)
             slot[outs[0]] = index
         self._reciprocals()
+
+    def _operation(self, op: int, deps: tuple[int, ...]) -> _Value:
+        invariant = all(self.values[d].invariant for d in deps)
+        if op == ca.OP_ADD and self._is_select(deps):
+            (c, a), (_, b) = self.values[deps[0]].deps, self.values[deps[1]].deps
+            op, deps = SELECT, (c, a, b)
+        elif not (op in _BINARY or op in _CALL1 or op in _CALL2 or op in _COMPARE or op in (
+                ca.OP_IF_ELSE_ZERO, ca.OP_NOT, ca.OP_AND, ca.OP_OR, ca.OP_FMIN, ca.OP_FMAX, ca.OP_ASSIGN,
+                ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV, ca.OP_SIGN)):
+            raise NotImplementedError(f"{self.f.name()}: no C for CasADi operation {op}")
+        is_bool = op in _COMPARE or op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR)
+        return _Value(op, deps, is_bool=is_bool, invariant=invariant)
+
+    def _is_select(self, deps: tuple[int, ...]) -> bool:
+        """ADD(if_else_zero(c, a), if_else_zero(!c, b)): CasADi's if_else(c, a, b)."""
+        x, y = (self.values[d] for d in deps)
+        if x.op != ca.OP_IF_ELSE_ZERO or y.op != ca.OP_IF_ELSE_ZERO:
+            return False
+        neg = self.values[y.deps[0]]
+        return neg.op == ca.OP_NOT and neg.deps[0] == x.deps[0]
 
     def _reciprocals(self) -> None:
         """x / b becomes x * (1 / b) for every b but a literal, 1 / b computed once (with the
         invariants when b is one): one division per divisor (CasADi writes x * (1 / b) as x / b).
         Differs from x / b by at most an ulp, and the same way in every function that divides by b,
         so that a step and its sensitivity step agree bit for bit."""
-        uses: dict[int, int] = {}
-        for v in self.values:
-            if v.op == ca.OP_DIV and self.values[v.deps[1]].code:
-                uses[v.deps[1]] = uses.get(v.deps[1], 0) + 1
         recip: dict[int, int] = {}
         for k, v in enumerate(list(self.values)):
-            if v.op != ca.OP_DIV or v.deps[1] not in uses:
+            if v.op != ca.OP_DIV or self.values[v.deps[1]].op == ca.OP_CONST:
                 continue
             b = v.deps[1]
             if b not in recip:
                 recip[b] = len(self.values)
-                self.values.append(_Value(f"r{b}", False, self.values[b].invariant, (b,), ca.OP_INV,
-                                          f"1.0 / {self.values[b].expr}", k - 0.5))
+                self.values.append(_Value(ca.OP_INV, (b,), invariant=self.values[b].invariant, name=f"r{b}",
+                                          position=k - 0.5))
             r = self.values[recip[b]]
             r.position = min(r.position, k - 0.5)
-            a = v.deps[0]
-            v.op, v.deps, v.code = ca.OP_MUL, (a, recip[b]), f"{self.values[a].expr} * {r.expr}"
-
-    def _arg(self, i: int) -> str:
-        return self.f.name_in(i)
-
-    def _operation(self, op: int, args: tuple[int, ...]) -> _Value:
-        vals = [self.values[a] for a in args]
-        e = [v.expr for v in vals]
-        invariant = all(v.invariant for v in vals)
-        deps = args
-        if op == ca.OP_ADD and self._is_select(args):
-            (c, a), (_, b) = self.values[args[0]].deps, self.values[args[1]].deps
-            code, is_bool, deps = f"{self._cond(c)} ? {self.values[a].expr} : {self.values[b].expr}", False, (c, a, b)
-        elif op == ca.OP_IF_ELSE_ZERO:
-            code, is_bool = f"{self._cond(args[0])} ? {e[1]} : 0.0", False
-        elif op == ca.OP_NOT:
-            code, is_bool = f"!{self._cond(args[0])}", True
-        elif op in _COMPARE:
-            code, is_bool = _COMPARE[op].format(*e), True
-        elif op in _LOGIC:
-            code, is_bool = _LOGIC[op].format(*(self._cond(a) for a in args)), True
-        elif op in _BINARY:
-            code, is_bool = _BINARY[op].format(*e), False
-        elif op in _UNARY:
-            code, is_bool = _UNARY[op].format(*e), False
-        else:
-            raise NotImplementedError(f"{self.f.name()}: no C for CasADi operation {op}")
-        return _Value("", is_bool, invariant, deps, op, code)
-
-    def _cond(self, index: int) -> str:
-        v = self.values[index]
-        return v.expr if v.is_bool else f"({v.expr} != 0.0)"
-
-    def _is_select(self, args: tuple[int, ...]) -> bool:
-        """ADD(if_else_zero(c, a), if_else_zero(!c, b)): CasADi's if_else(c, a, b)."""
-        x, y = (self.values[a] for a in args)
-        if x.op != ca.OP_IF_ELSE_ZERO or y.op != ca.OP_IF_ELSE_ZERO:
-            return False
-        neg = self.values[y.deps[0]]
-        return neg.op == ca.OP_NOT and neg.deps[0] == x.deps[0]
-
-    # --- printing --------------------------------------------------------------------------
+            v.op, v.deps = ca.OP_MUL, (v.deps[0], recip[b])
 
     def _needed(self, roots: set[int], within: set[int] | None = None) -> set[int]:
         """The values that ``roots`` depend on (stopping at values outside ``within``)."""
@@ -189,71 +223,125 @@ class Printer:
         """Invariant values (not literals) that the variant part reads: the derived vector ``d``."""
         if not self._invariant_inputs:
             return []
-        used = {k for k in self._needed({v for _, _, v in self.outputs})}
         out = set()
-        for k in used:
+        for k in self._needed({v for _, _, v in self.outputs}):
             v = self.values[k]
-            if v.invariant:
-                continue
-            out.update(a for a in v.deps if self.values[a].invariant and self.values[a].code)
-        out.update(v for _, _, v in self.outputs if self.values[v].invariant and self.values[v].code)
+            if not v.invariant:
+                out.update(d for d in v.deps if self.values[d].invariant and self.values[d].name)
+        out.update(v for _, _, v in self.outputs if self.values[v].invariant and self.values[v].name)
         return sorted(out)
 
-    def _body(self, keep: set[int], loads: dict[int, str] | None = None) -> list[str]:
+    # --- printing --------------------------------------------------------------------------
+
+    def _ref(self, k: int, fl: Scalar, as_real: bool = True, in_call: bool = False) -> str:
+        v = self.values[k]
+        if v.op == ca.OP_CONST:
+            return fl.arg(fl.literal(v.constant), in_call) if in_call else fl.literal(v.constant)
+        return fl.to_real(v.name) if (v.is_bool and as_real) else v.name
+
+    def _cond(self, k: int, fl: Scalar) -> str:
+        v = self.values[k]
+        if v.is_bool:
+            return v.name
+        return fl.compare("!=", self._ref(k, fl), "0.0")
+
+    def _code(self, k: int, fl: Scalar) -> str:
+        """The right-hand side that defines value k."""
+        v = self.values[k]
+        op, d = v.op, v.deps
+        r = lambda i, call=False: self._ref(d[i], fl, in_call=call)  # noqa: E731
+        if op == ca.OP_INPUT:
+            return f"{self.f.name_in(v.source[0])}[{v.source[1]}]"
+        if op == SELECT:
+            return fl.select(self._cond(d[0], fl), r(1, True), r(2, True))
+        if op == ca.OP_IF_ELSE_ZERO:
+            return fl.select(self._cond(d[0], fl), r(1, True), fl.arg("0.0", True))
+        if op in _BINARY:
+            return _BINARY[op].format(r(0), r(1))
+        if op in _COMPARE:
+            return fl.compare(_COMPARE[op], r(0), r(1))
+        if op == ca.OP_NOT:
+            return fl.logic(op, self._cond(d[0], fl))
+        if op in (ca.OP_AND, ca.OP_OR):
+            return fl.logic(op, self._cond(d[0], fl), self._cond(d[1], fl))
+        if op in (ca.OP_FMIN, ca.OP_FMAX):
+            return fl.minmax(op, r(0, True), r(1, True))
+        if op in _CALL1:
+            return fl.call(_CALL1[op], r(0, True))
+        if op in _CALL2:
+            return fl.call(_CALL2[op], r(0, True), r(1, True))
+        return {ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "{0} + {0}",
+                ca.OP_INV: "1.0 / {0}"}.get(op, "").format(r(0)) if op != ca.OP_SIGN else fl.sign(r(0))
+
+    def _body(self, keep: set[int], fl: Scalar, loads: dict[int, str] | None = None) -> list[str]:
         lines = []
         for k in sorted(keep, key=lambda i: self.values[i].position):
             v = self.values[k]
-            if not v.code:
+            if not v.name:
                 continue
-            if loads and k in loads:
-                lines.append(f"  const {REAL} {v.expr} = {loads[k]};")
-                continue
-            ctype = "int" if v.is_bool else REAL
-            lines.append(f"  const {ctype} {v.expr} = {v.code};")
+            ctype = fl.boolean if v.is_bool else fl.real
+            code = loads[k] if loads and k in loads else self._code(k, fl)
+            if fl.suffix and not v.is_bool and v.deps and all(self.values[d].op == ca.OP_CONST for d in v.deps):
+                code = fl.arg(code, True)   # an operation on literals alone is a scalar: broadcast it
+            lines.append(f"  const {ctype} {v.name} = {code};")
         return lines
 
     def _signature(self, name: str, inputs: list[int], extra_in: list[str], outputs: bool,
-                   extra_out: list[str], restrict: str = "restrict ") -> str:
+                   extra_out: list[str], fl: Scalar, restrict: str = "restrict ", derived: str = "") -> str:
         """``name(const double *in..., double *out...)`` (restrict pointers in definitions only:
         a top-level qualifier, so the header's prototypes without it match, in C++ too)."""
-        f, r = self.f, restrict
-        args = [f"const {REAL} *{r}{self._arg(i)}" for i in inputs] + [f"const {REAL} *{r}{a}" for a in extra_in]
+        f, r, t = self.f, restrict, fl.real
+        args = [f"const {t} *{r}{f.name_in(i)}" for i in inputs]
+        args += [f"const {derived or t} *{r}{a}" for a in extra_in]
         if outputs:
-            args += [f"{REAL} *{r}{f.name_out(i)}" for i in range(f.n_out())]
-        args += [f"{REAL} *{r}{a}" for a in extra_out]
+            args += [f"{t} *{r}{f.name_out(i)}" for i in range(f.n_out())]
+        args += [f"{derived or t} *{r}{a}" for a in extra_out]
         return f"{name}({', '.join(args)})"
 
-    def _store(self) -> list[str]:
-        return [f"  {self.f.name_out(o)}[{nz}] = {self.values[v].expr};" for o, nz, v in self.outputs]
+    def _store(self, fl: Scalar) -> list[str]:
+        return [f"  {self.f.name_out(o)}[{nz}] = {self._ref(v, fl, in_call=True)};" for o, nz, v in self.outputs]
 
     def c(self, prefix: str = "") -> str:
         """The C definitions (plain; with invariants also ``_prepare`` and ``_fast``)."""
-        f, name = self.f, prefix + self.f.name()
-        roots = {v for _, _, v in self.outputs}
-        everything = self._needed(roots)
+        f, name, fl = self.f, prefix + self.f.name(), Scalar()
+        everything = self._needed({v for _, _, v in self.outputs})
         parts = [f"/* {self.describe()} */"]
-        plain = [i for i in range(f.n_in())]
+        plain = list(range(f.n_in()))
         if not self._invariant_inputs:
-            parts.append(f"void {self._signature(name, plain, [], True, [])} {{")
-            parts += self._body(everything) + self._store() + ["}"]
+            parts.append(f"void {self._signature(name, plain, [], True, [], fl)} {{")
+            parts += self._body(everything, fl) + self._store(fl) + ["}"]
             return "\n".join(parts) + "\n"
         d = self.derived()
         inv_in = sorted(self._invariant_inputs)
         var_in = [i for i in plain if i not in self._invariant_inputs]
         invariant_values = {k for k in everything if self.values[k].invariant}
         prep = self._needed(set(d), invariant_values) & invariant_values
-        parts.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'])} {{")
-        parts += self._body(prep) + [f"  d[{j}] = {self.values[k].expr};" for j, k in enumerate(d)] + ["}"]
-        fast = {k for k in everything if not self.values[k].invariant} | set(d)
-        loads = {k: f"d[{j}]" for j, k in enumerate(d)}
-        parts.append(f"void {self._signature(name + '_fast', var_in, ['d'], True, [])} {{")
-        parts += self._body(fast, loads) + self._store() + ["}"]
-        call_prep = ", ".join([self._arg(i) for i in inv_in] + ["d"])
-        call_fast = ", ".join([self._arg(i) for i in var_in] + ["d"] + [f.name_out(i) for i in range(f.n_out())])
-        parts.append(f"void {self._signature(name, plain, [], True, [])} {{")
-        parts += [f"  {REAL} d[{max(len(d), 1)}];", f"  {name}_prepare({call_prep});",
+        parts.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'], fl)} {{")
+        parts += self._body(prep, fl) + [f"  d[{j}] = {self.values[k].name};" for j, k in enumerate(d)] + ["}"]
+        parts.append(self._fast(name, var_in, d, everything, fl))
+        call_prep = ", ".join([f.name_in(i) for i in inv_in] + ["d"])
+        call_fast = ", ".join([f.name_in(i) for i in var_in] + ["d"] + [f.name_out(i) for i in range(f.n_out())])
+        parts.append(f"void {self._signature(name, plain, [], True, [], fl)} {{")
+        parts += [f"  double d[{max(len(d), 1)}];", f"  {name}_prepare({call_prep});",
                   f"  {name}_fast({call_fast});", "}"]
         return "\n".join(parts) + "\n"
+
+    def _fast(self, name: str, var_in: list[int], d: list[int], everything: set[int], fl: Scalar) -> str:
+        fast = {k for k in everything if not self.values[k].invariant} | set(d)
+        loads = {k: fl.compare("!=", f"d[{j}]", "0.0") if self.values[k].is_bool else f"d[{j}]"
+                 for j, k in enumerate(d)}
+        head = f"void {self._signature(name + '_fast' + fl.suffix, var_in, ['d'], True, [], fl)} {{"
+        return "\n".join([head, *self._body(fast, fl, loads), *self._store(fl), "}"])
+
+    def lanes(self, prefix: str = "") -> str:
+        """``NAME_fast_lanes``: the variant part on fs_vd vectors (one stance per lane), the
+        derived vector ``d`` of each lane transposed into fs_vd (d[j] holds entry j of every lane)."""
+        if not self._invariant_inputs:
+            raise ValueError(f"{self.f.name()}: lanes need the invariant inputs hoisted")
+        everything = self._needed({v for _, _, v in self.outputs})
+        var_in = [i for i in range(self.f.n_in()) if i not in self._invariant_inputs]
+        return f"/* {self.describe()}, on lanes */\n" + self._fast(prefix + self.f.name(), var_in, self.derived(),
+                                                                  everything, Lanes()) + "\n"
 
     def batch(self, prefix: str = "") -> str:
         """``NAME_batch(n, in, stride, out)``: NAME on n samples; input i of sample k at
@@ -261,7 +349,7 @@ class Printer:
         f, name = self.f, prefix + self.f.name()
         ins = ", ".join(f"in[{i}] + k * stride[{i}]" for i in range(f.n_in()))
         outs = ", ".join(f"out[{o}] + k * {f.nnz_out(o)}" for o in range(f.n_out()))
-        return (f"void {name}_batch(long n, const {REAL} *const *in, const long *stride, {REAL} *const *out) {{\n"
+        return (f"void {name}_batch(long n, const double *const *in, const long *stride, double *const *out) {{\n"
                 f"  for (long k = 0; k < n; ++k) {name}({ins}, {outs});\n}}\n")
 
     def describe(self) -> str:
@@ -272,19 +360,24 @@ class Printer:
 
     def declarations(self, prefix: str = "") -> str:
         """Prototypes for the header."""
-        f, name = self.f, prefix + self.f.name()
+        f, name, fl = self.f, prefix + self.f.name(), Scalar()
         plain = list(range(f.n_in()))
         sizes = [f"#define {name.upper()}_NNZ_{f.name_in(i).upper()} {f.nnz_in(i)}" for i in plain]
         sizes += [f"#define {name.upper()}_NNZ_{f.name_out(i).upper()} {f.nnz_out(i)}" for i in range(f.n_out())]
-        lines = [f"/* {self.describe()} */", *sizes, f"void {self._signature(name, plain, [], True, [], '')};",
-                 f"void {name}_batch(long n, const {REAL} *const *in, const long *stride, {REAL} *const *out);"]
+        lines = [f"/* {self.describe()} */", *sizes, f"void {self._signature(name, plain, [], True, [], fl, '')};",
+                 f"void {name}_batch(long n, const double *const *in, const long *stride, double *const *out);"]
         if self._invariant_inputs:
             inv_in = sorted(self._invariant_inputs)
             var_in = [i for i in plain if i not in self._invariant_inputs]
             lines.insert(1, f"#define {name.upper()}_ND {max(len(self.derived()), 1)}")
-            lines.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'], '')};")
-            lines.append(f"void {self._signature(name + '_fast', var_in, ['d'], True, [], '')};")
+            lines.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'], fl, '')};")
+            lines.append(f"void {self._signature(name + '_fast', var_in, ['d'], True, [], fl, '')};")
         return "\n".join(lines) + "\n"
+
+    def lanes_declaration(self, prefix: str = "") -> str:
+        f, name, lanes = self.f, prefix + self.f.name(), Lanes()
+        var_in = [i for i in range(f.n_in()) if i not in self._invariant_inputs]
+        return f"void {self._signature(name + '_fast_lanes', var_in, ['d'], True, [], lanes, '')};\n"
 
 
 def module(printers: list[Printer], name: str, prefix: str = "") -> tuple[str, str]:
@@ -300,4 +393,16 @@ def module(printers: list[Printer], name: str, prefix: str = "") -> tuple[str, s
             f'#include "{name}.h"', ""]
     for p in printers:
         body += [p.c(prefix), p.batch(prefix)]
+    return "\n".join(body), "\n".join(head)
+
+
+def lanes_module(printers: list[Printer], name: str, prefix: str = "") -> tuple[str, str]:
+    """The C source and header of the lanes versions of ``printers`` (compiled with lanes.h)."""
+    guard = name.upper() + "_H"
+    head = [f"/* {name}.h: generated by derive (make derive); do not edit. */", f"#ifndef {guard}",
+            f"#define {guard}", '#include "lanes.h"', ""]
+    head += [p.lanes_declaration(prefix) for p in printers]
+    head += [f"#endif /* {guard} */", ""]
+    body = [f"/* {name}.c: generated by derive (make derive); do not edit. */", f'#include "{name}.h"', ""]
+    body += [p.lanes(prefix) for p in printers]
     return "\n".join(body), "\n".join(head)

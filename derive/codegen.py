@@ -321,6 +321,10 @@ def contact_force_function() -> ca.Function:
                              ["delta", "ddelta", "R", "p"], ["F_C"], {"cse": True}))
 
 
+LANES_FUNCTIONS = (f"{PREFIX}step_tangent", f"{PREFIX}step_sharp")
+"""Steps also printed on lanes (many stances at once, footsim/csrc/batch.c)."""
+
+
 def invariant_inputs(f: ca.Function) -> tuple[str, ...]:
     """Inputs whose values stay fixed over a run: the steps' expressions of them alone are
     computed once per run (derive.c_printer's ``_prepare``)."""

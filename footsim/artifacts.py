@@ -20,9 +20,12 @@ DERIVE_DIR = ROOT / "derive"
 """The derivation's sources; absent where only the runtime is installed."""
 GENERATED_DIR = ROOT / "generated" if (ROOT / "generated").is_dir() else PACKAGE / "generated"
 CSRC = PACKAGE / "csrc"
-DRIVERS = (CSRC / "run.c",)
 C_NAME = "footsim_model"
-CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99")
+LANES_NAME = "footsim_lanes"
+CFLAGS = ("-O2", "-fPIC", "-std=c99")
+"""The generated model and the stance driver: portable (-O2, no -march)."""
+LANES_CFLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-std=gnu11", "-pthread")
+"""The lanes (many stances in lockstep on this machine's widest vectors) and the batch driver."""
 TOOLS = ("sympy", "casadi")
 
 
@@ -77,33 +80,45 @@ def stale_reason(generated: Path = GENERATED_DIR, derive_dir: Path = DERIVE_DIR)
     return None
 
 
-def gcc_command(generated_dir: Path, output: Path, flags: tuple[str, ...] = CFLAGS) -> list[str]:
-    """The gcc command that compiles the generated C and the drivers into ``output``."""
-    return ["gcc", *flags, f"-I{generated_dir}", str(generated_dir / f"{C_NAME}.c"),
-            *map(str, DRIVERS), "-o", str(output), "-lm"]
+def units(generated_dir: Path) -> list[tuple[Path, tuple[str, ...]]]:
+    """The C sources of the library and the flags each is compiled with."""
+    return [(generated_dir / f"{C_NAME}.c", CFLAGS), (CSRC / "run.c", CFLAGS),
+            (generated_dir / f"{LANES_NAME}.c", LANES_CFLAGS), (CSRC / "batch.c", LANES_CFLAGS)]
 
 
 def library_path(generated_dir: Path = GENERATED_DIR, build_dir: Path = BUILD_DIR) -> Path:
     """The shared library compiled from exactly these C sources and flags (its name holds their hash)."""
     h = hashlib.sha256()
-    for path in (generated_dir / f"{C_NAME}.c", generated_dir / f"{C_NAME}.h", *DRIVERS):
+    sources = [(s, f) for s, f in units(generated_dir)]
+    headers = [generated_dir / f"{C_NAME}.h", generated_dir / f"{LANES_NAME}.h", *sorted(CSRC.glob("*.h"))]
+    for path, flags in sources:
         h.update(path.read_bytes() if path.exists() else b"missing")
-    h.update(" ".join(CFLAGS).encode())
+        h.update(" ".join(flags).encode())
+    for path in headers:
+        h.update(path.read_bytes() if path.exists() else b"missing")
     return build_dir / f"libfootsim-{h.hexdigest()[:16]}.so"
 
 
 def compile_library(generated: Path = GENERATED_DIR, build: Path = BUILD_DIR, quiet: bool = False) -> Path:
-    """Compile the generated C with the drivers (gcc), unless that library exists; its path."""
+    """Compile the generated C with the drivers (gcc, the translation units side by side), unless
+    that library exists; its path."""
     target = library_path(generated, build)
     if target.exists():
         return target
     build.mkdir(parents=True, exist_ok=True)
     if not quiet:
-        print(f"footsim: compiling {target.name} (once, about 15 s)", file=sys.stderr)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        print(f"footsim: compiling {target.name} (once, about 20 s)", file=sys.stderr)
+    stem = target.with_name(f".{target.stem}.{os.getpid()}")
+    objects = [stem.with_suffix(f".{k}.o") for k in range(len(units(generated)))]
     try:
-        subprocess.run(gcc_command(generated, tmp), check=True)
+        procs = [subprocess.Popen(["gcc", *flags, "-c", f"-I{generated}", f"-I{CSRC}", str(src), "-o", str(obj)])
+                 for (src, flags), obj in zip(units(generated), objects)]
+        if any(p.wait() != 0 for p in procs):
+            raise RuntimeError(f"footsim: gcc failed on the sources in {generated} and {CSRC}")
+        tmp = stem.with_suffix(".so")
+        subprocess.run(["gcc", "-shared", "-pthread", *map(str, objects), "-o", str(tmp), "-lm"], check=True)
         tmp.replace(target)
     finally:
-        tmp.unlink(missing_ok=True)
+        for path in [*objects, stem.with_suffix(".so")]:
+            path.unlink(missing_ok=True)
     return target

@@ -68,6 +68,11 @@ class Library:
         self.manifest = Manifest.read(generated)
         self.path = artifacts.compile_library(generated, build)
         self._dll = ctypes.CDLL(str(self.path))
+        self._dll.footsim_batch.restype = ctypes.c_int
+        self._dll.footsim_batch.argtypes = [ctypes.c_int, ctypes.c_long, ctypes.c_long, _DOUBLE_P, _DOUBLE_P,
+                                            ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_int,
+                                            np.ctypeslib.ndpointer(dtype=np.intc, flags="C_CONTIGUOUS"),
+                                            ctypes.c_double, ctypes.c_double, ctypes.c_int, _DOUBLE_P]
         for name, extra in (("footsim_run", []), ("footsim_run_sens", [_DOUBLE_P])):
             fn = getattr(self._dll, name)
             fn.restype = ctypes.c_long
@@ -103,6 +108,32 @@ class Library:
         dY = np.zeros((n, nd, ny))
         done = self._dll.footsim_run_sens(self.code(mode, "exact"), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y, dY)
         return X, Y, dY.transpose(0, 2, 1), int(done)
+
+    def batch(self, mode: str, rolling: str, P: np.ndarray, settings: np.ndarray, table: tuple[np.ndarray, ...],
+              bound: float, theta2_bound: float, threads: int = 1) -> np.ndarray:
+        """Many stances in one compiled call (footsim/csrc/batch.c), on ``threads`` threads:
+        ``P`` (n, np) the model's parameters (H_ref computed in C), ``settings`` (n, 8) per
+        stance (T, dt, v0, w_scale, theta_a, theta_b, theta_lo, theta_hi), ``table`` (s, w, theta)
+        the inputs over the stance fraction s. Returns (n, 9): peak contact force [N], theta2 min
+        and max [rad], q3 and q1 max [m], max |Eq. 6 residual| [N m], left the sole (0/1), steps
+        whose state stayed in range, first step with a bad output (-1: none)."""
+        P, S = _c(P), _c(settings)
+        ts, tw, tth = (_c(a) for a in table)
+        M = np.zeros((len(P), 9))
+        outs = self.manifest.outputs
+        channels = np.array([outs.index(c) for c in ("contact_force_N", "theta1_rad", "theta2_rad", "q3_m", "q1_m",
+                                                     "eq6_residual_Nm")], dtype=np.intc)
+        code = self._dll.footsim_batch(self.code(mode, rolling), len(P), P.shape[1], P, S, len(ts), ts, tw, tth,
+                                       self.manifest.parameters.index("H_ref"), channels, bound, theta2_bound,
+                                       int(threads), M)
+        if code != 0:
+            raise ValueError(f"footsim_batch refused mode {mode!r} / {rolling!r} or the table")
+        return M
+
+    @property
+    def lanes(self) -> int:
+        """Stances per vector step in the batch runner (4: AVX2, 8: AVX-512)."""
+        return int(self._dll.footsim_batch_lanes())
 
     def evaluate(self, name: str, *inputs: np.ndarray) -> list[np.ndarray]:
         """Call the generated function ``footsim_NAME`` on a batch: each input is (n, size), or

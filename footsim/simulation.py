@@ -64,14 +64,19 @@ def mode(values: dict[str, float]) -> str:
     return "sharp" if params_mod.CHOICES["junction"][int(values.get("junction", 0))] == "sharp" else "tangent"
 
 
+def model_vector(values: dict[str, float], lib: Library) -> np.ndarray:
+    """The model's p in the manifest's order, H_ref zero (the runners set it, :func:`parameter_vector`)."""
+    v = dict(values, H_ref=0.0)
+    for name, default in params_defaults.items():   # (value dicts built without params.load)
+        v.setdefault(name, default)
+    return np.array([v[name] for name in lib.manifest.parameters])
+
+
 def parameter_vector(values: dict[str, float], theta_ref: float, lib: Library,
                      contact_mode: str | None = None) -> np.ndarray:
     """The model's p, with H_ref the ankle height at the touchdown foot angle ``theta_ref`` in the
     contact mode that will run (default :func:`mode`)."""
-    v = dict(values, H_ref=0.0)
-    for name, default in params_defaults.items():   # (value dicts built without params.load)
-        v.setdefault(name, default)
-    p = np.array([v[name] for name in lib.manifest.parameters])
+    p = model_vector(values, lib)
     height = lib.evaluate(f"geometry_{contact_mode or mode(values)}", theta_ref, p)[5]
     p[lib.manifest.parameters.index("H_ref")] = float(height[0, 0])
     return p

@@ -2204,7 +2204,7 @@ void footsim_step_tangent_fast(const double *restrict x, const double *restrict 
   const double a26 = d[8];
   const double a32 = d[9];
   const double a36 = d[10];
-  const double a39 = d[11];
+  const int a39 = d[11] != 0.0;
   const double a42 = (0.0 > a0 ? 0.0 : a0);
   const double a43 = 1e-24 + a42;
   const double a44 = sqrt(a43);
@@ -2244,7 +2244,7 @@ void footsim_step_tangent_fast(const double *restrict x, const double *restrict 
   const double a124 = a122 + a123;
   const double a125 = a47 * a124;
   const double a126 = a39 ? a125 : 0.0;
-  const double a127 = d[24];
+  const int a127 = d[24] != 0.0;
   const double r128 = d[48];
   const double a129 = a4 * r128;
   const double a157 = d[25];
@@ -5469,7 +5469,7 @@ void footsim_step_sens_tangent_fast(const double *restrict x, const double *rest
   const double a26 = d[8];
   const double a32 = d[9];
   const double a36 = d[10];
-  const double a39 = d[11];
+  const int a39 = d[11] != 0.0;
   const double a42 = (0.0 > a0 ? 0.0 : a0);
   const double a43 = 1e-24 + a42;
   const double a44 = sqrt(a43);
@@ -5519,13 +5519,13 @@ void footsim_step_sens_tangent_fast(const double *restrict x, const double *rest
   const double a124 = a122 + a123;
   const double a125 = a47 * a124;
   const double a126 = a39 ? a125 : 0.0;
-  const double a127 = d[32];
+  const int a127 = d[32] != 0.0;
   const double r128 = d[90];
   const double a129 = a4 * r128;
-  const double a131 = d[33];
-  const double a137 = d[34];
-  const double a139 = d[35];
-  const double a146 = d[36];
+  const int a131 = d[33] != 0.0;
+  const int a137 = d[34] != 0.0;
+  const int a139 = d[35] != 0.0;
+  const int a146 = d[36] != 0.0;
   const double a148 = d[37];
   const double a152 = d[38];
   const double a157 = d[39];
@@ -27024,7 +27024,7 @@ void footsim_step_spheres_fast(const double *restrict x, const double *restrict 
   const double a126 = a110 ? a45 : a124;
   const double a127 = a47 * a126;
   const double a128 = a120 - a127;
-  const double a130 = d[23];
+  const int a130 = d[23] != 0.0;
   const double a133 = (0.0 > a0 ? 0.0 : a0);
   const double a134 = 1e-24 + a133;
   const double a135 = sqrt(a134);
@@ -27039,7 +27039,7 @@ void footsim_step_spheres_fast(const double *restrict x, const double *restrict 
   const double a174 = a110 ? a158 : a172;
   const double a175 = a138 * a174;
   const double a176 = a130 ? a175 : 0.0;
-  const double a177 = d[28];
+  const int a177 = d[28] != 0.0;
   const double r178 = d[46];
   const double a179 = a4 * r178;
   const double a207 = d[29];
@@ -31991,7 +31991,7 @@ void footsim_step_smooth_fast(const double *restrict x, const double *restrict c
   const double a3 = d[1];
   const double a4 = x[2];
   const double a6 = d[2];
-  const double a11 = d[3];
+  const int a11 = d[3] != 0.0;
   const double a14 = 0.5 * a0;
   const double a15 = 1e-24 + a14;
   const double a17 = a0 * a0;
@@ -32052,7 +32052,7 @@ void footsim_step_smooth_fast(const double *restrict x, const double *restrict c
   const double a129 = a127 + a128;
   const double a130 = a25 * a129;
   const double a131 = a11 ? a130 : 0.0;
-  const double a132 = d[23];
+  const int a132 = d[23] != 0.0;
   const double r133 = d[48];
   const double a134 = a4 * r133;
   const double a162 = d[24];
@@ -35752,7 +35752,7 @@ void footsim_step_sens_smooth_fast(const double *restrict x, const double *restr
   const double a3 = d[1];
   const double a4 = x[2];
   const double a6 = d[2];
-  const double a11 = d[3];
+  const int a11 = d[3] != 0.0;
   const double a14 = 0.5 * a0;
   const double a15 = 1e-24 + a14;
   const double a17 = a0 * a0;
@@ -35823,13 +35823,13 @@ void footsim_step_sens_smooth_fast(const double *restrict x, const double *restr
   const double a129 = a127 + a128;
   const double a130 = a25 * a129;
   const double a131 = a11 ? a130 : 0.0;
-  const double a132 = d[31];
+  const int a132 = d[31] != 0.0;
   const double r133 = d[96];
   const double a134 = a4 * r133;
-  const double a136 = d[32];
-  const double a142 = d[33];
-  const double a144 = d[34];
-  const double a151 = d[35];
+  const int a136 = d[32] != 0.0;
+  const int a142 = d[33] != 0.0;
+  const int a144 = d[34] != 0.0;
+  const int a151 = d[35] != 0.0;
   const double a153 = d[36];
   const double a157 = d[37];
   const double a162 = d[38];
@@ -59401,8 +59401,8 @@ void footsim_step_sharp_fast(const double *restrict x, const double *restrict ca
   const double a45 = a40 * a44;
   const double r56 = d[41];
   const double a57 = a45 * r56;
-  const double a59 = d[12];
-  const double a60 = d[13];
+  const int a59 = d[12] != 0.0;
+  const int a60 = d[13] != 0.0;
   const double r61 = d[42];
   const double a62 = a4 * r61;
   const double a90 = d[14];
@@ -61185,7 +61185,7 @@ void footsim_step_incremental_tangent_fast(const double *restrict x, const doubl
   const double a10 = a8 - a9;
   const double a11 = a10 - a0;
   const double a12 = a7 * a11;
-  const double a16 = d[4];
+  const int a16 = d[4] != 0.0;
   const double a19 = (0.0 > a0 ? 0.0 : a0);
   const double a20 = 1e-24 + a19;
   const double a21 = sqrt(a20);
@@ -61241,7 +61241,7 @@ void footsim_step_incremental_tangent_fast(const double *restrict x, const doubl
   const double a127 = a125 + a126;
   const double a128 = a24 * a127;
   const double a129 = a16 ? a128 : 0.0;
-  const double a130 = d[24];
+  const int a130 = d[24] != 0.0;
   const double r131 = d[47];
   const double a132 = a4 * r131;
   const double a160 = d[25];
@@ -63047,7 +63047,7 @@ void footsim_step_incremental_spheres_fast(const double *restrict x, const doubl
   const double a10 = a8 - a9;
   const double a11 = a10 - a0;
   const double a12 = a7 * a11;
-  const double a16 = d[4];
+  const int a16 = d[4] != 0.0;
   const double a19 = (0.0 > a0 ? 0.0 : a0);
   const double a20 = 1e-24 + a19;
   const double a21 = sqrt(a20);
@@ -63164,7 +63164,7 @@ void footsim_step_incremental_spheres_fast(const double *restrict x, const doubl
   const double a175 = a121 ? a159 : a173;
   const double a176 = a24 * a175;
   const double a177 = a16 ? a176 : 0.0;
-  const double a178 = d[27];
+  const int a178 = d[27] != 0.0;
   const double r179 = d[45];
   const double a180 = a4 * r179;
   const double a208 = d[28];
@@ -64725,7 +64725,7 @@ void footsim_step_incremental_sharp_fast(const double *restrict x, const double 
   const double a10 = a8 - a9;
   const double a11 = a10 - a0;
   const double a12 = a7 * a11;
-  const double a16 = d[4];
+  const int a16 = d[4] != 0.0;
   const double a19 = (0.0 > a0 ? 0.0 : a0);
   const double a20 = 1e-24 + a19;
   const double a21 = sqrt(a20);
@@ -64750,7 +64750,7 @@ void footsim_step_incremental_sharp_fast(const double *restrict x, const double 
   const double a51 = a50 * a21;
   const double r63 = d[40];
   const double a64 = a51 * r63;
-  const double a65 = d[12];
+  const int a65 = d[12] != 0.0;
   const double r66 = d[41];
   const double a67 = a4 * r66;
   const double a95 = d[13];

@@ -240,7 +240,7 @@ def derive_cold() -> dict:
         subprocess.run([sys.executable, "-m", "derive", "--out", str(gen), "--force", "--no-compile"],
                        cwd=ROOT, env=_env(), check=True, stdout=subprocess.DEVNULL)
         t1 = time.perf_counter()
-        subprocess.run(artifacts.gcc_command(gen, build / "libfootsim.so"), check=True)
+        artifacts.compile_library(gen, build, quiet=True)
         t2 = time.perf_counter()
         same = all((gen / name).read_bytes() == (artifacts.GENERATED_DIR / name).read_bytes()
                    for name in (f"{artifacts.C_NAME}.c", f"{artifacts.C_NAME}.h")

@@ -7,51 +7,12 @@
  * the carry (theta2 values that warm-start Eq. 6, and Delta q2 for the incremental rolling)
  * starts from footsim_seed_*. Returns n when every state stayed finite and within
  * |x_i| <= bound, else the index k of the step whose result left that range (X holds the
- * columns up to k + 1); -1 for a mode that does not exist.
+ * columns up to k + 1); -1 for a mode that does not exist (modes: steppers.h).
  */
 #include <math.h>
 #include <string.h>
 
-#include "footsim_model.h"
-
-#define NX FOOTSIM_STEP_TANGENT_NNZ_X
-#define NU FOOTSIM_STEP_TANGENT_NNZ_STAGES
-#define NY FOOTSIM_STEP_TANGENT_NNZ_Y
-#define NC_MAX 4
-#define ND_MAX FOOTSIM_MODEL_ND_MAX
-
-typedef void (*prepare_fn)(const double *p, const double *dt, double *d);
-typedef void (*step_fn)(const double *x, const double *carry, const double *stages, const double *d,
-                        double *x_next, double *carry_next, double *y);
-typedef void (*seed_fn)(const double *x, const double *p, const double *stages, const double *dt, double *carry);
-
-typedef struct {
-  prepare_fn prepare;
-  step_fn step;
-  seed_fn seed;
-  int nd, nc;
-} stepper;
-
-/* mode = contact mode + 4 x rolling, in the order of derive.sole.MODES and derive.dynamics.ROLLING:
- * 0: tangent point, 1: spheres, 2: smooth, 3: sharp (exact rolling); 4, 5, 7: tangent, spheres and
- * sharp with the incremental rolling of Eq. 12 (6, smooth incremental, is not generated). */
-#define N_MODES 8
-static const stepper STEPPERS[N_MODES] = {
-    {footsim_step_tangent_prepare, footsim_step_tangent_fast, footsim_seed_tangent, FOOTSIM_STEP_TANGENT_ND,
-     FOOTSIM_STEP_TANGENT_NNZ_CARRY},
-    {footsim_step_spheres_prepare, footsim_step_spheres_fast, footsim_seed_spheres, FOOTSIM_STEP_SPHERES_ND,
-     FOOTSIM_STEP_SPHERES_NNZ_CARRY},
-    {footsim_step_smooth_prepare, footsim_step_smooth_fast, footsim_seed_smooth, FOOTSIM_STEP_SMOOTH_ND,
-     FOOTSIM_STEP_SMOOTH_NNZ_CARRY},
-    {footsim_step_sharp_prepare, footsim_step_sharp_fast, footsim_seed_sharp, FOOTSIM_STEP_SHARP_ND,
-     FOOTSIM_STEP_SHARP_NNZ_CARRY},
-    {footsim_step_incremental_tangent_prepare, footsim_step_incremental_tangent_fast, footsim_seed_tangent,
-     FOOTSIM_STEP_INCREMENTAL_TANGENT_ND, FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_CARRY},
-    {footsim_step_incremental_spheres_prepare, footsim_step_incremental_spheres_fast, footsim_seed_spheres,
-     FOOTSIM_STEP_INCREMENTAL_SPHERES_ND, FOOTSIM_STEP_INCREMENTAL_SPHERES_NNZ_CARRY},
-    {0, 0, 0, 0, 0},
-    {footsim_step_incremental_sharp_prepare, footsim_step_incremental_sharp_fast, footsim_seed_sharp,
-     FOOTSIM_STEP_INCREMENTAL_SHARP_ND, FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_CARRY}};
+#include "steppers.h"
 
 static int out_of_range(const double *x, double bound) {
   for (int i = 0; i < NX; ++i)
@@ -61,11 +22,10 @@ static int out_of_range(const double *x, double bound) {
 
 long footsim_run(int mode, long n, const double *x0, const double *p, const double *stages, double dt,
                  double bound, double *X, double *Y) {
-  double carry[2][NC_MAX] = {{0.0}}, d[ND_MAX];
-  const stepper *st;
+  double carry[2][NC_MAX] = {{0.0}}, d[FOOTSIM_MODEL_ND_MAX];
+  const stepper *st = stepper_of(mode);
   long k;
-  if (mode < 0 || mode >= N_MODES || !STEPPERS[mode].step) return -1;
-  st = &STEPPERS[mode];
+  if (!st) return -1;
   st->seed(x0, p, stages, &dt, carry[0]); /* Delta q2 (incremental) stays zero */
   st->prepare(p, &dt, d);
   memcpy(X, x0, NX * sizeof(double));
@@ -88,7 +48,7 @@ typedef void (*sens_fn)(const double *x, const double *carry, const double *S, c
  * heel strike without force, where theta2 = 0). */
 long footsim_run_sens(int mode, long n, const double *x0, const double *p, const double *stages, double dt,
                       double bound, double *X, double *Y, double *dY) {
-  double carry[2][NC] = {{0.0}}, S[2][NS] = {{0.0}}, d[ND_MAX];
+  double carry[2][NC] = {{0.0}}, S[2][NS] = {{0.0}}, d[FOOTSIM_MODEL_ND_MAX];
   prepare_fn prepare;
   sens_fn step;
   long k;
