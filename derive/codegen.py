@@ -13,11 +13,12 @@ outputs, sizes in the header), for each contact mode MODE of ``derive.sole.MODES
   to step. Also as ``_prepare(p, dt, d)`` (the expressions of p and dt alone, once per run) and
   ``_fast(x, carry, stages, d, ...)``, which the stance driver calls.
 * ``footsim_seed_MODE(x0, p, stages, dt) -> carry``: the first carry (theta2 at t = 0, -dt, -2 dt).
-* ``footsim_step_sens_MODE(x, carry, S, p, stages, dt) -> (x_next, carry_next, S_next, y, dy/dp)``:
-  the same step with forward sensitivities ``S = d(x, carry)/dp`` for the differentiable
-  parameters (modes ``tangent`` and ``smooth``): exact derivatives of the very map that
-  ``footsim_step_MODE`` applies (the driver starts S at zero: exact when the seed does not depend
-  on p, as at a heel strike without force, where theta2 = 0).
+* ``footsim_step_dir_MODE(x, carry, dz, p, dp, stages, dt) -> (x_next, carry_next, dz_next, y, dy)``:
+  the same step with one forward directional derivative: ``dz`` the derivative of (x, carry) along
+  the direction ``dp`` of the parameters (modes ``tangent`` and ``smooth``): exact derivatives of
+  the very map that ``footsim_step_MODE`` applies; the driver runs it on lanes, one direction per
+  lane (the primal the same in every lane), and starts dz at zero (exact when the seed does not
+  depend on p, as at a heel strike without force, where theta2 = 0).
 * ``footsim_step_incremental_MODE(x, carry, p, stages, dt) -> (x_next, carry_next, y)``: the
   paper's incremental rolling, Eq. 12 applied once per step; ``carry`` also holds Delta q2
   (modes ``tangent`` and ``spheres``).
@@ -52,7 +53,7 @@ stage's solution (where Eq. 6 has no root the history alternates; unlimited extr
 amplify it)."""
 PREFIX = "footsim_"
 SENSITIVITY_MODES = ("tangent", "smooth")
-"""Contact modes with a sensitivity step ``footsim_step_sens_MODE``."""
+"""Contact modes with a directional-derivative step ``footsim_step_dir_MODE``."""
 INCREMENTAL_MODES = ("tangent", "spheres", "sharp")
 """Contact modes generated with the incremental rolling too (the smooth mode serves the
 identification, which uses the exact rolling)."""
@@ -285,15 +286,15 @@ class Builder:
                         ["x", "p", "stages", "dt"], ["carry"], opts),
         ]
         if m in SENSITIVITY_MODES:
-            d = differentiable_indices()
             z, z_next = ca.vertcat(s.x, carry), ca.vertcat(x_next, carry_next)
-            S = ca.SX.sym("S", z.numel(), len(d))
-            S_next = ca.densify(ca.jacobian(z_next, z) @ S + ca.jacobian(z_next, s.p)[:, d])
-            Sy = ca.densify(ca.jacobian(y, z) @ S + ca.jacobian(y, s.p)[:, d])
-            out.append(ca.Function(f"{PREFIX}step_sens_{m}", [s.x, carry, S, s.p, stages, dt],
-                                   [x_next, carry_next, S_next, y, Sy],
-                                   ["x", "carry", "S", "p", "stages", "dt"],
-                                   ["x_next", "carry_next", "S_next", "y", "dy_dp"], opts))
+            dz, dp = ca.SX.sym("dz", z.numel()), ca.SX.sym("dp", s.p.numel())
+            seed = ca.vertcat(dz, dp)
+            dz_next = ca.densify(ca.jtimes(z_next, ca.vertcat(z, s.p), seed))
+            dy = ca.densify(ca.jtimes(y, ca.vertcat(z, s.p), seed))
+            out.append(ca.Function(f"{PREFIX}step_dir_{m}", [s.x, carry, dz, s.p, dp, stages, dt],
+                                   [x_next, carry_next, dz_next, y, dy],
+                                   ["x", "carry", "dz", "p", "dp", "stages", "dt"],
+                                   ["x_next", "carry_next", "dz_next", "y", "dy"], opts))
         return [dense(f) for f in out]
 
     @staticmethod
@@ -321,13 +322,17 @@ def contact_force_function() -> ca.Function:
                              ["delta", "ddelta", "R", "p"], ["F_C"], {"cse": True}))
 
 
-LANES_FUNCTIONS = (f"{PREFIX}step_tangent", f"{PREFIX}step_sharp")
-"""Steps also printed on lanes (many stances at once, footsim/csrc/batch.c)."""
+LANES_FUNCTIONS = (f"{PREFIX}step_tangent", f"{PREFIX}step_sharp",
+                   *(f"{PREFIX}step_dir_{m}" for m in SENSITIVITY_MODES))
+"""Steps also printed on lanes: many stances at once (footsim/csrc/batch.c), many directions of
+one stance at once (footsim/csrc/run.c's footsim_run_sens)."""
 
 
 def invariant_inputs(f: ca.Function) -> tuple[str, ...]:
     """Inputs whose values stay fixed over a run: the steps' expressions of them alone are
     computed once per run (derive.c_printer's ``_prepare``)."""
+    if "_step_dir" in f.name():
+        return ("p", "dp", "dt")
     return ("p", "dt") if "_step" in f.name() else ()
 
 

@@ -22,10 +22,13 @@ GENERATED_DIR = ROOT / "generated" if (ROOT / "generated").is_dir() else PACKAGE
 CSRC = PACKAGE / "csrc"
 C_NAME = "footsim_model"
 LANES_NAME = "footsim_lanes"
-CFLAGS = ("-O2", "-fPIC", "-std=c99")
+CFLAGS = ("-O2", "-fPIC", "-std=c99", "-ffp-contract=off")
 """The generated model and the stance driver: portable (-O2, no -march)."""
-LANES_CFLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-std=gnu11", "-pthread")
-"""The lanes (many stances in lockstep on this machine's widest vectors) and the batch driver."""
+LANES_CFLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-std=gnu11", "-pthread", "-ffp-contract=off")
+"""The lanes and their drivers: the generated lanes source twice, 4 and 8 lanes; the batch driver
+at the widest vectors of this machine (8 lanes with AVX-512, else 4), the directions of sens.c on
+4 (measured faster there: the directional step keeps more values live). No contraction into fused
+multiply-adds, anywhere: a lane computes exactly what the scalar step does."""
 TOOLS = ("sympy", "casadi")
 
 
@@ -83,7 +86,9 @@ def stale_reason(generated: Path = GENERATED_DIR, derive_dir: Path = DERIVE_DIR)
 def units(generated_dir: Path) -> list[tuple[Path, tuple[str, ...]]]:
     """The C sources of the library and the flags each is compiled with."""
     return [(generated_dir / f"{C_NAME}.c", CFLAGS), (CSRC / "run.c", CFLAGS),
-            (generated_dir / f"{LANES_NAME}.c", LANES_CFLAGS), (CSRC / "batch.c", LANES_CFLAGS)]
+            (generated_dir / f"{LANES_NAME}.c", (*LANES_CFLAGS, "-DFS_LANES=4")),
+            (generated_dir / f"{LANES_NAME}.c", (*LANES_CFLAGS, "-DFS_LANES=8")),
+            (CSRC / "batch.c", LANES_CFLAGS), (CSRC / "sens.c", (*LANES_CFLAGS, "-DFS_LANES=4"))]
 
 
 def library_path(generated_dir: Path = GENERATED_DIR, build_dir: Path = BUILD_DIR) -> Path:

@@ -73,11 +73,10 @@ class Library:
                                             ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_int,
                                             np.ctypeslib.ndpointer(dtype=np.intc, flags="C_CONTIGUOUS"),
                                             ctypes.c_double, ctypes.c_double, ctypes.c_int, _DOUBLE_P]
-        for name, extra in (("footsim_run", []), ("footsim_run_sens", [_DOUBLE_P])):
-            fn = getattr(self._dll, name)
-            fn.restype = ctypes.c_long
-            fn.argtypes = [ctypes.c_int, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double,
-                           ctypes.c_double, _DOUBLE_P, _DOUBLE_P, *extra]
+        head = [ctypes.c_int, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double, ctypes.c_double]
+        self._dll.footsim_run.restype = self._dll.footsim_run_sens.restype = ctypes.c_long
+        self._dll.footsim_run.argtypes = [*head, _DOUBLE_P, _DOUBLE_P]
+        self._dll.footsim_run_sens.argtypes = [*head, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P]
 
     def run(self, x0: np.ndarray, p: np.ndarray, stages: np.ndarray, dt: float, bound: float,
             mode: str = "tangent", rolling: str = "exact") -> tuple[np.ndarray, np.ndarray, int]:
@@ -95,18 +94,28 @@ class Library:
         return X, Y, int(done)
 
     def run_sens(self, x0: np.ndarray, p: np.ndarray, stages: np.ndarray, dt: float, bound: float,
-                 mode: str = "tangent") -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        """As :meth:`run` (mode ``tangent`` or ``smooth``, exact rolling), plus the sensitivities
-        dY/dp, (n, ny, n_sens), for the ``sensitivity_parameters`` of the manifest (forward
-        sensitivities chained with the steps, by ``footsim_step_sens_MODE``)."""
+                 mode: str = "tangent", columns: tuple[str, ...] | None = None,
+                 directions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """As :meth:`run` (mode ``tangent`` or ``smooth``, exact rolling), plus the derivatives of
+        the outputs, (n, ny, k): in the parameters ``columns`` (names; default the manifest's
+        ``sensitivity_parameters``), or along ``directions`` (k, np) of p. Forward directional
+        derivatives chained with the steps (footsim_step_dir_MODE, one direction per SIMD lane);
+        X and Y are :meth:`run`'s, bit for bit."""
         modes = self.manifest.sensitivity_modes
         if mode not in modes:
             raise ValueError(f"no sensitivity runner for contact mode {mode!r} (modes: {', '.join(modes)})")
-        n, ny, nd = len(stages), len(self.manifest.outputs), len(self.manifest.sensitivity_parameters)
+        if directions is None:
+            names = self.manifest.parameters
+            directions = np.zeros((len(columns or self.manifest.sensitivity_parameters), len(names)))
+            for j, name in enumerate(columns or self.manifest.sensitivity_parameters):
+                directions[j, names.index(name)] = 1.0
+        DP = _c(directions)
+        n, ny, k = len(stages), len(self.manifest.outputs), len(DP)
         X = np.zeros((n + 1, len(self.manifest.state)))
         Y = np.zeros((n, ny))
-        dY = np.zeros((n, nd, ny))
-        done = self._dll.footsim_run_sens(self.code(mode, "exact"), n, _c(x0), _c(p), _c(stages), dt, bound, X, Y, dY)
+        dY = np.zeros((n, k, ny))
+        done = self._dll.footsim_run_sens(self.code(mode, "exact"), n, _c(x0), _c(p), _c(stages), dt, bound, k, DP,
+                                          X, Y, dY)
         return X, Y, dY.transpose(0, 2, 1), int(done)
 
     def batch(self, mode: str, rolling: str, P: np.ndarray, settings: np.ndarray, table: tuple[np.ndarray, ...],

@@ -91,8 +91,12 @@ class Problem:
         self.has_sens = self.mode in self.lib.manifest.sensitivity_modes and self.rolling == "exact"
         manifest = self.lib.manifest
         self.i_force = manifest.outputs.index(FORCE)
-        self.sens = list(manifest.sensitivity_parameters)
-        self.exact = [self.has_sens and n in self.sens for n in self.names]
+        self.exact = [self.has_sens and n in manifest.sensitivity_parameters for n in self.names]
+        # the directions run_sens takes: the fitted parameters, and M_max with m_p (with the body mass
+        # given, M_max = body mass - m_p moves with m_p)
+        self.sens = [n for n, e in zip(self.names, self.exact) if e]
+        if "m_p" in self.sens and "M_max" not in self.sens:
+            self.sens.append("M_max")
         self.dt = self.values["dt"]
         self.weights = np.concatenate([np.full(s.tau.size, 1.0 / s.sigma) for s in stances])
         self.measured = np.concatenate([s.force for s in stances])
@@ -175,7 +179,8 @@ class Problem:
         """Force on the model grid (n,) and its sensitivities (n, n_sens); zero after a divergence."""
         x0 = simulation.initial_state(v["v0"])
         if sens:
-            _, Y, dY, done = self.lib.run_sens(x0, model.p, model.stages, self.dt, simulation.BOUND, self.mode)
+            _, Y, dY, done = self.lib.run_sens(x0, model.p, model.stages, self.dt, simulation.BOUND, self.mode,
+                                               columns=tuple(self.sens))
             dF = dY[:, self.i_force, :]
         else:
             _, Y, done = self.lib.run(x0, model.p, model.stages, self.dt, simulation.BOUND, self.mode,

@@ -3,8 +3,12 @@
 #define FOOTSIM_LANES_H
 #include "lanes.h"
 
-void footsim_step_tangent_fast_lanes(const fs_vd *x, const fs_vd *carry, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *y);
+void FS_LANES_NAME(footsim_step_tangent_fast)(const fs_vd *x, const fs_vd *carry, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *y);
 
-void footsim_step_sharp_fast_lanes(const fs_vd *x, const fs_vd *carry, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *y);
+void FS_LANES_NAME(footsim_step_dir_tangent_fast)(const fs_vd *x, const fs_vd *carry, const fs_vd *dz, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *dz_next, fs_vd *y, fs_vd *dy);
+
+void FS_LANES_NAME(footsim_step_dir_smooth_fast)(const fs_vd *x, const fs_vd *carry, const fs_vd *dz, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *dz_next, fs_vd *y, fs_vd *dy);
+
+void FS_LANES_NAME(footsim_step_sharp_fast)(const fs_vd *x, const fs_vd *carry, const fs_vd *stages, const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *y);
 
 #endif /* FOOTSIM_LANES_H */

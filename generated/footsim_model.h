@@ -4,7 +4,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-#define FOOTSIM_MODEL_ND_MAX 101  /* the longest derived vector d */
+#define FOOTSIM_MODEL_ND_MAX 86  /* the longest derived vector d */
 
 /* footsim_theta2_tangent: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_TANGENT_NNZ_X 4
@@ -68,23 +68,24 @@ void footsim_step_tangent_fast(const double *x, const double *carry, const doubl
 void footsim_seed_tangent(const double *x, const double *p, const double *stages, const double *dt, double *carry);
 void footsim_seed_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_sens_tangent: x[4], carry[3], S[70], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
-#define FOOTSIM_STEP_SENS_TANGENT_ND 95
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_X 4
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_CARRY 3
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_S 70
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_P 31
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_STAGES 6
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_DT 1
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_X_NEXT 4
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_CARRY_NEXT 3
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_S_NEXT 70
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_Y 14
-#define FOOTSIM_STEP_SENS_TANGENT_NNZ_DY_DP 140
-void footsim_step_sens_tangent(const double *x, const double *carry, const double *S, const double *p, const double *stages, const double *dt, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
-void footsim_step_sens_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
-void footsim_step_sens_tangent_prepare(const double *p, const double *dt, double *d);
-void footsim_step_sens_tangent_fast(const double *x, const double *carry, const double *S, const double *stages, const double *d, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
+/* footsim_step_dir_tangent: x[4], carry[3], dz[7], p[31], dp[31], stages[6], dt[1] -> x_next[4], carry_next[3], dz_next[7], y[14], dy[14] */
+#define FOOTSIM_STEP_DIR_TANGENT_ND 86
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_X 4
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_CARRY 3
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_DZ 7
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_P 31
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_DP 31
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_STAGES 6
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_DT 1
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_X_NEXT 4
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_CARRY_NEXT 3
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_DZ_NEXT 7
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_Y 14
+#define FOOTSIM_STEP_DIR_TANGENT_NNZ_DY 14
+void footsim_step_dir_tangent(const double *x, const double *carry, const double *dz, const double *p, const double *dp, const double *stages, const double *dt, double *x_next, double *carry_next, double *dz_next, double *y, double *dy);
+void footsim_step_dir_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
+void footsim_step_dir_tangent_prepare(const double *p, const double *dp, const double *dt, double *d);
+void footsim_step_dir_tangent_fast(const double *x, const double *carry, const double *dz, const double *stages, const double *d, double *x_next, double *carry_next, double *dz_next, double *y, double *dy);
 
 /* footsim_theta2_spheres: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_SPHERES_NNZ_X 4
@@ -210,23 +211,24 @@ void footsim_step_smooth_fast(const double *x, const double *carry, const double
 void footsim_seed_smooth(const double *x, const double *p, const double *stages, const double *dt, double *carry);
 void footsim_seed_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
-/* footsim_step_sens_smooth: x[4], carry[3], S[70], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], S_next[70], y[14], dy_dp[140] */
-#define FOOTSIM_STEP_SENS_SMOOTH_ND 101
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_X 4
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_CARRY 3
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_S 70
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_P 31
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_STAGES 6
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_DT 1
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_X_NEXT 4
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_CARRY_NEXT 3
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_S_NEXT 70
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_Y 14
-#define FOOTSIM_STEP_SENS_SMOOTH_NNZ_DY_DP 140
-void footsim_step_sens_smooth(const double *x, const double *carry, const double *S, const double *p, const double *stages, const double *dt, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
-void footsim_step_sens_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
-void footsim_step_sens_smooth_prepare(const double *p, const double *dt, double *d);
-void footsim_step_sens_smooth_fast(const double *x, const double *carry, const double *S, const double *stages, const double *d, double *x_next, double *carry_next, double *S_next, double *y, double *dy_dp);
+/* footsim_step_dir_smooth: x[4], carry[3], dz[7], p[31], dp[31], stages[6], dt[1] -> x_next[4], carry_next[3], dz_next[7], y[14], dy[14] */
+#define FOOTSIM_STEP_DIR_SMOOTH_ND 86
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_X 4
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_CARRY 3
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DZ 7
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_P 31
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DP 31
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_STAGES 6
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DT 1
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_X_NEXT 4
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_CARRY_NEXT 3
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DZ_NEXT 7
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_Y 14
+#define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DY 14
+void footsim_step_dir_smooth(const double *x, const double *carry, const double *dz, const double *p, const double *dp, const double *stages, const double *dt, double *x_next, double *carry_next, double *dz_next, double *y, double *dy);
+void footsim_step_dir_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
+void footsim_step_dir_smooth_prepare(const double *p, const double *dp, const double *dt, double *d);
+void footsim_step_dir_smooth_fast(const double *x, const double *carry, const double *dz, const double *stages, const double *d, double *x_next, double *carry_next, double *dz_next, double *y, double *dy);
 
 /* footsim_theta2_sharp: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_SHARP_NNZ_X 4

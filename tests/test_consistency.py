@@ -495,12 +495,13 @@ def sens_indices(lib):
     return [lib.manifest.parameters.index(n) for n in lib.manifest.sensitivity_parameters]
 
 
-def test_step_sens_matches_central_differences_of_step(lib, walk):
-    """step_sens_tangent against central differences of step_tangent, at 150 states of simulated
-    walks (in contact) with the carries footsim_run had there. Its primal outputs are step's, bit
-    for bit. S = d(x, carry)/dp, 7 x 10: with S = 0, S_next and dy_dp are the partial derivatives
-    of (x_next, carry_next) and y in the parameters; with a random S, plus the Jacobian in (x,
-    carry) times S. Richardson-extrapolated central differences with relative steps 1e-4 and 2e-4
+def test_step_dir_matches_central_differences_of_step(lib, walk):
+    """step_dir_tangent, one directional derivative per call, against central differences of
+    step_tangent, at 150 states of simulated walks (in contact) with the carries footsim_run had
+    there. Its primal outputs are step's, bit for bit. Column j of S = d(x, carry)/dp (7 x 10) is
+    step_dir's dz with the direction dp = e_j of the j-th sensitivity parameter: with S = 0, S_next
+    and dy_dp are the partial derivatives of (x_next, carry_next) and y in the parameters; with a
+    random S, plus the Jacobian in (x, carry) times S. Richardson-extrapolated central differences with relative steps 1e-4 and 2e-4
     of each parameter: truncation O(h^4) ~ 1e-16, rounding ~ eps |.| / 1e-4. Tolerance: 1e-6 of
     the largest normalized sensitivity p_j d(.)/dp_j of that quantity, plus 100 eps (|.| + H_ref) /
     1e-4 of rounding (H_ref: q2 and delta_q2 are differences of heights; not for the carry)."""
@@ -513,11 +514,14 @@ def test_step_sens_matches_central_differences_of_step(lib, walk):
     dt = np.array([walk.dt])
 
     def run_sens(S):
-        """step_sens at the N states with S (N, 7, nd): x_next, carry_next, S_next, y, dy_dp
-        (matrices column-major, as in the C)."""
-        o = lib.evaluate("step_sens_tangent", X, C, S.transpose(0, 2, 1).reshape(N, nz * nd), P, stages, dt)
-        return (o[0], o[1], o[2].reshape(N, nd, nz).transpose(0, 2, 1), o[3],
-                o[4].reshape(N, nd, ny).transpose(0, 2, 1))
+        """step_dir at the N states, once per column of S (N, 7, nd): x_next, carry_next, S_next,
+        y, dy_dp (N, ny, nd)."""
+        Sn, dy = np.zeros((N, nz, nd)), np.zeros((N, ny, nd))
+        for j, i in enumerate(idx):
+            dp = np.zeros(P.shape[1])
+            dp[i] = 1.0
+            xs, cs, Sn[:, :, j], ys, dy[:, :, j] = lib.evaluate("step_dir_tangent", X, C, S[:, :, j], P, dp, stages, dt)
+        return xs, cs, Sn, ys, dy
 
     def run_step(Pv, Xv=X, Cv=C):
         xn, cn, y = lib.evaluate("step_tangent", Xv, Cv, Pv, stages, dt)
@@ -526,7 +530,7 @@ def test_step_sens_matches_central_differences_of_step(lib, walk):
     S0 = np.zeros((N, nz, nd))
     xs, cs, Sn, ys, dy = run_sens(S0)
     zn, y = run_step(P)
-    # one map: the primal of step_sens is step's
+    # one map: the primal of step_dir is step's
     assert np.array_equal(np.hstack([xs, cs]), zn) and np.array_equal(ys, y)
     assert np.array_equal(cs[:, 1], y[:, lib.manifest.outputs.index("theta2_rad")])
 
@@ -588,7 +592,7 @@ def test_step_sens_matches_central_differences_of_step(lib, walk):
             ratio[:, lib.manifest.outputs.index("eq6_residual_Nm")] = 0.0
         report.append(f"J S in {name}: |err|/tol {ratio.max():.2g}")
         assert ratio.max() <= 1.0, name
-    print(f"\nstep_sens vs Richardson central differences of step ({N} walk states): " + "; ".join(report))
+    print(f"\nstep_dir vs Richardson central differences of step ({N} walk states): " + "; ".join(report))
 
 
 SENS_STEPS = 300
@@ -647,8 +651,9 @@ def test_run_sens_matches_central_differences_of_run(lib, walk, law):
 def test_run_sens_integrates_the_same_trajectory_as_run(lib, walk):
     """run_sens is "run, plus the sensitivities": over the whole preset walk (and with the Flores
     law, and with random parameters) its states and outputs are run's, bit for bit. Both runners
-    now chain the same warm-started map (footsim_step_sens_tangent's primal is footsim_step_tangent,
-    test_step_sens_matches_central_differences_of_step) from the same seed. (Before, run_sens
+    chain the same warm-started map from the same seed (footsim_step_dir_tangent's primal is
+    footsim_step_tangent, test_step_dir_matches_central_differences_of_step; on SIMD lanes without
+    fused multiply-adds, the same operations as the scalar step). (Before, run_sens
     cold-started Eq. 6 at every stage and took the toe-arc root next to the junction of the
     mid-foot and toe arcs where run stayed on the mid-foot arc: they parted at t = 0.7136 s.)"""
     rng = np.random.default_rng(11)

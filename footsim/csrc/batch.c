@@ -239,7 +239,7 @@ static void lanes(const job *jb, long i0, int count, lanes_fn fast) {
 }
 
 static lanes_fn lanes_of(int mode) {
-  return mode == 0 ? footsim_step_tangent_fast_lanes : (mode == 3 ? footsim_step_sharp_fast_lanes : 0);
+  return mode == 0 ? FS_LANES_NAME(footsim_step_tangent_fast) : (mode == 3 ? FS_LANES_NAME(footsim_step_sharp_fast) : 0);
 }
 
 static void *work(void *arg) {

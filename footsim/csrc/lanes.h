@@ -23,6 +23,9 @@ typedef double fs_vd __attribute__((vector_size(8 * FS_LANES)));
 typedef long fs_vl __attribute__((vector_size(8 * FS_LANES)));
 
 #define FS_V(x) ((fs_vd){0} + (x)) /* a scalar on every lane */
+#define FS_CAT2(name, width) name##_lanes##width
+#define FS_CAT(name, width) FS_CAT2(name, width)
+#define FS_LANES_NAME(name) FS_CAT(name, FS_LANES) /* name_lanes4, name_lanes8 */
 #define FS_INLINE static inline __attribute__((always_inline))
 
 FS_INLINE fs_vd fs_sel(fs_vl m, fs_vd a, fs_vd b) { return (fs_vd)((m & (fs_vl)a) | (~m & (fs_vl)b)); }

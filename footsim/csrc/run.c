@@ -1,8 +1,9 @@
-/* Chains the generated RK4 step over a whole stance in one call (footsim_run, footsim_run_sens).
+/* Chains the generated RK4 step over a whole stance in one call (footsim_run; footsim_run_sens,
+ * with directional derivatives, is in sens.c).
  *
  * Only a loop: every equation is in the generated footsim_step_* functions. The number of
  * steps is a run-time argument. Arrays are column-major, one column per step:
- *   stages: 6 x n (w, theta1 at t, t + dt/2, t + dt), X: 4 x (n + 1), Y: ny x n, dY: ny x nd x n.
+ *   stages: 6 x n (w, theta1 at t, t + dt/2, t + dt), X: 4 x (n + 1), Y: ny x n.
  * The expressions of the parameters and dt alone are computed once (footsim_step_*_prepare);
  * the carry (theta2 values that warm-start Eq. 6, and Delta q2 for the incremental rolling)
  * starts from footsim_seed_*. Returns n when every state stayed finite and within
@@ -31,43 +32,6 @@ long footsim_run(int mode, long n, const double *x0, const double *p, const doub
   memcpy(X, x0, NX * sizeof(double));
   for (k = 0; k < n; ++k) {
     st->step(X + k * NX, carry[k % 2], stages + k * NU, d, X + (k + 1) * NX, carry[(k + 1) % 2], Y + k * NY);
-    if (out_of_range(X + (k + 1) * NX, bound)) break;
-  }
-  return k;
-}
-
-typedef void (*sens_fn)(const double *x, const double *carry, const double *S, const double *stages,
-                        const double *d, double *x_next, double *carry_next, double *S_next, double *y,
-                        double *dy);
-
-#define NS FOOTSIM_STEP_SENS_TANGENT_NNZ_S
-#define NC FOOTSIM_STEP_SENS_TANGENT_NNZ_CARRY
-
-/* mode 0: tangent, 2: smooth (the numbering of footsim_run, exact rolling); others are refused.
- * The seed's sensitivity is left at zero (exact when the seed does not depend on p, as at a
- * heel strike without force, where theta2 = 0). */
-long footsim_run_sens(int mode, long n, const double *x0, const double *p, const double *stages, double dt,
-                      double bound, double *X, double *Y, double *dY) {
-  double carry[2][NC] = {{0.0}}, S[2][NS] = {{0.0}}, d[FOOTSIM_MODEL_ND_MAX];
-  prepare_fn prepare;
-  sens_fn step;
-  long k;
-  if (mode == 0) {
-    prepare = footsim_step_sens_tangent_prepare;
-    step = footsim_step_sens_tangent_fast;
-    footsim_seed_tangent(x0, p, stages, &dt, carry[0]);
-  } else if (mode == 2) {
-    prepare = footsim_step_sens_smooth_prepare;
-    step = footsim_step_sens_smooth_fast;
-    footsim_seed_smooth(x0, p, stages, &dt, carry[0]);
-  } else {
-    return -1;
-  }
-  prepare(p, &dt, d);
-  memcpy(X, x0, NX * sizeof(double));
-  for (k = 0; k < n; ++k) {
-    step(X + k * NX, carry[k % 2], S[k % 2], stages + k * NU, d, X + (k + 1) * NX, carry[(k + 1) % 2],
-         S[(k + 1) % 2], Y + k * NY, dY + k * FOOTSIM_STEP_SENS_TANGENT_NNZ_DY_DP);
     if (out_of_range(X + (k + 1) * NX, bound)) break;
   }
   return k;

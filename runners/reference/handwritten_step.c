@@ -12,6 +12,8 @@
  */
 #include <math.h>
 
+#include "numerics.h" /* the generated step's sin and cos, so that the two steps differ only in how they are written */
+
 #define INLINE static inline __attribute__((always_inline)) /* one function body, as an expert writes it */
 
 enum { M_P, M_MAX, M_MIN, G, E, NU, E_GROUND, NU_GROUND, K_T, K_THETA, ZETA, RESTITUTION, V_IMPACT,
@@ -68,8 +70,7 @@ void hand_prepare(const double *p, double dt, hand_constants *k) {
     k->s_own[j] = smootherstep(k->c[j]);
     th = -M_PI / 2 - k->b[j];
     k->theta_b[j] = th;
-    s = sin(th);
-    c = cos(th);
+    footsim_sincos(th, &s, &c);
     k->e_b[j] = (k->cx[j] - k->R[j] * s) * c - (k->cy[j] - k->R[j] * c) * s;
   }
   k->dt = dt;
@@ -239,8 +240,7 @@ void hand_step(const double *x, const double *carry, const double *stages, const
   penetration c;
   solved s1, s2, s3, s4;
   c = penetrate(k, x[0], x[2]);
-  S = sin(stages[1] + carry[0]);
-  C = cos(stages[1] + carry[0]);
+  footsim_sincos(stages[1] + carry[0], &S, &C);
   s1 = solve(k, &c, stages[1], carry[0], S, C, 2);
   t1 = s1.theta2;
   rhs(k, x, stages[0], &s1, k1, &M, &dq2);
