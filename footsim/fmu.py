@@ -32,10 +32,12 @@ from footsim import artifacts, cli, fmu_description, params
 from footsim.errors import InputError
 
 WRAPPER = artifacts.CSRC / "fmu.c"
+NUMERICS = artifacts.CSRC / "numerics.h"
+"""The sin and cos that the generated C calls."""
 HEADER = "footsim_fmu.h"
 SOURCES = ("fmu.c", f"{artifacts.C_NAME}.c")
 """The C files of sources/ that are compiled (the headers beside them are included)."""
-CFLAGS = ("-O2", "-fPIC", "-std=c99", "-fvisibility=hidden")
+CFLAGS = ("-O2", "-fPIC", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden")
 """Only the fmi2 functions are exported (FMI2_Export)."""
 DEFAULT_OUT = artifacts.BUILD_DIR / "footsim.fmu"
 
@@ -61,15 +63,16 @@ def _gcc(args: list[str]) -> None:
 def model_object(generated: Path, build_dir: Path) -> Path:
     """generated/footsim_model.c compiled with :data:`CFLAGS`, once per version of the C."""
     h = hashlib.sha256(" ".join(CFLAGS).encode())
-    for suffix in (".c", ".h"):
-        h.update((generated / f"{artifacts.C_NAME}{suffix}").read_bytes())
+    for path in (generated / f"{artifacts.C_NAME}.c", generated / f"{artifacts.C_NAME}.h", NUMERICS):
+        h.update(path.read_bytes())
     target = build_dir / f"fmu-{artifacts.C_NAME}-{h.hexdigest()[:16]}.o"
     if not target.exists():
         build_dir.mkdir(parents=True, exist_ok=True)
         print(f"fmu: compiling {target.name} (once, about 15 s)", file=sys.stderr)
         tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
         try:
-            _gcc([*CFLAGS, "-c", f"-I{generated}", "-o", str(tmp), str(generated / f"{artifacts.C_NAME}.c")])
+            _gcc([*CFLAGS, "-c", f"-I{generated}", f"-I{artifacts.CSRC}", "-o", str(tmp),
+                  str(generated / f"{artifacts.C_NAME}.c")])
             tmp.replace(target)
         finally:
             tmp.unlink(missing_ok=True)
@@ -95,7 +98,7 @@ def build(out: Path = DEFAULT_OUT, preset: Path | None = None, generated: Path =
     def describe(guid: str) -> str:
         return fmu_description.model_description(variables, guid, values["T"], values["dt"], SOURCES)
 
-    c_files = [generated / f"{artifacts.C_NAME}{s}" for s in (".c", ".h")] + [WRAPPER]
+    c_files = [generated / f"{artifacts.C_NAME}{s}" for s in (".c", ".h")] + [NUMERICS, WRAPPER]
     guid = _guid(describe("").encode(), *(f.read_bytes() for f in c_files))
     obj = model_object(generated, build_dir)
     with tempfile.TemporaryDirectory(prefix="footsim-fmu-") as tmp:
