@@ -1,4 +1,4 @@
-"""The paper's figures from our results: Figs. 3a, 3b, 4a, 4b, 5 and 6 as PNG files."""
+"""Figures as PNG files: the paper's Figs. 3a, 3b, 4a, 4b, 5 and 6 of the cases, and those of any stance."""
 from __future__ import annotations
 
 import math
@@ -29,24 +29,45 @@ FIGURES = (
 )
 
 
+STANCE_FIGURES = (
+    # (file suffix, channel, scale, y label, title)
+    ("contact_force", "contact_force_N", 1.0, "contact force F_C [N]", "Contact force"),
+    ("theta2", "theta2_rad", 180 / math.pi, "ankle angle theta2 [deg]", "Ankle angle (negative: plantar flexion)"),
+    ("body_displacement", "q3_m", 1e3, "body displacement q3 [mm] (down positive)", "Displacement of the body"),
+    ("foot_displacement", "q1_m", 1e3, "foot displacement q1 [mm] (down positive)", "Displacement of the prosthetic foot"),
+)
+
+
 def write_figures(folder: Path, results: dict[str, Result]) -> list[Path]:
     """One PNG per figure of the paper whose case was simulated."""
     written = []
     for name, case, channel, scale, ylabel, title, refs, ref_label in FIGURES:
-        if case not in results:
-            continue
-        r = results[case]
-        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
-        ax.plot(r.time, r.channels[channel] * scale, lw=1.5, label="footsim")
-        for i, ref in enumerate(refs):
-            ax.axhline(ref, ls="--", lw=1, color="0.4", label=ref_label if i == 0 else None)
-        ax.set_xlabel("time since heel strike [s]")
-        ax.set_ylabel(ylabel)
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
-        fig.tight_layout()
-        fig.savefig(folder / name)
-        plt.close(fig)
-        written.append(folder / name)
+        if case in results:
+            r = results[case]
+            written.append(_plot(folder / name, r.time, r.channels[channel] * scale, ylabel, title, "footsim",
+                                 refs, ref_label))
     return written
+
+
+def write_stance_figures(folder: Path, r: Result, label: str) -> list[Path]:
+    """``NAME_contact_force.png``, ``NAME_theta2.png``, ``NAME_body_displacement.png`` and
+    ``NAME_foot_displacement.png`` of one stance (NAME: ``r.case``), titled with ``label``."""
+    return [_plot(folder / f"{r.case}_{suffix}.png", r.time, r.channels[channel] * scale, ylabel,
+                  f"{title}: {label}", f"footsim: {label}")
+            for suffix, channel, scale, ylabel, title in STANCE_FIGURES]
+
+
+def _plot(path: Path, time, y, ylabel: str, title: str, label: str, refs=(), ref_label: str = "") -> Path:
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    ax.plot(time, y, lw=1.5, label=label)
+    for i, ref in enumerate(refs):
+        ax.axhline(ref, ls="--", lw=1, color="0.4", label=ref_label if i == 0 else None)
+    ax.set_xlabel("time since heel strike [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -282,6 +282,15 @@ def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]
     return float(estimate), f"estimated: {method}"
 
 
+def effective_mass_max(mass_kg: float, values: dict[str, float], source: str) -> float:
+    """M_max = body mass - m_p [kg] of a recording, refused where it leaves nothing above M_min."""
+    m_max = mass_kg - values["m_p"]
+    if not m_max > values["M_min"]:
+        raise InputError(f"{source}: body mass {mass_kg:g} kg leaves no effective mass above M_min with m_p = "
+                         f"{values['m_p']:g} kg")
+    return m_max
+
+
 def _merged(time: np.ndarray, force: np.ndarray, runs: list) -> list:
     """Stance runs joined where the force between them never goes quiet (a stance whose force
     hovers about the detection threshold, e.g. after an impact transient or before toe-off)."""

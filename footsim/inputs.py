@@ -8,7 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
+from footsim.errors import InputError
+
 TEMPLATE = Path(__file__).with_name("data") / "walk_template.csv"
+MAX_STEP_ROTATION_RAD = 0.5
+"""Largest change of the leg angle from an RK4 step's first stage to its others: the generated step
+rotates the foot angle's sine and cosine by truncated Taylor series (derive/codegen.py STAGE_TERMS),
+exact to rounding up to this change (plus the extrapolated ankle angle)."""
 
 
 @dataclass(frozen=True)
@@ -28,6 +34,17 @@ class Inputs:
         t = np.arange(n) * dt
         cols = [np.stack(self.at(t + h), axis=1) for h in (0.0, dt / 2, dt)]
         return np.ascontiguousarray(np.hstack(cols))
+
+
+def check_stages(stages: np.ndarray, dt: float, where: str) -> None:
+    """Refuse stage inputs whose leg angle turns by more than :data:`MAX_STEP_ROTATION_RAD` within
+    one RK4 step (``where`` names the stance in the message)."""
+    change = np.maximum(np.abs(stages[:, 3] - stages[:, 1]), np.abs(stages[:, 5] - stages[:, 1]))
+    k = int(np.argmax(change))
+    if change[k] > MAX_STEP_ROTATION_RAD:
+        raise InputError(f"{where}: the leg angle turns by {change[k]:.3g} rad within the RK4 step at t = "
+                         f"{k * dt:.6g} s (dt = {dt:g} s), more than the {MAX_STEP_ROTATION_RAD:g} rad the generated "
+                         "step's rotations are exact for: smooth theta1 or reduce dt")
 
 
 @cache

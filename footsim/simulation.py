@@ -88,24 +88,49 @@ def initial_state(v0: float) -> np.ndarray:
 
 
 def simulate(case: str, values: dict[str, float], lib: Library | None = None) -> Result:
-    """Simulate one stance in one compiled call; raise DivergenceError with the time it diverged."""
-    lib = lib or load()
+    """Simulate one of the paper's :data:`CASES` in one compiled call."""
     v, inp = case_setup(case, values)
+    return simulate_stance(case, v, inp, lib)
+
+
+def simulate_stance(name: str, values: dict[str, float], inp: inputs_mod.Inputs,
+                    lib: Library | None = None) -> Result:
+    """Simulate a stance of duration ``values["T"]`` under the inputs ``inp`` (time from heel
+    strike) in one compiled call; raise InputError for a leg angle that turns too fast for the
+    generated step and DivergenceError with the time it diverged. ``name`` labels the Result."""
+    lib = lib or load()
+    v = dict(values)
+    v.setdefault("v_impact", v["v0"])
     n, dt = steps(v), v["dt"]
-    p = parameter_vector(v, float(inp.theta1[0]), lib)
+    stages = inp.stages(dt, n)
+    inputs_mod.check_stages(stages, dt, name)
+    p = parameter_vector(v, float(stages[0, 1]), lib)   # H_ref at the leg angle of heel strike
     x0 = initial_state(v["v0"])
-    X, Y, done = lib.run(x0, p, inp.stages(dt, n), dt, BOUND, mode(v),
-                         lib.manifest.rolling[int(v["rolling"])])
+    X, Y, done = lib.run(x0, p, stages, dt, BOUND, mode(v), lib.manifest.rolling[int(v["rolling"])])
     theta2 = Y[:, lib.manifest.outputs.index("theta2_rad")]
     wrong = ~np.all(np.isfinite(Y), axis=1) | (np.abs(theta2) > THETA2_BOUND)
     if done < n or wrong.any():
         bad = min(done, int(np.argmax(wrong)) if wrong.any() else n)
-        raise DivergenceError(f"case {case}: the simulation diverged at step {bad + 1} "
+        what = f"case {name}" if name in CASES else name
+        raise DivergenceError(f"{what}: the simulation diverged at step {bad + 1} "
                               f"(t = {bad * dt:.6g} s, dt = {dt:g} s): reduce dt")
     channels = dict(zip(lib.manifest.outputs, Y.T))
-    result = Result(case, np.arange(n) * dt, channels, v)
+    result = Result(name, np.arange(n) * dt, channels, v)
     result.summary = summarize(result)
     return result
+
+
+def warnings(r: Result) -> list[str]:
+    """What a runner should say about a result: implausible numbers, the contact beyond the
+    sole's ends, an Eq. 6 residual left at a switch."""
+    out = implausible(r.summary)
+    if r.summary["contact_left_sole"]:
+        out.append("the foot angle left the sole's range; the end arcs were extended")
+    if r.summary["eq6_residual_max_Nm"] > RESIDUAL_WARN:
+        out.append(f"Eq. 6 left a residual of {r.summary['eq6_residual_max_Nm']:.3g} N m (it has no root where "
+                   "the contact stiffness or the lever arm jumps, between arcs or spheres; the contact chatters "
+                   "there for a few steps)")
+    return out
 
 
 def implausible(summary: dict[str, float]) -> list[str]:

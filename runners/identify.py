@@ -164,9 +164,7 @@ def run(argv: list[str]) -> int:
     files, stances = [], []
     for f, rec in recs.items():
         mass, mass_source = fit_inputs.body_mass(rec, opts[f]["mass"], values["g"])
-        if not mass - values["m_p"] > values["M_min"]:
-            raise InputError(f"{f}: body mass {mass:g} kg leaves no effective mass above M_min with m_p = "
-                             f"{values['m_p']:g} kg")
+        fit_inputs.effective_mass_max(mass, values, f)
         found, skipped = fit_inputs.build(rec, values, mass, opts[f]["stance"], len(names), end)
         stances += found
         files.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))

@@ -1,9 +1,18 @@
-"""Simulate the stance phase of the paper's cases with the compiled model.
+"""Simulate the stance phase of the paper's cases, or of any stance, with the compiled model.
 
     python runners/simulate.py [--case walk|impact|run|all] [--params FILE] [--set NAME=VALUE ...] [--out DIR]
+    python runners/simulate.py --inputs FILE [--stance K] [--mass KG] [--side left|right]
+                               [--time-col C] [--force-col C] [--contra-col C] [--params FILE] [--set ...] [--out DIR]
 
-Prints the table of our numbers against the paper's; with --out writes one CSV per case,
+A case prints the table of our numbers against the paper's; with --out it writes one CSV per case,
 summary.json and the PNG figures of the paper (Figs. 3a, 3b, 4a, 4b, 5, 6).
+
+--inputs FILE simulates one stance: an inputs table (CSV with time_s, weight_share or
+effective_mass_kg, optionally theta1_deg) or a force-plate recording as identify.py reads it
+(CSV, OpenSim .mot/.sto, C3D; --stance K when it holds several stances). It prints the stance's
+summary; with --out it writes NAME.csv, summary.json and NAME_contact_force.png, NAME_theta2.png,
+NAME_body_displacement.png, NAME_foot_displacement.png (NAME: the file's stem, and _stanceK for a
+recording).
 """
 from __future__ import annotations
 
@@ -13,8 +22,27 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import cli, figures, output, params, simulation  # noqa: E402
+from footsim import cli, output, params, simulation  # noqa: E402
+from footsim.errors import InputError  # noqa: E402
 from footsim.paper import PEAK_FORCES_N, TARGETS  # noqa: E402
+
+SUMMARY_ROWS = (
+    # (summary key, label, unit, format)
+    ("peak_contact_force_N", "peak contact force", "N", ".1f"),
+    ("impact_factor_pct", "impact factor", "%", ".1f"),
+    ("theta2_min_deg", "theta2 minimum", "deg", ".2f"),
+    ("theta2_max_deg", "theta2 maximum", "deg", ".2f"),
+    ("body_displacement_peak_mm", "peak body displacement q3", "mm", ".2f"),
+    ("foot_displacement_peak_mm", "peak foot displacement q1", "mm", ".2f"),
+    ("eq6_residual_max_Nm", "largest Eq. 6 residual", "N m", ".3g"),
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one-line InputErrors (exit 2 through footsim.cli)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"simulate.py: {message} (see --help)")
 
 
 def table(results: dict[str, simulation.Result]) -> str:
@@ -33,27 +61,49 @@ def table(results: dict[str, simulation.Result]) -> str:
     return "\n".join(lines)
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--case", default="walk", choices=[*simulation.CASES, "all"])
+def stance_table(r: simulation.Result) -> str:
+    """The summary of one stance (there is no paper number to compare with)."""
+    lines = [f"{'quantity':34s} {'value':>9s}  unit"]
+    lines += [f"{label:34s} {r.summary[key]:9{fmt}}  {unit}" for key, label, unit, fmt in SUMMARY_ROWS]
+    return "\n".join(lines)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", choices=[*simulation.CASES, "all"], help="the paper's case (default walk)")
+    ap.add_argument("--inputs", type=Path, metavar="FILE", help="simulate the stance of an inputs table or a recording")
     ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI units)")
     ap.add_argument("--out", type=Path, help="folder for CSV, summary.json and figures")
-    args = ap.parse_args()
+    rec = ap.add_argument_group("force-plate recordings (--inputs), as in identify.py")
+    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
+    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
+    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
+    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
+    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
+    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
+    return ap
+
+
+def main() -> int:
+    args = parser().parse_args()
     values = params.load(args.params, args.set)
-    cases = simulation.CASES if args.case == "all" else (args.case,)
+    if args.inputs is not None:
+        if args.case is not None:
+            raise InputError("simulate.py: give --case or --inputs, not both")
+        return stance(args, values)
+    from footsim.stance_inputs import RecordingOptions
+    given = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col).given()
+    if given:
+        raise InputError(f"simulate.py: {', '.join(given)} apply to --inputs FILE (a force-plate recording)")
+    case = args.case or "walk"
+    cases = simulation.CASES if case == "all" else (case,)
     results = {c: simulation.simulate(c, values) for c in cases}
     for c, r in results.items():
-        for line in simulation.implausible(r.summary):
+        for line in simulation.warnings(r):
             print(f"warning: case {c}: {line}", file=sys.stderr)
-        if r.summary["contact_left_sole"]:
-            print(f"warning: case {c}: the foot angle left the sole's range; the end arcs were extended",
-                  file=sys.stderr)
-        if r.summary["eq6_residual_max_Nm"] > simulation.RESIDUAL_WARN:
-            print(f"warning: case {c}: Eq. 6 left a residual of {r.summary['eq6_residual_max_Nm']:.3g} N m "
-                  "(it has no root where the contact stiffness or the lever arm jumps, between arcs or spheres; "
-                  "the contact chatters there for a few steps)", file=sys.stderr)
     if args.out:
+        from footsim import figures   # matplotlib: only when figures are written
         with output.staged(args.out) as tmp:
             for c, r in results.items():
                 output.write_csv(tmp / f"{c}.csv", r)
@@ -62,6 +112,28 @@ def main() -> int:
     print(table(results))
     if args.out:
         print(f"wrote {args.out}/: {', '.join(f'{c}.csv' for c in cases)}, summary.json, figures")
+    return 0
+
+
+def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
+    """--inputs FILE: one stance, its summary and outputs."""
+    from footsim import stance_inputs
+    options = stance_inputs.RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
+                                             args.contra_col)
+    st = stance_inputs.load(args.inputs, values, options)
+    r = simulation.simulate_stance(st.name, st.values, st.inputs)
+    for line in (*st.notes, *simulation.warnings(r)):
+        print(f"warning: {st.name}: {line}", file=sys.stderr)
+    if args.out:
+        from footsim import figures
+        with output.staged(args.out) as tmp:
+            output.write_csv(tmp / f"{st.name}.csv", r)
+            output.write_summary(tmp / "summary.json", [r])
+            figures.write_stance_figures(tmp, r, st.label)
+    print(st.description)
+    print(stance_table(r))
+    if args.out:
+        print(f"wrote {args.out}/: {st.name}.csv, summary.json, {st.name}_*.png")
     return 0
 
 
