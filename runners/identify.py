@@ -23,8 +23,6 @@ folder left behind.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import sys
 from pathlib import Path
@@ -33,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
+from footsim.identify_files import FileOptions  # noqa: E402
 
 DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
@@ -125,25 +124,15 @@ def _mass(text: str | None) -> float | None:
     return value
 
 
-def _options(args: argparse.Namespace) -> dict[str, dict[str, str | None]]:
+def _options(args: argparse.Namespace) -> dict[str, FileOptions]:
     """Per-file options checked before any file is read."""
     files = list(args.data)
     if len(set(files)) != len(files):
         raise InputError(f"{', '.join(files)}: a recording is given twice")
-    opts = {f: {} for f in files}
-    for name in PER_FILE:
-        values = per_file("--" + name.replace("_", "-"), getattr(args, name), files)
-        for f, value in values.items():
-            opts[f][name] = value
-    for f, o in opts.items():
-        o["mass"] = _mass(o["mass"])
-        if o["side"] is not None and o["side"] not in ("left", "right"):
-            raise InputError(f"--side {o['side']!r}: invalid choice: {o['side']!r} (left or right)")
-        stance = o["stance"] or "all"
-        if stance != "all" and not (stance.isdigit() and int(stance) >= 1):
-            raise InputError(f"--stance {stance!r}: give a stance number (1, 2, ...) or 'all'")
-        o["stance"] = stance
-    return opts
+    given = {name: per_file("--" + name.replace("_", "-"), getattr(args, name), files) for name in PER_FILE}
+    return {f: FileOptions(_mass(given["mass"][f]), given["side"][f], given["stance"][f] or "all",
+                           given["time_col"][f], given["force_col"][f], given["contra_col"][f]).checked()
+            for f in files}
 
 
 def run(argv: list[str]) -> int:
@@ -151,35 +140,18 @@ def run(argv: list[str]) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
-    opts = _options(args)
-    from footsim import coordinates, readers   # the files first: a bad one is refused before the heavy imports
-    bounds = coordinates.with_overrides(coordinates.parse_bounds(args.bounds))
-    recs = {f: readers.read_recording(f, o["time_col"], o["force_col"], o["contra_col"], o["side"])
-            for f, o in opts.items()}
-    from footsim import fit_inputs, identification, params
-    values = params.load(Path(args.params) if args.params else None)
-    names = [n.strip() for n in args.fit.split(",") if n.strip()]
-    identification.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), bounds)
-    end = fit_inputs.END_FRACTION if args.end_fraction is None else args.end_fraction
-    files, stances = [], []
-    for f, rec in recs.items():
-        mass, mass_source = fit_inputs.body_mass(rec, opts[f]["mass"], values["g"])
-        fit_inputs.effective_mass_max(mass, values, f)
-        found, skipped = fit_inputs.build(rec, values, mass, opts[f]["stance"], len(names), end)
-        stances += found
-        files.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
-    values["M_max"] = files[0]["body_mass_kg"] - values["m_p"]
-
-    from footsim.library import load
-    lib = load()
-    for f in files:
+    from footsim import coordinates, identify_files
+    job = identify_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
+                                 coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals)
+    for f in job.files:
         print(f"{f['recording']}: force {f['force_column']!r}"
               + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")
               + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})")
         print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
               f"from the {f['effective_mass_from']}"
               + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))
-    result = identification.identify(stances, values, names, lib, bounds=bounds, intervals=args.intervals)
+    done = identify_files.fit(job)
+    result = done.result
     print(result.table())
     sm = result.smoothing
     if sm.get("smoothed"):
@@ -187,110 +159,13 @@ def run(argv: list[str]) -> int:
               f"{sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of peak) of the sharp model")
     for warning in result.warnings:
         print(f"warning: {warning}")
-    report = _report(args, files, result, values, names, end, bounds)
-    from footsim.output import staged
-    from footsim.results import json_safe
-    with staged(out) as tmp:
-        (tmp / "identified.json").write_text(json.dumps(json_safe(report), indent=2, allow_nan=False) + "\n")
-        _write_csv(tmp / "fit.csv", result)
-        _plot(tmp / "fit.png", result)
-    print(f"wrote {out / 'identified.json'}, {out / 'fit.csv'}, {out / 'fit.png'}")
+    written = identify_files.write(out, done)
+    print(f"wrote {', '.join(map(str, written))}")
     return 0
 
 
 def _skip(s: dict) -> str:
     return f"{s['stance']} ({s['reason']})" if s["stance"] else f"a fragment ({s['reason']})"
-
-
-def _file_report(rec, o: dict, mass: float, mass_source: str, stances, skipped) -> dict:
-    """What identified.json says about one recording before the fit."""
-    contra = rec.contra is not None
-    return {
-        "recording": rec.path, "force_column": rec.force_label, "contra_column": rec.contra_label,
-        "side": o["side"] or "right (default)", "body_mass_kg": mass, "body_mass_source": mass_source,
-        "stances": [s.number for s in stances], "skipped_stances": skipped,
-        "effective_mass_from": ("contralateral force" if contra else "walking template")
-        + (" (completed from the walking template where the other plate missed the foot)"
-           if any(s.completion for s in stances) else ""),
-        "effective_mass": ("M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w = clip(1 - contra / "
-                           "(body mass g), 0, 1), completed from the walking template where the other plate reads "
-                           "nothing although walking puts the other foot on the ground" if contra else
-                           "M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w: walking template "
-                           "scaled to the stance"),
-    }
-
-
-def _report(args, files: list[dict], result, values: dict, names: list[str], end: float, bounds) -> dict:
-    """identified.json."""
-    fits = {f["recording"]: f for f in result.per_file()}
-    recordings = [dict(f, r_squared=fits[f["recording"]]["r_squared"], rmse_N=fits[f["recording"]]["rmse_N"],
-                       samples=fits[f["recording"]]["samples"]) for f in files]
-    single = {k: files[0][k] for k in ("recording", "force_column", "contra_column", "side", "body_mass_kg",
-                                       "body_mass_source", "effective_mass")} if len(files) == 1 else {}
-    ident = result.to_json()
-    ident.pop("recordings", None)
-    return {
-        **single,
-        "recordings": recordings,
-        "preset": args.params or "paper (embedded)",
-        "search_ranges": {n: {"bounds": list(bounds[n][:2]), "space": "log" if bounds[n][2] else "linear",
-                              "source": "--bounds" if any(b.startswith(n + "=") for b in args.bounds) else "default"}
-                          for n in names},
-        "leg_angle": "theta1 linear from theta1_start at heel strike to theta1_end at toe-off",
-        "touchdown": ("each stance starts at its heel strike with foot and body at its own fitted touchdown "
-                      "velocity v0 (touchdown_velocity_m_s)" if "v0" not in names else
-                      "every stance starts with the fitted v0"),
-        "sampling": "each sample is compared with the mean of the model force over the sample's interval "
-                    "(the RK4 grid's piecewise-linear force integrated)",
-        "fit_window": f"from the heel strike (less the shift bound) to {end:g} of the stance",
-        **ident,
-        "fixed_parameters": {k: v for k, v in values.items() if k not in names and math.isfinite(v)},
-    }
-
-
-def _write_csv(path: Path, result) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time_s", "measured_N", "simulated_N", "residual_N", "stance", "recording"])
-        for s, sl in zip(result.stances, result.slices()):
-            for k, (sim, meas) in enumerate(zip(result.simulated[sl], result.measured[sl])):
-                w.writerow([f"{s.heel_strike_s + s.tau[k]:.6f}", f"{meas:.4f}", f"{sim:.4f}",
-                            f"{sim - meas:.4f}", s.number, s.source])
-
-
-def _plot(path: Path, result) -> None:
-    """One panel pair (force, residual) per recording, its stances overlaid."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    files = result.files()
-    fig = plt.figure(figsize=(9, 5.2 * len(files) + 1.0))
-    grid = fig.add_gridspec(3 * len(files) - 1, 1, height_ratios=([3, 1.3, 0.5] * len(files))[:-1], hspace=0.3)
-    per = {f["recording"]: f for f in result.per_file()}
-    for row, name in enumerate(files):
-        top = fig.add_subplot(grid[3 * row])
-        bottom = fig.add_subplot(grid[3 * row + 1], sharex=top)
-        members = [k for k, s in enumerate(result.stances) if s.source == name]
-        for j, k in enumerate(members):
-            s, sl = result.stances[k], result.slices()[k]
-            color = f"C{j % 10}"
-            t_dense, f_dense = result.dense[k]
-            top.plot(s.tau, result.measured[sl], ".", ms=2.5, color="0.5", alpha=0.6)
-            top.plot(t_dense - s.heel_strike_s, f_dense, "-", lw=1.0, color=color, label=f"stance {s.number}")
-            bottom.plot(s.tau, result.simulated[sl] - result.measured[sl], ".", ms=2, color=color)
-        top.plot([], [], ".", color="0.5", label="measured")
-        q = per[name]
-        top.set_title(f"{Path(name).name}: R$^2$ = {q['r_squared']:.3f}, RMSE = {q['rmse_N']:.1f} N, "
-                      f"{len(members)} stance{'s' * (len(members) != 1)}", fontsize=10)
-        top.set_ylabel("vertical GRF [N]")
-        top.legend(loc="upper right", fontsize=8)
-        bottom.axhline(0.0, color="k", lw=0.6)
-        bottom.set_ylabel("residual [N]")
-        bottom.set_xlabel("time after heel strike [s]")
-    fig.suptitle(f"R$^2$ = {result.r_squared:.3f} over {len(files)} recording{'s' * (len(files) != 1)}",
-                 fontsize=10)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
 
 
 def main() -> None:
