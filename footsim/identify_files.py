@@ -70,7 +70,7 @@ class Identified:
     report: dict = field(default_factory=dict)
 
 
-def prepare(files: dict[str, FileOptions], params: str | Path | None = None, fit: list[str] | tuple = FIT_DEFAULT,
+def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
             intervals: str = "auto") -> Job:
     """Read and check the recordings and options (module docstring)."""
@@ -83,7 +83,8 @@ def prepare(files: dict[str, FileOptions], params: str | Path | None = None, fit
     ranges = coordinates.with_overrides(overrides)
     recs = {f: readers.read_recording(f, o.time_col, o.force_col, o.contra_col, o.side) for f, o in opts.items()}
     from footsim import fit_inputs, params as params_mod   # the files first: a bad one is refused early
-    values = params_mod.load(Path(params) if params else None)
+    values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
+              else params_mod.load(Path(params) if params else None))
     names = list(fit)
     coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
     end = fit_inputs.END_FRACTION if end_fraction is None else end_fraction
@@ -95,8 +96,8 @@ def prepare(files: dict[str, FileOptions], params: str | Path | None = None, fit
         stances += found
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
     values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
-    return Job(values, names, ranges, overrides, stances, reports, end, intervals,
-               str(params) if params else "paper (embedded)")
+    preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
+    return Job(values, names, ranges, overrides, stances, reports, end, intervals, preset)
 
 
 def fit(job: Job, lib=None) -> Identified:

@@ -55,8 +55,14 @@ def units() -> dict[str, str]:
 def load(path: Path | None = None, overrides: list[str] = ()) -> dict[str, float]:
     """Read a preset (default: the embedded one), apply ``NAME=VALUE`` overrides, and check it."""
     source = Path(path) if path else PRESET
-    values = _read(source)
-    origin = dict.fromkeys(values, str(source))
+    return apply(_read(source), overrides, str(source))
+
+
+def apply(values: dict[str, float | str], overrides: list[str] = (), source: str = "the parameters") -> dict[str, float]:
+    """``values`` (a preset's, read or given as a dict; choices by name or index) with the
+    ``NAME=VALUE`` overrides of ``--set`` applied, checked; ``source`` names them in errors."""
+    values = {name: _number(v, name, source) for name, v in values.items()}
+    origin = dict.fromkeys(values, source)
     for name, default in DEFAULTS.items():
         if name not in values:
             values[name], origin[name] = default, f"{source} (default of {name})"
@@ -64,7 +70,7 @@ def load(path: Path | None = None, overrides: list[str] = ()) -> dict[str, float
         name, value = _parse_override(item)
         values[name] = value
         origin[name] = f"--set {name}"
-    check(values, origin, str(source))
+    check(values, origin, source)
     return values
 
 

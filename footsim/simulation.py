@@ -32,11 +32,27 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
 
 @dataclass
 class Result:
-    case: str
+    """One simulated stance: ``r["contact_force_N"]`` (any channel, SI units, or ``"time_s"``),
+    ``r.time`` [s], ``r.summary`` (summary.json's numbers), ``r.values`` (its parameters)."""
+
+    case: str                         # the case, or the name of the stance (its file's stem)
     time: np.ndarray                  # [s]
     channels: dict[str, np.ndarray]   # outputs of the manifest, SI units
     values: dict[str, float]          # the parameters it ran with
     summary: dict[str, float] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time_s":
+            return self.time
+        try:
+            return self.channels[name]
+        except KeyError:
+            raise KeyError(f"no channel {name!r} (channels: time_s, {', '.join(self.channels)})") from None
+
+    def __repr__(self) -> str:
+        peak = self.summary.get("peak_contact_force_N", math.nan)
+        return (f"Result({self.case!r}: {len(self.time)} steps of {self.values.get('dt', math.nan):g} s, "
+                f"peak contact force {peak:.1f} N)")
 
 
 def case_setup(case: str, values: dict[str, float]) -> tuple[dict[str, float], inputs_mod.Inputs]:
