@@ -1,4 +1,8 @@
-"""Run the paper's cases through the compiled model and summarize them (Secs. 4 and 5)."""
+"""Run the paper's cases, or any stance, through the compiled model and summarize them (Secs. 4 and 5).
+
+    result = simulate("walk", params.load())                      # a case
+    result = simulate_stance(name, values, inputs)                # any stance: values["T"], Inputs from t = 0
+"""
 from __future__ import annotations
 
 import math

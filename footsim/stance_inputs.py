@@ -72,11 +72,10 @@ def load(path: str | Path, values: dict[str, float], options: RecordingOptions |
             raise InputError(f"{path}: {', '.join(options.given())} apply to force-plate recordings; "
                              "this file is an inputs table")
         return read_table(path, values)
-    o = options
     try:
-        rec = readers.read_recording(path, o.time_col, o.force_col, o.contra_col, o.side)
+        rec = readers.read_recording(path, options.time_col, options.force_col, options.contra_col, options.side)
     except InputError as exc:
-        if not _has_header(path) or o.given():
+        if not _has_header(path) or options.given():
             raise
         raise InputError(f"{path}: neither an inputs table (header: {TIME} and {SHARE} or {MASS}, optionally "
                          f"{THETA1}) nor a force-plate recording ({exc})") from None
