@@ -28,7 +28,7 @@ def test_the_readme_example_runs(tmp_path, monkeypatch, capsys):
     namespace: dict = {}
     exec(compile(readme_example(), "README.md (Use from Python)", "exec"), namespace)
     assert namespace["walk"].summary == simulation.simulate("walk", params.load()).summary
-    assert abs(namespace["report"]["parameters"]["zeta"]["value"] - 0.5) < 0.05
+    assert abs(namespace["report"]["parameters"]["zeta"]["value"] - 0.5) < 0.01   # measured 0.50003
     assert "Result('walk'" in capsys.readouterr().out
 
 
