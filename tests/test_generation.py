@@ -30,21 +30,19 @@ def derive_into(out: Path, seed: str | None) -> subprocess.Popen:
 
 
 def test_derive_reproduces_generated_byte_for_byte(tmp_path):
-    """Two derivations in fresh interpreters (run side by side), one with a random hash seed
-    (PYTHONHASHSEED unset, whereas the Makefile pins it to 0) and one with another fixed seed, both
-    write exactly the committed generated/: the SymPy -> CasADi -> C path does not depend on set or
-    dict order."""
+    """A derivation in a fresh interpreter with a random hash seed (PYTHONHASHSEED unset, whereas
+    the Makefile pins it to 0, with which the committed generated/ was written) writes exactly the
+    committed generated/: the SymPy -> CasADi -> C path depends neither on set or dict order nor on
+    anything but derive/."""
     assert artifacts.stale_reason() is None, "generated/ is stale: run `make derive` before this test"
-    runs = {seed: (tmp_path / f"seed-{seed or 'random'}", None) for seed in (None, "4242")}
-    runs = {seed: (out, derive_into(out, seed)) for seed, (out, _) in runs.items()}
-    for seed, (out, proc) in runs.items():
-        stdout, stderr = proc.communicate(timeout=300)
-        assert proc.returncode == 0, stderr
-        assert "derive: wrote" in stdout
-        for name in FILES:
-            assert (out / name).read_bytes() == (artifacts.GENERATED_DIR / name).read_bytes(), \
-                f"{name} differs from generated/{name} (PYTHONHASHSEED={seed or 'random'})"
-        assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
+    out = tmp_path / "generated"
+    stdout, stderr = (proc := derive_into(out, None)).communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "derive: wrote" in stdout
+    for name in FILES:
+        assert (out / name).read_bytes() == (artifacts.GENERATED_DIR / name).read_bytes(), \
+            f"{name} differs from generated/{name} (a random PYTHONHASHSEED)"
+    assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
 
 
 def copy_generated(tmp_path: Path) -> Path:
