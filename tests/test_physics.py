@@ -53,10 +53,13 @@ def orders(ends, reference):
 def test_rk4_is_fourth_order_with_eq6_solved_exactly(lib, walk, symbolic):
     """Classical RK4 over the SymPy rhs with Eq. 6 solved to convergence at every stage: the smooth
     sub-case is smooth, every state component converges with order 4 (within 0.2) at the preset's
-    dt = 1e-4 s (dt, dt/2, dt/4 against dt/32)."""
+    dt = 1e-4 s (dt, dt/2, dt/4 against dt/16, whose own error is (1/4)^4 of dt/4's: the orders it
+    gives are within 0.01 of dt/32's). The four integrations run side by side as rows."""
     sym = symbolic("tangent")
-    P = smooth_parameters(lib, walk)[None]
-    U = np.array([[W_SMOOTH, THETA1_SMOOTH]])
+    dts = 1e-4 / np.array([1.0, 2.0, 4.0, 16.0])
+    n = np.round(T_SMOOTH / dts).astype(int)
+    P = np.tile(smooth_parameters(lib, walk), (len(dts), 1))
+    U = np.tile([W_SMOOTH, THETA1_SMOOTH], (len(dts), 1))
 
     def solve(x, t):
         for _ in range(8):
@@ -66,22 +69,19 @@ def test_rk4_is_fourth_order_with_eq6_solved_exactly(lib, walk, symbolic):
                 break
         return t
 
-    def end(dt):
-        x, t = X0_SMOOTH[None].copy(), np.zeros(1)
-        for _ in range(int(round(T_SMOOTH / dt))):
-            t = solve(x, t)
-            k1 = sym.rhs(x, U, t, P)
-            t = solve(x + dt / 2 * k1, t)
-            k2 = sym.rhs(x + dt / 2 * k1, U, t, P)
-            t = solve(x + dt / 2 * k2, t)
-            k3 = sym.rhs(x + dt / 2 * k2, U, t, P)
-            t = solve(x + dt * k3, t)
-            k4 = sym.rhs(x + dt * k3, U, t, P)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return x[0]
-
-    dt = 1e-4
-    o, err = orders([end(dt), end(dt / 2), end(dt / 4)], end(dt / 32))
+    x, t = np.tile(X0_SMOOTH, (len(dts), 1)), np.zeros(len(dts))
+    h = dts[:, None]
+    for k in range(n.max()):
+        t = solve(x, t)
+        k1 = sym.rhs(x, U, t, P)
+        t = solve(x + h / 2 * k1, t)
+        k2 = sym.rhs(x + h / 2 * k1, U, t, P)
+        t = solve(x + h / 2 * k2, t)
+        k3 = sym.rhs(x + h / 2 * k2, U, t, P)
+        t = solve(x + h * k3, t)
+        k4 = sym.rhs(x + h * k3, U, t, P)
+        x = np.where((k < n)[:, None], x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), x)
+    o, err = orders(list(x[:-1]), x[-1])
     print(f"\nRK4 with exact Eq. 6, dt = 1e-4/1,2,4: errors {err.tolist()}, orders per component {o.round(3).tolist()}")
     assert np.all(np.abs(o - 4) < 0.2), o
 
