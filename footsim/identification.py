@@ -85,16 +85,17 @@ def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
              lib: Library | None = None, starts: list[np.ndarray] | None = None,
              scan_points: int = SCAN_POINTS, n_starts: int = STARTS, threads: int = 2,
              nuisance: bool = True, bounds: dict[str, tuple[float, float, bool]] | None = None,
-             intervals: str = "auto") -> Result:
+             intervals: str = "auto", exact: bool = True) -> Result:
     """Fit ``names`` to the measured force of ``stances`` (module docstring).
 
     ``starts`` (the parameters' coordinates: ln(theta / preset) for log coordinates) replaces the
     robust start; ``nuisance`` fits the heel-strike shift and the duration of each stance too;
     ``bounds`` replaces :data:`BOUNDS` (:func:`footsim.coordinates.with_overrides`); ``intervals``:
-    "auto", "profile" or "wald" (:func:`footsim.intervals.compute`).
+    "auto", "profile" or "wald" (:func:`footsim.intervals.compute`); ``exact``: the Jacobian's
+    columns from the sensitivity runner, else forward differences over the fast one.
     """
     t0 = _time.perf_counter()
-    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds)
+    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact)
     m = problem.measured.size
     if m <= problem.n_z:
         raise InputError(f"{m} samples cannot determine {problem.n_z} parameters")

@@ -69,7 +69,7 @@ class Problem:
 
     def __init__(self, stances: list[Stance], values: dict[str, float], names,
                  lib: Library | None = None, nuisance: bool = True, smooth: bool = True,
-                 bounds: dict[str, tuple[float, float, bool]] | None = None) -> None:
+                 bounds: dict[str, tuple[float, float, bool]] | None = None, exact: bool = True) -> None:
         self.lib = lib or load()
         self.values = dict(values)
         self.values.setdefault("v_impact", self.values["v0"])
@@ -91,7 +91,8 @@ class Problem:
         self.has_sens = self.mode in self.lib.manifest.sensitivity_modes and self.rolling == "exact"
         manifest = self.lib.manifest
         self.i_force = manifest.outputs.index(FORCE)
-        self.exact = [self.has_sens and n in manifest.sensitivity_parameters for n in self.names]
+        # exact columns from run_sens; exact=False: forward differences for every column (the benchmark's)
+        self.exact = [exact and self.has_sens and n in manifest.sensitivity_parameters for n in self.names]
         # the directions run_sens takes: the fitted parameters, and M_max with m_p (with the body mass
         # given, M_max = body mass - m_p moves with m_p)
         self.sens = [n for n, e in zip(self.names, self.exact) if e]
@@ -342,22 +343,24 @@ class Problem:
 
     # --- least squares -------------------------------------------------------------------
 
-    def _evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _evaluate(self, z: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """The scaled residuals at z, and with ``jacobian`` their Jacobian: the residuals alone from
+        the fast runner (trial points the optimizer rejects need no more), both from the
+        sensitivity runner, whose outputs are the fast runner's bit for bit."""
         key = np.asarray(z, dtype=float).tobytes()
-        if self._cache is None or self._cache[0] != key:
+        if self._cache is None or self._cache[0] != key or (jacobian and self._cache[2] is None):
             with np.errstate(over="ignore", invalid="ignore"):
-                f, J = self.simulate(np.asarray(z, dtype=float))
+                f, J = self.simulate(np.asarray(z, dtype=float), sens=jacobian)
                 r = (f - self.measured) * self.weights
-                Jw = J * self.weights[:, None]
-            self._cache = (key, np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6),
-                           np.nan_to_num(Jw, nan=0.0, posinf=0.0, neginf=0.0))
+                Jw = None if J is None else np.nan_to_num(J * self.weights[:, None], nan=0.0, posinf=0.0, neginf=0.0)
+            self._cache = (key, np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6), Jw)
         return self._cache[1], self._cache[2]
 
     def residuals(self, z: np.ndarray) -> np.ndarray:
-        return self._evaluate(z)[0]
+        return self._evaluate(z, False)[0]
 
     def jacobian(self, z: np.ndarray) -> np.ndarray:
-        return self._evaluate(z)[1]
+        return self._evaluate(z, True)[1]
 
     def fast_residuals(self, z: np.ndarray) -> np.ndarray:
         """The scaled residuals from the runner without sensitivities."""

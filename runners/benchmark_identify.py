@@ -287,6 +287,9 @@ def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
     stances, _ = fit_inputs.build(rec, fit_values, mass, "all", len(NAMES))
     result = identification.identify(stances, fit_values, list(NAMES), lib)
     identify_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fd_result = identification.identify(stances, fit_values, list(NAMES), lib, exact=False)
+    identify_fd_s = time.perf_counter() - t0
     errors = {n: float(result.value[k] / truth[n] - 1.0) for k, n in enumerate(result.names)}
 
     stance = _known_stance(rec, hs, truth["T"])
@@ -294,6 +297,10 @@ def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
     scipy_fd = _scipy_fd(stance, fit_values, lib, compiled["simulations"], budget_s)
     out = {
         "identify_s": identify_s,
+        "identify_fd_s": identify_fd_s,
+        "identify_fd_simulations": fd_result.evaluations,
+        "identify_exact_vs_fd": identify_fd_s / identify_s,
+        "identify_target_s": 0.5,
         "identify_speedup_vs_scipy_fd": scipy_fd["s"] / identify_s,
         "identify_speedup_vs_compiled_fd": compiled["s"] / identify_s,
         "identify_iterations": result.iterations,
@@ -342,6 +349,8 @@ def table(r: dict) -> str:
     extrap = " (extrapolated)" if r["scipy_fd_extrapolated"] else ""
     rows = [
         ("footsim identify (exact Jacobian, robust start)", r["identify_s"], r["identify_simulations"], 1.0),
+        ("footsim identify (2-point differences, robust start)", r["identify_fd_s"], r["identify_fd_simulations"],
+         r["identify_exact_vs_fd"]),
         ("least_squares 2-point over compiled runner", r["compiled_fd_s"], r["compiled_fd_simulations"],
          r["compiled_fd_s"] / r["identify_s"]),
         ("least_squares 2-point over solve_ivp + SymPy" + extrap, r["scipy_fd_s"],
@@ -353,6 +362,9 @@ def table(r: dict) -> str:
              f"{sum(r['identify_ci_holds_truth'].values())}/4)",
              f"{'method':<58} {'wall [s]':>10} {'simulations':>12} {'x identify':>11}"]
     lines += [f"{name:<58} {s:>10.3f} {sims:>12.0f} {x:>11.1f}" for name, s, sims, x in rows]
+    met = "met" if r["identify_s"] < r["identify_target_s"] else "MISSED"
+    lines.append(f"  exact Jacobian {r['identify_exact_vs_fd']:.2f}x faster than differences; identify "
+                 f"{r['identify_s']:.3f} s (target < {r['identify_target_s']:g} s: {met})")
     if r["scipy_fd_extrapolated"]:
         lines.append(f"  solve_ivp: {r['scipy_fd_simulations_measured']:.2f} simulations in "
                      f"{r['scipy_fd_measured_s']:.1f} s measured ({r['scipy_fd_s_per_simulation']:.1f} s each), "

@@ -4,6 +4,7 @@
  *   bench_step INPUT N   INPUT: binary doubles n, p[np], x0[4], dt, carry0[3], stages[6 n]
  * prints: generated_ns hand_ns max_abs_output_difference max_abs_output
  */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

@@ -14,6 +14,7 @@
 
 #include "numerics.h" /* the generated step's sin and cos, so that the two steps differ only in how they are written */
 
+#define HALF_PI 1.57079632679489661923
 #define INLINE static inline __attribute__((always_inline)) /* one function body, as an expert writes it */
 
 enum { M_P, M_MAX, M_MIN, G, E, NU, E_GROUND, NU_GROUND, K_T, K_THETA, ZETA, RESTITUTION, V_IMPACT,
@@ -68,7 +69,7 @@ void hand_prepare(const double *p, double dt, hand_constants *k) {
     k->inv_sum[j] = 1.0 / (h + t);
     k->c[j] = h * k->inv_sum[j];
     k->s_own[j] = smootherstep(k->c[j]);
-    th = -M_PI / 2 - k->b[j];
+    th = -HALF_PI - k->b[j];
     k->theta_b[j] = th;
     footsim_sincos(th, &s, &c);
     k->e_b[j] = (k->cx[j] - k->R[j] * s) * c - (k->cy[j] - k->R[j] * c) * s;
@@ -104,7 +105,7 @@ typedef struct {
 INLINE eq6 residual(const hand_constants *k, const penetration *c, double theta1, double theta2, double S,
                     double C, int a, int slope) {
   eq6 o;
-  double phi = -M_PI / 2 - (theta1 + theta2), K, V, dK = 0.0, dV = 0.0, Fd;
+  double phi = -HALF_PI - (theta1 + theta2), K, V, dK = 0.0, dV = 0.0, Fd;
   double u0 = (phi - k->b[0]) * c->im * k->inv_sum[0] + k->c[0];
   double u1 = (phi - k->b[1]) * c->im * k->inv_sum[1] + k->c[1];
   double s0 = smootherstep(u0), s1 = smootherstep(u1);
@@ -209,7 +210,7 @@ INLINE solved solve(const hand_constants *k, const penetration *c, double theta1
     rotate_short(&s.S, &s.C, step);
   }
   { /* the equations of motion take the arc from the foot angle (the same where the root is on its arc) */
-    double phi = -M_PI / 2 - (theta1 + s.theta2);
+    double phi = -HALF_PI - (theta1 + s.theta2);
     s.arc = phi < k->b[0] ? 0 : (phi < k->b[1] ? 1 : 2);
   }
   s.at = residual(k, c, theta1, s.theta2, s.S, s.C, s.arc, 0);
