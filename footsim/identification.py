@@ -42,9 +42,10 @@ OPTIMIZER = "scipy.optimize.least_squares(method='trf') with the exact Jacobian 
 
 
 def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = STARTS,
-                seed: int = 0) -> list[np.ndarray]:
+                seed: int = 0, threads: int = 2) -> list[np.ndarray]:
     """The best distinct starts (parameters' coordinates only) among the preset and a Sobol scan
-    of ``theta_ref / 20 .. theta_ref x 20`` within the bounds."""
+    of ``theta_ref / 20 .. theta_ref x 20`` within the bounds (the costs on ``threads`` threads:
+    the compiled runs release the GIL)."""
     lo, hi = (b[: problem.n_params] for b in problem.z_bounds())
     n = problem.n_params
     box_lo = np.array([max(l, -SCAN_DECADE) if c.log else l for l, c in zip(lo, problem.coords)])
@@ -53,7 +54,8 @@ def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = START
     if points > 0:
         sob = qmc.Sobol(n, scramble=True, seed=seed).random(points)
         cands += list(box_lo + sob * (box_hi - box_lo))
-    costs = [problem.fast_cost(problem.start(z)) for z in cands]
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+        costs = list(pool.map(lambda z: problem.copy().fast_cost(problem.start(z)), cands))
     chosen: list[np.ndarray] = []
     width = np.maximum(box_hi - box_lo, 1e-12)
     for i in np.argsort(costs):
@@ -100,7 +102,7 @@ def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
     if m <= problem.n_z:
         raise InputError(f"{m} samples cannot determine {problem.n_z} parameters")
     if starts is None:
-        starts = scan_starts(problem, scan_points, n_starts)
+        starts = scan_starts(problem, scan_points, n_starts, threads=threads)
     results: list[optimize.OptimizeResult] = []
     pending = [np.asarray(s, dtype=float) for s in starts]
     workers = max(1, min(threads, len(pending)))

@@ -265,7 +265,7 @@ class Problem:
                     dFz = dFz.copy()
                     dFz[:, j] -= dF[:, self.sens.index("M_max")]
                 J[:, exact] = self._mean(dFz, win) * scale
-            base = self._mean(self._run(model, v, False)[0], win) if (fd or self.nuisance) else None
+            base = f   # the sensitivity runner's force is the fast runner's, bit for bit
             for i in fd:
                 zp = z.copy()
                 zp[i] += FD_STEP

@@ -1,28 +1,16 @@
-"""Time one walking stance: the compiled runner against NumPy and SciPy over the SymPy model (issue 2, Sec. 6).
+"""``make bench``: every speed figure of footsim in one run, side by side, into one JSON.
 
-    python runners/benchmark.py [--json FILE] [--repeats N] [--no-identify]
+    python runners/benchmark.py [--json FILE] [--repeats N] [--skip SECTION ...]
 
-Side by side, on the stance of the preset (case ``walk``, dt of the preset, steps(values) RK4 steps):
-
-(a) the compiled runner ``lib.run`` (best of ``--repeats`` calls; loading the library, the
-    parameter vector and the input stages are outside the timing);
-(b) a plain NumPy RK4 loop at the same dt over the SymPy right-hand side lambdified with numpy:
-    theta2 by scalar Newton on the lambdified residual and its derivative at every rhs evaluation,
-    warm-started from the stage before; w(t), theta1(t) from ``Inputs.at`` inside the loop;
-    the contact force at the step starts is evaluated (vectorized) inside the timing;
-(c) SciPy ``solve_ivp`` (RK45, rtol 1e-8, atol 1e-9 on m and m/s, max_step 1e-3 s, dense output)
-    over the same lambdified right-hand side, what a user would write without footsim; the timing
-    is the solve alone; the peak force is then taken over the solver's steps and over the dense
-    output on the RK4 grid t = k dt.
-
-The three peak contact forces must agree within 0.5 % (else exit status 1). Then the work of
-``make derive``: (d) cold generation (``python -m derive --out TMP --force --no-compile`` in a
-subprocess) and compilation with the gcc command of ``derive.__main__.compile_library`` into a
-temporary folder, and (e) the no-op ``python -m derive`` when generated/ and the library are up to
-date (skipped, never regenerated, when they are not). If ``runners/benchmark_identify.py`` exposes
-``run() -> dict``, it runs last (``--no-identify`` skips it) and its dict is merged into the JSON;
-its table is printed with its ``table(dict) -> str`` when it has one, else from a ``"table"`` entry
-of the dict, else as one line per key.
+First one walking stance (case ``walk``, the preset's dt, steps(values) RK4 steps): (a) the
+compiled runner ``lib.run`` (best of ``--repeats`` calls), (b) a plain NumPy RK4 loop over the
+SymPy right-hand side lambdified with numpy (theta2 by scalar Newton at every rhs evaluation),
+(c) SciPy ``solve_ivp`` (RK45, rtol 1e-8, atol 1e-9, max_step 1e-3 s) over the same: what a user
+would write without footsim; their peak contact forces must agree within 0.5 % (else exit status
+1). Then ``make derive``: cold generation and compilation in a temporary folder, and the no-op.
+Then the sections of :data:`SECTIONS`, each a module of runners/: the generated step against the
+hand-written one (benchmark_step), the start-up of simulate.py (startup), the identification
+(benchmark_identify) and the survey (benchmark_survey).
 """
 from __future__ import annotations
 
@@ -59,7 +47,6 @@ TARGETS = {
     "derive_cold_s": ("<", 60.0, "s"),
     "derive_noop_s": ("<", 2.0, "s"),
 }
-IDENTIFY = Path(__file__).with_name("benchmark_identify.py")
 
 
 @dataclass
@@ -335,22 +322,23 @@ def table(s: dict) -> str:
     return "\n".join(lines)
 
 
-def identify() -> tuple[dict, str] | None:
-    """runners/benchmark_identify.py's run() and its table, when that file exists and has run()."""
-    if not IDENTIFY.exists():
+SECTIONS = ("benchmark_step", "startup", "benchmark_identify", "benchmark_survey")
+"""Further benchmarks in runners/, each a module with ``run() -> dict`` (startup: ``measure``) and
+``table(dict) -> str``; a missing one is skipped."""
+
+
+def section(name: str) -> tuple[dict, str] | None:
+    """runners/NAME.py's results and their table, when that file exists."""
+    path = ROOT / "runners" / f"{name}.py"
+    if not path.exists():
         return None
-    spec = importlib.util.spec_from_file_location("benchmark_identify", IDENTIFY)
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses and pickling look the module up by name
     spec.loader.exec_module(module)
-    if not callable(getattr(module, "run", None)):
-        return None
-    result = dict(module.run())
-    text = result.pop("table", None)
-    if callable(getattr(module, "table", None)):
-        text = module.table(result)
-    if not isinstance(text, str):
-        text = "\n".join(f"{k:34s} {v}" for k, v in result.items())
+    result = dict((getattr(module, "run", None) or module.measure)())
+    text = module.table(result) if callable(getattr(module, "table", None)) else \
+        "\n".join(f"{k:34s} {v}" for k, v in result.items())
     return result, text
 
 
@@ -368,23 +356,24 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", type=Path, help="write the results to this JSON file")
     ap.add_argument("--repeats", type=int, default=20, help="repeats of the compiled run (best is kept)")
-    ap.add_argument("--no-identify", action="store_true", help="skip runners/benchmark_identify.py")
+    ap.add_argument("--skip", action="append", default=[], choices=SECTIONS, help="leave out a section")
     args = ap.parse_args()
     pr = problem()
     cmp = compare(pr, Lambdified(pr.mode), max(1, args.repeats))
     result = summary(pr, cmp, {**derive_cold(), **derive_noop()})
     print(table(result))
     code = 0 if result["peaks_agree"] else 1
-    if not args.no_identify:
+    for name in (n for n in SECTIONS if n not in args.skip):
         try:
-            found = identify()
+            found = section(name)
         except Exception as exc:  # report it, keep the results above
-            print(f"benchmark_identify: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-            result["identify_error"] = f"{type(exc).__name__}: {exc}"
+            print(f"{name}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            result[f"{name}_error"] = f"{type(exc).__name__}: {exc}"
             code = 1
         else:
             if found:
                 extra, text = found
+                print()
                 print(text)
                 result.update(extra)
     if args.json:

@@ -35,6 +35,13 @@ def measure(repeats: int = 5, root: Path = ROOT, python: str = sys.executable) -
             "startup_before_rewrite_s": BEFORE_REWRITE_S, "startup_command": " ".join(command[1:])}
 
 
+def table(r: dict) -> str:
+    return (f"start-up of {r['startup_command']} (whole process, best of {len(r['startup_times_s'])}): "
+            f"{r['startup_simulate_walk_s']:.2f} s; before the runtime stood on generated/ alone "
+            f"(commit 0696e6a): {r['startup_before_rewrite_s']:.2f} s, "
+            f"{r['startup_before_rewrite_s'] / r['startup_simulate_walk_s']:.1f}x")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
