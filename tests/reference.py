@@ -89,15 +89,17 @@ def rotate(x, y, theta):
     return x * c - y * s, x * s + y * c
 
 
-def tangent_contact(theta, p):
+def tangent_contact(theta, p, arc=None):
     """Tangent point: the arc whose normal span holds the ground normal -pi/2 - theta (end arcs
-    extended beyond the sole), its point with that normal. Returns x, y, R, index (1-based arc)."""
+    extended beyond the sole), or the given ``arc`` (0-based) extended; its point with that normal.
+    Returns x, y, R, index (1-based arc)."""
     theta = np.asarray(theta, dtype=float)
     A = arcs(p)
     shape = np.broadcast_shapes(theta.shape, A.shape[:-2])
     theta, A = np.broadcast_to(theta, shape), np.broadcast_to(A, shape + (3, 5))
     phi = -np.pi / 2 - theta
-    k = np.where(phi < A[..., 0, 4], 0, np.where(phi < A[..., 1, 4], 1, 2))
+    k = np.where(phi < A[..., 0, 4], 0, np.where(phi < A[..., 1, 4], 1, 2)) if arc is None else \
+        np.broadcast_to(np.asarray(arc, dtype=int), shape)
     pick = lambda j: np.take_along_axis(A[..., j], k[..., None], axis=-1)[..., 0]  # noqa: E731
     cx, cy, R = pick(0), pick(1), pick(2)
     return cx + R * np.cos(phi), cy + R * np.sin(phi), R, k + 1.0
@@ -123,11 +125,12 @@ def sphere_contact(theta, p, n: int):
     return pick(x), pick(y), pick(R), j[..., 0] + 1.0
 
 
-def contact_point(theta, p, mode: str, n: int = 0):
-    """Contact modes tangent (the patch stiffness at the junctions) and sharp (the arc's) share the
-    tangent point; spheres: the lowest of n per arc."""
-    if mode in ("tangent", "sharp"):
-        return tangent_contact(theta, p)
+def contact_point(theta, p, mode, n: int = 0, arc=None):
+    """Contact modes tangent and smooth (the patch stiffness at the junctions) and sharp (the arc's)
+    share the tangent point (on the given ``arc``, if any); spheres: the lowest of n per arc.
+    ``mode``: one name, or one per row (tangent, sharp and smooth only)."""
+    if mode != "spheres":
+        return tangent_contact(theta, p, arc)
     return sphere_contact(theta, p, n)
 
 
@@ -177,59 +180,80 @@ def viscous_c(K, p):
     return 2 * get(p, "zeta") * np.sqrt(get(p, "m_p") * 1.5 * K)
 
 
-def patch_blend(theta, delta, p, per_arc):
-    """A per-arc quantity of the contact patch at the foot angle theta (tangent mode): each junction b_j between arcs j and j + 1 is crossed by the patch of half-width
-    sqrt(R delta) from the normal angle b_j - sqrt(delta / R_j) to b_j + sqrt(delta / R_(j+1))
-    (delta at least 1 um); over that span the value goes from arc j's to arc j + 1's along the
-    quintic smoothstep. ``per_arc(R)`` gives the value of an arc of radius R."""
+def patch_shares(theta, delta, p):
+    """The shares of the contact patch beyond each junction at the foot angle theta (tangent mode):
+    junction b_j between arcs j and j + 1 is crossed by the patch of half-width sqrt(R delta) from
+    the normal angle b_j - sqrt(delta / R_j) to b_j + sqrt(delta / R_(j+1)) (delta at least 1 um);
+    over that span the share goes from 0 to 1 along the quintic smoothstep."""
     A = arcs(p)
     phi = -np.pi / 2 - np.asarray(theta, dtype=float)
-    v = [per_arc(A[..., i, 2]) for i in range(3)]
     reach = np.sqrt(np.maximum(np.asarray(delta, dtype=float), 1e-6))
-    out = v[0] + 0.0 * phi
+    out = []
     for j in range(2):
         start = A[..., j, 4] - reach / np.sqrt(A[..., j, 2])
         end = A[..., j, 4] + reach / np.sqrt(A[..., j + 1, 2])
-        out = out + smootherstep((phi - start) / (end - start)) * (v[j + 1] - v[j])
+        out.append(smootherstep((phi - start) / (end - start)))
     return out
 
 
-def contact_force(delta, ddelta, R, p, K=None, C=None):
+def patch_blend(shares, per_arc):
+    """A per-arc quantity of the contact patch: from arc j's value to arc j + 1's by the share
+    beyond junction j (:func:`patch_shares`); ``per_arc`` the three arcs' values."""
+    return per_arc[0] + shares[0] * (per_arc[1] - per_arc[0]) + shares[1] * (per_arc[2] - per_arc[1])
+
+
+SMOOTH_DELTA, SMOOTH_FORCE = 1e-13, 0.01
+"""[m], [N]: the widths of the smooth maxima of the smooth mode (derive/contact.py)."""
+
+
+def smooth_max0(x, eps):
+    return 0.5 * (x + np.sqrt(x * x + eps * eps))
+
+
+def contact_force(delta, ddelta, R, p, K=None, C=None, smooth=False):
     """F_C = max(K_H d^(3/2) (1 + chi ddelta / v_impact) + c_H ddelta, 0), d = max(delta, 0);
     c_H = C d^(1/4) for the viscous law (regularized as the generated code), C = 2 zeta
-    sqrt(m_p 3/2 K_H); K_H and C those of a sphere of radius R unless given."""
-    d = np.maximum(delta, 0.0)
+    sqrt(m_p 3/2 K_H); K_H and C those of a sphere of radius R unless given. ``smooth``: both
+    maxima as (x + sqrt(x^2 + eps^2)) / 2."""
+    d = smooth_max0(delta, SMOOTH_DELTA) if smooth else np.maximum(delta, 0.0)
     K = hertz_K(R, p) if K is None else K
     C = viscous_c(K, p) if C is None else C
     law = np.rint(get(p, "law"))
     hyst = K * d**1.5 * (1 + hysteresis_chi(p) * ddelta / get(p, "v_impact"))
     c = C * ((d + DELTA_REG) ** 0.25 - DELTA_REG ** 0.25)
-    return np.maximum(hyst + np.where(law == 0, c, 0.0) * ddelta, 0.0)
+    damped = hyst + np.where(law == 0, c, 0.0) * ddelta
+    return smooth_max0(damped, SMOOTH_FORCE) if smooth else np.maximum(damped, 0.0)
 
 
 # ----------------------------------------------------------------------------------------------
 # equations of motion (tangent mode vectorized; sphere mode through contact_point per sample)
 # ----------------------------------------------------------------------------------------------
 
-def _geometry(theta, p, mode, n):
-    x, y, R, idx = contact_point(theta, p, mode, n)
+def _geometry(theta, p, mode, n, arc=None):
+    x, y, R, idx = contact_point(theta, p, mode, n, arc)
     return x, y, R, idx, lever_arm(x, y, theta), ankle_height(x, y, theta)
 
 
 def force(theta, x, p, mode, n, R):
-    """The contact force at the state x with the foot at theta: K_H of the patch (tangent mode),
-    else of the active arc (sharp mode) or sphere of radius R."""
-    patch = mode == "tangent"
-    K = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: hertz_K(r, p)), hertz_K(R, p))
-    C = np.where(patch, patch_blend(theta, x[..., 0], p, lambda r: viscous_c(hertz_K(r, p), p)),
-                 viscous_c(hertz_K(R, p), p))
-    return contact_force(x[..., 0], x[..., 2], R, p, K, C)
+    """The contact force at the state x with the foot at theta: K_H of the patch (tangent and
+    smooth modes; smooth: with smooth maxima), else of the active arc (sharp mode) or sphere of
+    radius R. ``mode``: one name, or one per row."""
+    modes = np.asarray(mode)
+    smooth, patch = modes == "smooth", np.isin(modes, ("tangent", "smooth"))
+    delta = np.where(smooth, smooth_max0(x[..., 0], SMOOTH_DELTA), x[..., 0])
+    shares = patch_shares(theta, delta, p)
+    Ks = [hertz_K(arcs(p)[..., i, 2], p) for i in range(3)]
+    K = np.where(patch, patch_blend(shares, Ks), hertz_K(R, p))
+    C = np.where(patch, patch_blend(shares, [viscous_c(k, p) for k in Ks]), viscous_c(hertz_K(R, p), p))
+    F = contact_force(x[..., 0], x[..., 2], R, p, K, C, False)
+    return np.where(smooth, contact_force(x[..., 0], x[..., 2], R, p, K, C, True), F) if smooth.any() else F
 
 
-def residual(theta2, x, u, p, mode="tangent", n=0):
-    """Eq. 6 as K_theta theta2 - F_C e (N m); x (N, 4), u (N, 2), p (N, 31) or broadcastable."""
+def residual(theta2, x, u, p, mode="tangent", n=0, arc=None):
+    """Eq. 6 as K_theta theta2 - F_C e (N m); x (N, 4), u (N, 2), p (N, 31) or broadcastable; on
+    the given ``arc`` (0-based), else the arc of the foot angle."""
     theta = u[..., 1] + theta2
-    _, _, R, _, e, _ = _geometry(theta, p, mode, n)
+    _, _, R, _, e, _ = _geometry(theta, p, mode, n, arc)
     return get(p, "K_theta") * theta2 - force(theta, x, p, mode, n, R) * e
 
 
@@ -432,3 +456,50 @@ def random_states(rng: np.random.Generator, P: np.ndarray) -> tuple[np.ndarray, 
     hysteresis = get(P, "law") > 0         # the impact velocity bounds the penetration rate
     u1 = np.where(hysteresis, get(P, "v_impact") * rng.uniform(-1, 1, N), u1)
     return np.stack([q1, q3, u1, u3], axis=1), np.stack([w, th1], axis=1)
+
+
+# ----------------------------------------------------------------------------------------------
+# the generated step's scheme, written out over this model (tests/test_reference_walk.py)
+# ----------------------------------------------------------------------------------------------
+
+def solver_arc(x, u, p, mode):
+    """The arc Eq. 6's solver works on (tangent, sharp and smooth modes), 0-based: junction j is
+    passed when the residual at its foot angle -pi/2 - b_j, on arc j, is not negative. None in
+    sphere mode (the arc from the foot angle)."""
+    if mode == "spheres":
+        return None
+    A = arcs(p)
+    arc = np.full(len(x), 2)
+    for j in (1, 0):
+        before = residual(-np.pi / 2 - A[..., j, 4] - u[..., 1], x, u, p, mode, 0, np.full(len(x), j)) < 0
+        arc = np.where(before, j, arc)
+    return arc
+
+
+def warm_step(x, carry, stages, dt, p, mode, n=0, h=1e-7):
+    """One RK4 step of the generated scheme (derive/codegen.py Builder.rk4): Eq. 6 at every stage by
+    WARM_NEWTON_STEPS Newton steps from stage_guess, each clipped to +-MAX_NEWTON_STEP, on the
+    solver's arc (the derivative by central differences of step h); the right-hand side on the
+    arc of the foot angle. Returns x_next, carry_next, theta2 at the first stage."""
+    def root(i, xs, u, t2s):
+        arc = solver_arc(xs, u, p, mode)
+        r = lambda t: residual(t, xs, u, p, mode, n, arc)                  # noqa: E731
+        dr = lambda t: (r(t + h) - r(t - h)) / (2 * h)                     # noqa: E731
+        return warm_newton(r, dr, stage_guess(i, t2s, carry), WARM_NEWTON_STEPS[i]), True
+    x_next, t2s, _ = rk4(x, stages, dt, lambda xs, u, t: rhs(xs, u, t, p, mode, n), root)
+    return x_next, next_carry(t2s, carry), t2s[0]
+
+
+def walk(x0, stages, dt, p, mode, n=0):
+    """The stance chained from x0 (rows: independent stances) with the first carry zero (at heel
+    strike without force theta2 = 0, as footsim_seed gives): states (steps + 1, N, 4), theta2 at
+    the first stage of each step (steps, N) and the active arc or sphere there (1-based; steps, N)."""
+    x, carry = np.atleast_2d(np.asarray(x0, dtype=float)), np.zeros((np.atleast_2d(x0).shape[0], 3))
+    X, T2, ARC = [x], [], []
+    for s in stages:
+        st = np.tile(s, (len(x), 1))
+        x, carry, t1 = warm_step(x, carry, st, dt, p, mode, n)
+        ARC.append(contact_point(st[:, 1] + t1, p, mode, n)[3])
+        X.append(x)
+        T2.append(t1)
+    return np.array(X), np.array(T2), np.array(ARC)

@@ -246,14 +246,11 @@ def test_sphere_mode_eq6_newton_does_not_run_away(lib, preset):
     residual left at the jumps is reported (summary eq6_residual_max_Nm, which runners/simulate.py
     warns about above RESIDUAL_WARN).
 
-    Fails (bug): with SPHERE_ESCAPE (3 spheres per arc) theta2 still runs away although every
-    Newton step is clipped to +-0.05 rad: from t = 0.3429 s it sits at a jump between spheres 4 and
-    5 (residual +-15 to +-75 N m), alternates between them, and the quadratic extrapolation of the
-    stage 2 and 4 guesses from the carry (t1 + slope + curve, coefficients 3, -3, 1) amplifies the
-    alternation, which the clipped step cannot undo: |theta2| passes 1 rad at step 3458 (t = 0.3457 s,
-    simulate raises DivergenceError there) and reaches 4.8e3 rad (2.8e5 deg, residual 1.8e6 N m)
-    before the state leaves the bound at step 3588. With 4 spheres and E doubled: 1 rad at step
-    1829, 3.8e5 rad. The tangent mode with the same parameters stays within 8 deg."""
+    SPHERE_ESCAPE (3 spheres per arc) sits at a jump between two spheres from t = 0.34 s, where the
+    history alternates; the extrapolated guesses of stages 2 and 4 are limited to +-0.2 rad of the
+    first stage's solution (derive.codegen.MAX_EXTRAPOLATION), every Newton step to +-0.05 rad, so
+    theta2 stays bounded (it ran away to 4.8e3 rad before that limit existed). The same with 4
+    spheres and E doubled; the tangent mode with the same parameters stays within 10 deg."""
     from footsim.errors import DivergenceError
     values = {**preset, **SPHERE_ESCAPE}
     if "rolling" in values:

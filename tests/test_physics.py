@@ -300,13 +300,10 @@ def test_hysteresis_damping_adds_on_compression_and_relieves_on_restitution(lib,
                                        ["law=lankarani-nikravesh", "v_impact=-0.1"]],
                          ids=["v0=0", "v_impact=0", "v_impact<0"])
 def test_hysteresis_laws_refuse_a_non_positive_impact_velocity(overrides):
-    """The hysteresis laws divide by v_impact (which defaults to the case's v0).
-
-    Fails (bug, footsim/params.py: v_impact and v0 are in neither POSITIVE nor NON_NEGATIVE): these
-    are accepted. v_impact = 0 makes F_C infinite while the penetration grows and 0 instead of the
-    Hertz force at rest (0/0 -> NaN, which fmax(., 0) turns into 0); simulate then reports "diverged
-    at step 1 ... reduce dt". v_impact = -0.1 reverses the damping (the contact pumps energy in): the
-    walk runs to its end with the foot 2.09 m below the ground and no error."""
+    """The hysteresis laws divide by v_impact (which defaults to the case's v0): footsim/params.py
+    refuses a non-positive one (v_impact is POSITIVE; v0 must be positive for these laws when
+    v_impact is not given). Accepted, v_impact = 0 would make F_C infinite while the penetration
+    grows, and v_impact = -0.1 would reverse the damping (the contact pumping energy in)."""
     from footsim.errors import InputError
     from footsim import params
     with pytest.raises(InputError, match="v_impact|v0"):

@@ -14,8 +14,17 @@ from footsim.paper import TARGETS
 
 ROOT = Path(__file__).resolve().parent.parent
 SIMULATE = ROOT / "runners" / "simulate.py"
-NOT_MET = {"walk theta2 min"}
-"""Not reached with plausible parameters (README): a test each way, so a change is noticed."""
+NOT_MET = "walk theta2 min"
+"""The paper's number the default preset misses (README: plantar flexion needs a soft ankle)."""
+PRESET_SUMMARIES = {
+    "walk": {"peak_contact_force_N": 620.966887, "theta2_min_deg": -0.095813, "theta2_max_deg": 4.059115,
+             "body_displacement_peak_mm": 5.147797, "foot_displacement_peak_mm": 3.428725},
+    "impact": {"peak_contact_force_N": 628.306163, "theta2_min_deg": -0.526535, "theta2_max_deg": 4.073158,
+               "body_displacement_peak_mm": 5.260881, "foot_displacement_peak_mm": 3.454899},
+    "run": {"peak_contact_force_N": 1211.603566, "theta2_min_deg": -0.49052, "theta2_max_deg": 4.866024,
+            "body_displacement_peak_mm": 9.554311, "foot_displacement_peak_mm": 5.367006},
+}
+"""The preset's summaries as calibrated (runners/calibrate.py), to 1e-6: a regression check."""
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
@@ -28,14 +37,35 @@ def summaries() -> dict[str, dict[str, float]]:
     return {c: simulation.simulate(c, values).summary for c in simulation.CASES}
 
 
-@pytest.mark.parametrize("target", [t for t in TARGETS if t.label not in NOT_MET], ids=lambda t: t.label)
-def test_preset_reproduces_the_paper(summaries, target):
+@pytest.mark.parametrize("case", simulation.CASES)
+def test_preset_regression(summaries, case):
+    """A regression check of the preset, not a validation: the preset was calibrated to the paper's
+    table, and these are the numbers it gave then (any change of the model or the preset moves
+    them by far more than 1e-6; the physics is checked against the NumPy reference elsewhere)."""
+    for key, value in PRESET_SUMMARIES[case].items():
+        assert summaries[case][key] == pytest.approx(value, rel=1e-6, abs=1e-6), key
+
+
+@pytest.mark.parametrize("target", [t for t in TARGETS if t.label != NOT_MET], ids=lambda t: t.label)
+def test_preset_regression_within_the_papers_bands(summaries, target):
+    """The calibrated preset's numbers within the paper's bands (a regression check of the
+    calibration, see test_preset_regression)."""
     assert abs(target.ours(summaries) - target.paper) <= target.tolerance
 
 
-@pytest.mark.parametrize("target", [t for t in TARGETS if t.label in NOT_MET], ids=lambda t: t.label)
-def test_known_miss_is_still_missed(summaries, target):
-    assert abs(target.ours(summaries) - target.paper) > target.tolerance
+@pytest.mark.xfail(strict=True, reason="the default preset's theta2 minimum is -0.10 deg, not -1.5 deg: plantar "
+                   "flexion needs the contact well behind the ankle under load, and the rolling from there costs "
+                   "more body displacement than the paper's 5 mm (README); footsim/presets/paper_all.toml meets it")
+def test_preset_meets_the_papers_theta2_minimum(summaries):
+    target = next(t for t in TARGETS if t.label == NOT_MET)
+    assert abs(target.ours(summaries) - target.paper) <= target.tolerance
+
+
+@pytest.mark.parametrize("target", TARGETS, ids=lambda t: t.label)
+def test_the_paper_all_preset_meets_all_seven_numbers(target):
+    values = params.load(params.PRESET.with_name("paper_all.toml"))
+    ours = {c: simulation.simulate(c, values).summary for c in simulation.CASES}
+    assert abs(target.ours(ours) - target.paper) <= target.tolerance
 
 
 def test_impact_case_is_not_below_walk(summaries):

@@ -84,9 +84,18 @@ def test_body_mass_from_both_feet() -> None:
 
 
 def test_body_mass_of_the_treadmill_recording() -> None:
+    """The subject's mass is not recorded: the estimate is checked against the definition computed
+    here on its own (twice the mean force of the one foot from its first to its last heel strike,
+    the rises through 5 % of the peak, over g), to 1 %, tight enough to catch a 10 % error."""
     rec = read_recording(TREADMILL)
     mass, _ = estimate_body_mass(rec.time, rec.force, source=rec.path)
-    assert 50.0 < mass < 110.0
+    t, f = np.asarray(rec.time), np.asarray(rec.force)
+    above = f > 0.05 * np.percentile(f, 99)
+    rises = np.flatnonzero(above[1:] & ~above[:-1]) + 1
+    span = slice(rises[0], rises[-1] + 1)
+    expected = 2.0 * np.trapezoid(f[span], t[span]) / (t[rises[-1]] - t[rises[0]]) / 9.81
+    assert mass == pytest.approx(expected, rel=0.01)
+    assert 60.0 < mass < 130.0      # a person
     assert len(detect_stances(rec.time, rec.force, source=rec.path)) == 46
 
 
