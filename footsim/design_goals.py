@@ -4,16 +4,21 @@
     constraints = design_goals.parse_constraints(["theta2=-7:10", "run.foot=:6"], objective, preset)
     c.margins(values, summaries)        # <= 0 where constraint c holds (summaries: {case: summary})
 
-The objective is a weighted sum of the cases' peak contact forces [N]. The gait constraints hold on
-the walk and on every case of the objective; ``CASE.NAME=LO:HI`` sets one case's (another case
-gets that constraint alone), ``NAME=off`` drops a constraint. Ranges are ``LO:HI`` with either side open, in the constraint's unit:
+The objective is a weighted sum of the cases' peak contact forces [N]. ``CASE.NAME=LO:HI`` sets a
+constraint on one case (a case not constrained by default gets that constraint alone), ``NAME=...``
+on all of its default cases, ``NAME=off`` drops it. Ranges are ``LO:HI`` with either side open, in
+the constraint's unit. On the walk and the objective's cases (the gait the foot is designed for):
 
 - ``theta2`` [deg]: the ankle angle's range, default -7:10 (the ankle's range in walking, Perry 2005);
-- ``body``, ``foot`` [mm]: the peak displacements of the body (q3) and the foot (q1), default :10 and :5;
+- ``body``, ``foot`` [mm]: the peak displacements of the body (q3) and the foot (q1), default :10 and :5.
+
+On every case (design.json reports them all, and simulate.py warns of either):
+
 - ``on_sole`` (on/off): the contact stays on the sole (the foot angle within the arcs' range);
-- ``eq6`` [N m]: the largest Eq. 6 residual, default :1e-6 (above it simulate.py warns: where Eq. 6
-  has no root the contact chatters, and a search would exploit that numerical artefact);
-- ``sole_length`` [mm]: the sole's length (design_space.sole_length) minus the preset's, default -10:10.
+- ``eq6`` [N m]: the largest Eq. 6 residual, default :1e-6: where Eq. 6 has no root the contact
+  chatters, and a search left free would exploit that numerical artefact.
+
+On the sole: ``sole_length`` [mm], its length (design_space.sole_length) minus the preset's, default -10:10.
 """
 from __future__ import annotations
 
@@ -25,7 +30,7 @@ from footsim.errors import InputError
 
 CASES = ("walk", "impact", "run")
 DESIGN_CASE = "walk"
-"""Constrained in every design: the gait the foot is made for."""
+"""Constrained in every design and always simulated: the gait the foot is made for."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,7 @@ class Kind:
     keys: tuple[str, str]   # the quantities bounded below and above
     default: tuple[float | None, float | None]
     about: str
-    per_case: bool = True
+    scope: str = "gait"     # its default cases: gait (the walk and the objective's), all, or sole (none)
 
 
 KINDS: dict[str, Kind] = {
@@ -44,11 +49,11 @@ KINDS: dict[str, Kind] = {
                    "ankle angle within the ankle's range in walking (Perry 2005)"),
     "body": Kind("mm", ("body_displacement_peak_mm",) * 2, (None, 10.0), "peak body displacement q3"),
     "foot": Kind("mm", ("foot_displacement_peak_mm",) * 2, (None, 5.0), "peak foot displacement q1"),
-    "on_sole": Kind("-", ("contact_left_sole",) * 2, (None, 0.5), "the contact stays on the sole"),
+    "on_sole": Kind("-", ("contact_left_sole",) * 2, (None, 0.5), "the contact stays on the sole", "all"),
     "eq6": Kind("N m", ("eq6_residual_max_Nm",) * 2, (None, 1e-6),
-                "Eq. 6 solved at every step (simulate.py warns above 1e-6 N m)"),
+                "Eq. 6 solved at every step (simulate.py warns above 1e-6 N m)", "all"),
     "sole_length": Kind("mm", ("sole_length_change_mm",) * 2, (-10.0, 10.0),
-                        "sole length (heel end to toe end along x) minus the preset's", per_case=False),
+                        "sole length (heel end to toe end along x) minus the preset's", "sole"),
 }
 """on_sole bounds contact_left_sole (0 or 1) by 0.5."""
 
@@ -125,22 +130,24 @@ def parse_objective(text: str) -> dict[str, float]:
     return out
 
 
-def constrained_cases(objective: dict[str, float]) -> list[str]:
-    """The cases the default constraints hold on: the walk, then the objective's other cases."""
+def default_cases(kind: Kind, objective: dict[str, float]) -> list[str]:
+    """The cases a kind of constraint holds on unless told otherwise ([''] for the sole's)."""
+    if kind.scope == "sole":
+        return [""]
+    if kind.scope == "all":
+        return list(CASES)
     return [DESIGN_CASE] + [c for c in objective if c != DESIGN_CASE]
 
 
 def cases_to_run(objective: dict[str, float], constraints: list[Constraint]) -> list[str]:
     """Every case the objective or a constraint needs, the walk first."""
-    named = constrained_cases(objective) + [c.case for c in constraints if c.case]
-    return list(dict.fromkeys(named))
+    return list(dict.fromkeys([DESIGN_CASE, *objective, *(c.case for c in constraints if c.case)]))
 
 
 def parse_constraints(items: list[str], objective: dict[str, float], reference_length_m: float) -> list[Constraint]:
     """The default constraints with the ``--constraint`` items applied in order; the sole's length
     is bounded relative to ``reference_length_m`` (the preset's)."""
-    cases = constrained_cases(objective)
-    table = {(c if k.per_case else "", n): k.default for n, k in KINDS.items() for c in cases}
+    table = {(c, n): k.default for n, k in KINDS.items() for c in default_cases(k, objective)}
     for item in items:
         target, sep, rng = (s.strip() for s in item.partition("="))
         case, dot, name = target.rpartition(".")
@@ -148,12 +155,12 @@ def parse_constraints(items: list[str], objective: dict[str, float], reference_l
             raise InputError(f"--constraint {item!r}: give NAME=LO:HI or CASE.NAME=LO:HI, e.g. theta2=-7:10")
         if name not in KINDS:
             raise InputError(f"--constraint {item!r}: unknown constraint {name!r} (known: {', '.join(KINDS)})")
-        if dot and not KINDS[name].per_case:
+        if dot and KINDS[name].scope == "sole":
             raise InputError(f"--constraint {item!r}: {name} is the sole's, of no case (give {name}=LO:HI)")
         if dot and case not in CASES:
             raise InputError(f"--constraint {item!r}: {case!r} is not a case (cases: {', '.join(CASES)})")
         bounds = _parse_bounds(item, name, rng)
-        for c in ([case] if dot else cases if KINDS[name].per_case else [""]):
+        for c in [case] if dot else default_cases(KINDS[name], objective):
             table[(c, name)] = bounds
     return [Constraint(c, n, *b, reference_length_m) for (c, n), b in table.items() if b is not None]
 

@@ -37,9 +37,19 @@ SOLE_BOUNDS: dict[str, tuple[float, float]] = {
     # roll-over shapes are centred (runners/calibrate.py searched 0-60 mm; the sole is 240 mm long).
     "arc2_cx": (0.0, 0.08),
 }
-FOOT = ("E", "nu", "zeta", "restitution", "m_p", "K_T", "K_theta")
-"""The foot's own parameters a design may change, within footsim.coordinates.BOUNDS (sources there)."""
-BOUNDS: dict[str, tuple[float, float]] = {**{n: coordinates.BOUNDS[n][:2] for n in FOOT}, **SOLE_BOUNDS}
+FOOT_BOUNDS: dict[str, tuple[float, float]] = {
+    # The foot's own parameters: the ranges of feet that exist, from the sources of footsim.coordinates
+    # ([a], [b], [c] there) without the margins its identification ranges add beyond measured values.
+    "E": (5e5, 5e7),        # [Pa] polyurethane foams 0.5-10 MPa to solid rubbers and cast PU soles (~50 MPa)
+    "nu": (0.0, 0.499),     # [-] foams 0-0.3, solid elastomers 0.45-0.499
+    "zeta": (0.02, 1.0),    # [-] carbon keels (0.02) to critically damped viscous ankles and soft foams [c]
+    "restitution": (0.05, 1.0),   # [-] dead foams to elastic rebound
+    "m_p": (0.2, 5.0),      # [kg] foot, adapter and pylon 0.4-1.5 kg; to 5 kg with a heavy shoe and an ankle unit
+    "K_T": (5e4, 2e6),      # [N/m] shock-absorbing pylons from 50 kN/m, carbon feet [a, b], to a rigid pylon
+    "K_theta": (300.0, 1000.0),   # [N m/rad] prosthetic ankles and keels 300-1000 N m/rad (the preset's source, [a])
+}
+FOOT = tuple(FOOT_BOUNDS)
+BOUNDS: dict[str, tuple[float, float]] = {**FOOT_BOUNDS, **SOLE_BOUNDS}
 LOG = {n for n in FOOT if coordinates.BOUNDS[n][2]}
 """Searched in log space: the positive quantities that span decades."""
 DEFAULT = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx", "E", "K_T", "K_theta")
