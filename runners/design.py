@@ -16,6 +16,7 @@ import argparse
 import json
 import shlex
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -53,6 +54,7 @@ def arguments() -> argparse.Namespace:
 
 
 def main() -> int:
+    start = time.perf_counter()
     args = arguments()
     base = params.load(args.params, args.set)
     objective = design_goals.parse_objective(args.objective)
@@ -66,18 +68,19 @@ def main() -> int:
     with output.staged(args.out) as tmp:
         (tmp / "design.toml").write_text(preset_file.dumps(outcome.values, [
             f"footsim preset designed by {command}",
-            f"from {args.params or params.PRESET}; design variables {', '.join(space.names)}; "
+            f"from {args.params or 'the embedded preset (paper.toml)'}; design variables {', '.join(space.names)}; "
             f"objective {args.objective}; constraints met: {'yes' if outcome.feasible else 'NO'}",
-            "re-simulate: python runners/simulate.py --case all --params design.toml"]))
+            f"re-simulate: python runners/simulate.py --case all --params {args.out / 'design.toml'}"]))
         after_values = params.load(tmp / "design.toml")   # what simulate.py --params reads
         after = design.simulate_all(after_values)
         settings = {"maxiter": args.maxiter, "popsize": args.popsize, "seed": args.seed, "tol": design.TOL}
         report = design.report(problem, outcome, {"before": base, "after": after_values},
                                {"before": before, "after": after}, settings)
-        report["command"] = command
-        (tmp / "design.json").write_text(json.dumps(report, indent=2) + "\n")
         design_figures.write_sole(tmp / "design_sole.png", {"before": base, "after": after_values})
         design_figures.write_force(tmp / "design_force.png", {"before": before["walk"], "after": after["walk"]})
+        report["command"] = command
+        report["wall_time_s"] = time.perf_counter() - start
+        (tmp / "design.json").write_text(json.dumps(report, indent=2) + "\n")
     print(summary(report))
     print(f"wrote {args.out}/: design.toml, design.json, design_sole.png, design_force.png")
     for line in unwatched(report, constraints):
@@ -117,7 +120,8 @@ def summary(report: dict) -> str:
         shown = "" if isinstance(value, dict) else f" {json.dumps(value)}"
         lines.append(f"  {label:18s} {'ok' if c['after']['satisfied'] else 'VIOLATED'}{shown}")
     lines.append(f"{report['iterations']} generations, {report['evaluations']['stances']} stances in "
-                 f"{report['evaluations']['batch_calls']} batch calls, {report['search_wall_time_s']:.1f} s")
+                 f"{report['evaluations']['batch_calls']} batch calls; search {report['search_wall_time_s']:.1f} s, "
+                 f"all {report['wall_time_s']:.1f} s")
     return "\n".join(lines)
 
 
