@@ -1,7 +1,7 @@
 """What runners/design.py minimises and what it must respect: the objective and the constraints.
 
     objective = design_goals.parse_objective("walk=0.5,run=0.5")          # {case: weight}
-    constraints = design_goals.parse_constraints(["theta2=-7:10", "run.foot=:6"], objective, preset)
+    constraints = design_goals.parse_constraints(["theta2=-7:10", "run.foot=:6"], objective, sole_length(preset))
     c.margins(values, summaries)        # <= 0 where constraint c holds (summaries: {case: summary})
 
 The objective is a weighted sum of the cases' peak contact forces [N]. ``CASE.NAME=LO:HI`` sets a

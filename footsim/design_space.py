@@ -29,8 +29,9 @@ SOLE_BOUNDS: dict[str, tuple[float, float]] = {
     "arc2_R": (0.15, 0.5),
     # Heel and toe: geometric limits, not measured ones. Below 15 mm Hertz's contact radius at the walking
     # peak approaches the arc's radius (a = sqrt(R delta), 12 mm at 600 N with the preset's elastomer):
-    # beyond the contact law's validity. Above 80 mm (heel) and 60 mm (toe) an end arc spanning the
-    # preset's 50 deg of normal angles rises above 10 mm (heel) and 20 mm (toe) below the ankle.
+    # beyond the contact law's validity. At 80 mm (heel) and 60 mm (toe) the end of an arc spanning the
+    # preset's 50 deg of normal angles rises to 10 mm (heel) and 22 mm (toe) below the ankle (with the
+    # preset's mid-foot arc; the sole-length constraint holds them closer).
     "arc1_R": (0.015, 0.08),
     "arc3_R": (0.015, 0.06),
     # The mid-foot arc's lowest point from the ankle to 80 mm ahead of it: under the midfoot, where
@@ -48,13 +49,13 @@ FOOT_BOUNDS: dict[str, tuple[float, float]] = {
     "K_T": (5e4, 2e6),      # [N/m] shock-absorbing pylons from 50 kN/m, carbon feet [a, b], to a rigid pylon
     "K_theta": (300.0, 1000.0),   # [N m/rad] prosthetic ankles and keels 300-1000 N m/rad (the preset's source, [a])
 }
-FOOT = tuple(FOOT_BOUNDS)
 BOUNDS: dict[str, tuple[float, float]] = {**FOOT_BOUNDS, **SOLE_BOUNDS}
-LOG = {n for n in FOOT if coordinates.BOUNDS[n][2]}
+LOG = {n for n in FOOT_BOUNDS if coordinates.BOUNDS[n][2]}
 """Searched in log space: the positive quantities that span decades."""
 DEFAULT = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx", "E", "K_T", "K_theta")
 NOT_DESIGN = {
     **coordinates.NOT_FITTABLE,
+    "T": "the gait's stance duration",
     "M_max": "the wearer's body mass, not the foot's",
     "M_min": "a numerical floor of the effective mass",
     "M_run": "the run case's effective mass, the wearer's",
