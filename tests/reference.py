@@ -156,8 +156,7 @@ def support_exact(theta, p):
 
 def effective_modulus(p):
     E, nu, Eg, nug = (get(p, k) for k in ("E", "nu", "E_ground", "nu_ground"))
-    with np.errstate(divide="ignore"):
-        return 1.0 / ((1 - nu**2) / E + (1 - nug**2) / Eg)
+    return 1.0 / ((1 - nu**2) / E + (1 - nug**2) / Eg)
 
 
 def hertz_K(R, p):
@@ -166,8 +165,8 @@ def hertz_K(R, p):
 
 def hysteresis_chi(p):
     e, law = get(p, "restitution"), np.rint(get(p, "law"))
-    return np.select([law == 0, law == 1, law == 2, law == 3],
-                     [0.0 * e, 1.5 * (1 - e), 0.75 * (1 - e**2), 1.6 * (1 - e) / e])
+    return np.where(law == 1, 1.5 * (1 - e), np.where(law == 2, 0.75 * (1 - e**2),
+                                                      np.where(law == 3, 1.6 * (1 - e) / e, 0.0)))
 
 
 def smootherstep(u):
@@ -239,12 +238,15 @@ def force(theta, x, p, mode, n, R):
     smooth modes; smooth: with smooth maxima), else of the active arc (sharp mode) or sphere of
     radius R. ``mode``: one name, or one per row."""
     modes = np.asarray(mode)
-    smooth, patch = modes == "smooth", np.isin(modes, ("tangent", "smooth"))
+    smooth = modes == "smooth"
+    patch = smooth | (modes == "tangent")
     delta = np.where(smooth, smooth_max0(x[..., 0], SMOOTH_DELTA), x[..., 0])
     shares = patch_shares(theta, delta, p)
-    Ks = [hertz_K(arcs(p)[..., i, 2], p) for i in range(3)]
-    K = np.where(patch, patch_blend(shares, Ks), hertz_K(R, p))
-    C = np.where(patch, patch_blend(shares, [viscous_c(k, p) for k in Ks]), viscous_c(hertz_K(R, p), p))
+    per_sqrt_R = 4.0 / 3.0 * effective_modulus(p)  # hertz_K(R) = per_sqrt_R sqrt(R)
+    Ks = [per_sqrt_R * np.sqrt(arcs(p)[..., i, 2]) for i in range(3)]
+    KR = per_sqrt_R * np.sqrt(R)
+    K = np.where(patch, patch_blend(shares, Ks), KR)
+    C = np.where(patch, patch_blend(shares, [viscous_c(k, p) for k in Ks]), viscous_c(KR, p))
     F = contact_force(x[..., 0], x[..., 2], R, p, K, C, False)
     return np.where(smooth, contact_force(x[..., 0], x[..., 2], R, p, K, C, True), F) if smooth.any() else F
 
