@@ -27,7 +27,8 @@ from footsim.library import Library, load
 FORCE = "contact_force_N"
 FD_STEP = 1e-6
 SENSITIVITY_LIMIT = 1e15
-"""[N per unit of a parameter] beyond this a sensitivity has blown up with a diverging run."""
+"""[N per unit of a parameter] beyond this a sensitivity has blown up: the stance's Jacobian is then
+taken by forward differences (the sensitivities turn NaN where the contact opens in mid-stance)."""
 NUISANCE_UNIT_S = 1e-3
 """The heel-strike shifts and duration changes are fitted in milliseconds."""
 V0_UNIT = 0.1
@@ -177,7 +178,9 @@ class Problem:
 
     def _run(self, model: _StanceModel, v: dict[str, float], sens: bool
              ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Force on the model grid (n,) and its sensitivities (n, n_sens); zero after a divergence."""
+        """Force on the model grid (n,), zero after a divergence, and its sensitivities
+        (n, n_sens), None where they are not finite (the caller then differences the plain runner:
+        the force itself is the plain runner's, bit for bit)."""
         x0 = simulation.initial_state(v["v0"])
         if sens:
             _, Y, dY, done = self.lib.run_sens(x0, model.p, model.stages, self.dt, simulation.BOUND, self.mode,
@@ -189,12 +192,13 @@ class Problem:
             dF = None
         F = Y[:, self.i_force]
         bad = ~np.isfinite(F)
-        if dF is not None:
-            bad |= ~np.all(np.isfinite(dF) & (np.abs(dF) < SENSITIVITY_LIMIT), axis=1)
         stop = min(max(done, 0), int(np.argmax(bad)) if bad.any() else len(F))
-        F = np.where(np.arange(len(F)) < stop, F, 0.0)   # a diverged run contributes no force
+        inside = np.arange(len(F)) < stop
+        F = np.where(inside, F, 0.0)   # a diverged run contributes no force
         if dF is not None:
-            dF = np.where((np.arange(len(F)) < stop)[:, None], dF, 0.0)
+            if not np.all(np.isfinite(dF[inside]) & (np.abs(dF[inside]) < SENSITIVITY_LIMIT)):
+                return F, None
+            dF = np.where(inside[:, None], dF, 0.0)
         return F, dF
 
     def _window(self, k: int, model: _StanceModel, shift: float) -> _Window:
@@ -254,7 +258,8 @@ class Problem:
             if not sens:
                 continue
             J = np.zeros((f.size, self.n_z))
-            exact = [i for i in range(self.n_params) if self.exact[i]]
+            exact = [i for i in range(self.n_params) if self.exact[i]] if dF is not None else []
+            fd_k = fd if dF is not None or not use_sens else list(range(self.n_params))
             if exact:
                 cols = [self.sens.index(self.coords[i].name) for i in exact]
                 scale = np.array([self.coords[i].dvalue_dz(float(z[i])) for i in exact])
@@ -266,7 +271,7 @@ class Problem:
                     dFz[:, j] -= dF[:, self.sens.index("M_max")]
                 J[:, exact] = self._mean(dFz, win) * scale
             base = f   # the sensitivity runner's force is the fast runner's, bit for bit
-            for i in fd:
+            for i in fd_k:
                 zp = z.copy()
                 zp[i] += FD_STEP
                 vp = self.parameters(zp)

@@ -115,6 +115,33 @@ def test_exact_jacobian_matches_central_differences() -> None:
         assert np.max(np.abs(J[:, i] - fd)) < tol * scale, name
 
 
+def test_contact_opening_in_mid_stance_keeps_the_force() -> None:
+    """With the other foot carrying the body at heel strike (w = 0, M = M_min) a stiff sole bounces
+    off the ground; the sensitivities turn NaN where the contact opens. The force is the plain
+    runner's all the same (it was zeroed from there on, a fit of the real walk to R^2 -13), and the
+    stance's Jacobian falls back to differences."""
+    v = dict(preset(), E=3e7, zeta=0.3)
+    tau = np.arange(0.0, 0.45, 1e-3)
+    share_t, share = np.array([-0.01, 0.08, 0.2, 0.51]), np.array([0.0, 0.0, 1.0, 1.0])
+    s = fit_inputs.Stance(1, 0.0, 0.5, np.arange(tau.size), tau, np.zeros(tau.size), 1.0, share_t, share,
+                          0.005, 0.005, None, 1e-3)
+    problem = identification.Problem([s], v, NAMES, load())
+    z = problem.start(np.zeros(len(NAMES)))
+    z[-1] = 1.5                                     # touchdown at 0.15 m/s
+    plain, _ = problem.simulate(z, sens=False)
+    force, J = problem.simulate(z, sens=True)
+    assert np.min(plain[5:15]) < 1.0 < 500.0 < np.max(plain[200:])   # the contact opens, then carries the body
+    assert np.array_equal(force, plain)
+    assert np.all(np.isfinite(J))
+    h = 1e-5
+    zp, zm = z.copy(), z.copy()
+    zp[1] += h
+    zm[1] -= h
+    fd = (problem.force(zp) - problem.force(zm)) / (2 * h)
+    after = slice(100, None)                        # the bounce itself is a kink in K_T
+    assert np.linalg.norm(J[after, 1] - fd[after]) < 0.01 * np.linalg.norm(fd[after])
+
+
 def test_samples_are_the_model_averaged_over_their_interval() -> None:
     """A rigid sole's impact transient lasts about a millisecond: point samples at 600 Hz catch it
     or miss it depending on where the heel strike falls between them (the 1300 N spike that
