@@ -66,13 +66,14 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
              fit: str | list[str] = ("E", "K_T", "K_theta", "zeta"), mass: Any = None, side: Any = None,
              stance: Any = "all", time_col: Any = None, force_col: Any = None, contra_col: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-             intervals: str = "auto", out: str | Path | None = None) -> dict:
+             intervals: str = "auto", com: int = 0, out: str | Path | None = None) -> dict:
     """Fit ``fit`` (names, or "E,K_T") to one recording or several (fitted jointly) and return
     the dict identified.json holds; with ``out`` also write identified.json, fit.csv and fit.png
     there. The per-recording options (``mass`` [kg], ``side``, ``stance``, the columns) take one
     value for all recordings or a dict {path: value}; ``bounds`` replaces search ranges
-    ({name: (lo, hi)}, SI). As runners/identify.py, which shares the implementation
-    (footsim.identify_files)."""
+    ({name: (lo, hi)}, SI); ``com`` K > 0 fits the centre-of-mass extension (K harmonics of the
+    body's vertical acceleration per stance, footsim.com; 0, the paper's model, by default). As
+    runners/identify.py, which shares the implementation (footsim.identify_files)."""
     from footsim import identify_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
@@ -81,7 +82,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     files = {f: identify_files.FileOptions(**{k: _for_file(v, f, getattr(default, k)) for k, v in per.items()})
              for f in paths}
     names = [n.strip() for n in fit.split(",")] if isinstance(fit, str) else list(fit)
-    job = identify_files.prepare(files, params, names, bounds, end_fraction, intervals)
+    job = identify_files.prepare(files, params, names, bounds, end_fraction, intervals, com)
     done = identify_files.fit(job)
     if out is not None:
         identify_files.write(Path(out), done)

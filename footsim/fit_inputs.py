@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from footsim import com as com_mod
 from footsim import contralateral
 from footsim import inputs as inputs_mod
 from footsim import stances as stances_mod
@@ -76,6 +77,8 @@ class Stance:
     assumptions: tuple[str, ...] = ()  # what was assumed about a cropped start or end
     completion: tuple[dict, ...] = field(default=())  # weight-share spans completed from the template
     share_completed: np.ndarray | None = None  # where in share_time the template stands in (scaled to T)
+    share_unclipped: np.ndarray | None = None  # 1 - F_contra / BW at share_time, not clipped at 0 (the
+                                               # centre-of-mass extension's static share)
 
     @property
     def mass_source(self) -> str:
@@ -91,18 +94,37 @@ class Stance:
         """'stance 2' or 'walk.mot stance 2'."""
         return f"{Path(self.source).name} stance {self.number}" if self.source else f"stance {self.number}"
 
-    def inputs(self, T: float, theta1_start: float, theta1_end: float, shift: float = 0.0) -> inputs_mod.Inputs:
-        """w(t) and theta1(t) of this stance for a stance duration T [s], t after the model's start,
-        which lies ``shift`` after the estimated heel strike: a weight share from the other plate
-        keeps to the recording's clock, the template (also where it completes one) and the leg angle
-        to the model's."""
+    def weight_share(self, T: float, shift: float = 0.0, unclipped: bool = False
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """The share table (t after the model's start [s], w [-]) for a stance duration T: from the
+        other plate on the recording's clock (``unclipped``: 1 - F_contra / BW, negative where the
+        other foot carries more than the body weight), else the walking template scaled to T."""
         if self.share is None:
-            return inputs_mod.walk(T, theta1_start, theta1_end)
-        t, w = self.share_time - shift, self.share
+            s_t, w_t = inputs_mod.walk_weight_share()
+            return s_t * T, w_t
+        t = self.share_time - shift
+        w = self.share_unclipped if unclipped and self.share_unclipped is not None else self.share
         if self.share_completed is not None and self.share_completed.any():
             s_t, w_t = inputs_mod.walk_weight_share()
             w = np.where(self.share_completed, np.interp(t / T, s_t, w_t), w)
-        return inputs_mod.Inputs(t, w, theta1_start + (theta1_end - theta1_start) * t / T)
+        return t, w
+
+    def inputs(self, T: float, theta1_start: float, theta1_end: float, shift: float = 0.0,
+               com: np.ndarray | None = None, g: float = 9.81) -> inputs_mod.Inputs:
+        """w(t) and theta1(t) of this stance for a stance duration T [s], t after the model's start,
+        which lies ``shift`` after the estimated heel strike: a weight share from the other plate
+        keeps to the recording's clock, the template (also where it completes one) and the leg angle
+        to the model's. ``com``: the amplitudes [m/s^2] of the centre-of-mass extension
+        (:mod:`footsim.com`), which adds a(t) / g to the unclipped share on the model's clock."""
+        if self.share is None:
+            inp = inputs_mod.walk(T, theta1_start, theta1_end)
+        else:
+            t, w = self.weight_share(T, shift)
+            inp = inputs_mod.Inputs(t, w, theta1_start + (theta1_end - theta1_start) * t / T)
+        if com is None or not np.any(com):
+            return inp
+        t, w = self.weight_share(T, shift, unclipped=True)
+        return inputs_mod.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
 
 
 @dataclass(frozen=True)
@@ -372,7 +394,7 @@ def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: st
     index = np.flatnonzero((rec.time >= hs - shift) & (rec.time <= hs + end_fraction * T))
     stretch = max(DURATION_SAMPLES * step, DURATION_MIN_S)
     upper = stretch + CROPPED_END_EXTRA_FRACTION * T if e.cut_end else None
-    share_time = share = mask = None
+    share_time = share = mask = unclipped = None
     completion: list[dict] = []
     if rec.contra is not None:
         near = (rec.time >= hs - shift) & (rec.time <= to + stretch)
@@ -380,6 +402,7 @@ def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: st
         w = share_from_contra(np.asarray(rec.contra, dtype=float), weight)
         share = np.interp(share_time + hs, rec.time, w)
         contra = np.interp(share_time + hs, rec.time, rec.contra)
+        unclipped = 1.0 - contra / weight
         share, completion, mask = contralateral.complete(share_time, share, contra, T, g, weight, not e.cut_end)
         for c in completion:
             t0, t1 = c["span_after_heel_strike_s"]
@@ -388,4 +411,4 @@ def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: st
     force = np.array(rec.force[index], dtype=float)
     sigma = noise_sigma(np.array(rec.force[inside], dtype=float))
     return Stance(number, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share, shift, stretch,
-                  upper, step, rec.path, mass_kg, e.assumptions, tuple(completion), mask)
+                  upper, step, rec.path, mass_kg, e.assumptions, tuple(completion), mask, unclipped)

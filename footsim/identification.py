@@ -87,17 +87,20 @@ def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
              lib: Library | None = None, starts: list[np.ndarray] | None = None,
              scan_points: int = SCAN_POINTS, n_starts: int = STARTS, threads: int = 2,
              nuisance: bool = True, bounds: dict[str, tuple[float, float, bool]] | None = None,
-             intervals: str = "auto", exact: bool = True) -> Result:
+             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0) -> Result:
     """Fit ``names`` to the measured force of ``stances`` (module docstring).
 
     ``starts`` (the parameters' coordinates: ln(theta / preset) for log coordinates) replaces the
     robust start; ``nuisance`` fits the heel-strike shift and the duration of each stance too;
     ``bounds`` replaces :data:`BOUNDS` (:func:`footsim.coordinates.with_overrides`); ``intervals``:
     "auto", "profile" or "wald" (:func:`footsim.intervals.compute`); ``exact``: the Jacobian's
-    columns from the sensitivity runner, else forward differences over the fast one.
+    columns from the sensitivity runner, else forward differences over the fast one; ``com_harmonics``:
+    the centre-of-mass extension's harmonics per stance (:mod:`footsim.com`; 0, the paper's
+    model, by default).
     """
     t0 = _time.perf_counter()
-    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact)
+    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact,
+                      com_harmonics=com_harmonics)
     m = problem.measured.size
     if m <= problem.n_z:
         raise InputError(f"{m} samples cannot determine {problem.n_z} parameters")
@@ -162,6 +165,11 @@ def _summarize(problem: Problem, best, results, mode: str) -> Result:
         if problem.fit_v0:
             res.touchdown_m_s = z[n + 2::k] * V0_UNIT
             res.touchdown_ci_m_s = iv.quantile * iv.std_z[n + 2::k] * V0_UNIT
+    if problem.com_terms:
+        res.com_m_s2 = problem.com_amplitudes(z)
+        res.com_ci_m_s2 = iv.quantile * problem.com_amplitudes(iv.std_z)
+        res.com_bounds_m_s2 = [problem.com_bounds(s) for s in problem.stances]
+        res.com_T_s = problem.stances_T(z)
     res.starts = [{"start": {c.name: c.value(zi) for c, zi in zip(coords, x.start[:n])},
                    "optimum": {c.name: c.value(zi) for c, zi in zip(coords, x.x[:n])},
                    "cost": float(x.cost), "iterations": int(x.njev), "status": int(x.status)}

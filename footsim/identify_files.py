@@ -1,13 +1,16 @@
 """Identify a foot from recording files: what runners/identify.py and ``footsim.identify`` share.
 
     job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
+    job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6)}, com=2)   # the CoM extension
     done = identify_files.fit(job)              # the fit (seconds)
     done.report                                  # the dict identified.json holds
     identify_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
 
 :func:`prepare` reads the recordings (footsim.readers), checks the options, the fitted names and
 their search ranges, estimates each body mass and builds the stances (footsim.fit_inputs); a bad
-file or option is an InputError before the fit starts. :func:`fit` runs
+file or option is an InputError before the fit starts. ``com`` K > 0 adds the centre-of-mass
+extension (footsim.com: K harmonics of the body's vertical acceleration per stance); 0, the
+paper's model, is the default. :func:`fit` runs
 :func:`footsim.identification.identify` and assembles the report (docs/identification.md).
 """
 from __future__ import annotations
@@ -18,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from footsim import com as com_mod
 from footsim import coordinates, readers
 from footsim.errors import InputError
 
@@ -60,6 +64,7 @@ class Job:
     end_fraction: float
     intervals: str
     preset: str
+    com_harmonics: int = 0
 
 
 @dataclass
@@ -72,10 +77,11 @@ class Identified:
 
 def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-            intervals: str = "auto") -> Job:
+            intervals: str = "auto", com: int | str = 0) -> Job:
     """Read and check the recordings and options (module docstring)."""
     if not files:
         raise InputError("give at least one recording")
+    com_harmonics = com_mod.check_harmonics(com)
     if intervals not in ("auto", "profile", "wald"):
         raise InputError(f"--intervals {intervals!r}: choose auto, profile or wald")
     opts = {str(f): o.checked() for f, o in files.items()}
@@ -97,7 +103,7 @@ def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = No
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
     values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
     preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
-    return Job(values, names, ranges, overrides, stances, reports, end, intervals, preset)
+    return Job(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
 
 
 def fit(job: Job, lib=None) -> Identified:
@@ -106,7 +112,7 @@ def fit(job: Job, lib=None) -> Identified:
     from footsim.library import load
     from footsim.results import json_safe
     result = identification.identify(job.stances, job.values, job.names, lib or load(), bounds=job.bounds,
-                                     intervals=job.intervals)
+                                     intervals=job.intervals, com_harmonics=job.com_harmonics)
     return Identified(result, json_safe(_report(job, result)))
 
 
@@ -163,6 +169,10 @@ def _report(job: Job, result) -> dict:
         "sampling": "each sample is compared with the mean of the model force over the sample's interval "
                     "(the RK4 grid's piecewise-linear force integrated)",
         "fit_window": f"from the heel strike (less the shift bound) to {job.end_fraction:g} of the stance",
+        "com_extension": ({"harmonics": job.com_harmonics, "shape": com_mod.SHAPE,
+                           "effective_share": com_mod.DEFINITION,
+                           "amplitudes": "fitted per stance (stances_used: com_acceleration)"}
+                          if job.com_harmonics else "off (the paper's model)"),
         **ident,
         "fixed_parameters": {k: v for k, v in job.values.items() if k not in names and math.isfinite(v)},
     }

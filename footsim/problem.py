@@ -5,7 +5,8 @@
 
 ``z`` holds the fitted parameters' coordinates (:mod:`footsim.coordinates`), then per stance the
 shift of the model's start and the change of its duration (both in ms) and its touchdown velocity
-``v0`` (in 0.1 m/s; shared and fitted like a parameter with ``--fit v0``). Each measured sample is
+``v0`` (in 0.1 m/s; shared and fitted like a parameter with ``--fit v0``), then, with
+``com_harmonics`` K > 0, its 2 K amplitudes of the centre-of-mass extension (m/s^2, :mod:`footsim.com`). Each measured sample is
 compared with the model's mean over the sample's interval (docs/identification.md, "The heel strike"):
 transients shorter than a sample cannot hide between samples, and the samples move continuously
 with the model's start. Jacobian columns are exact (``footsim_run_sens``) for the manifest's
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footsim import com as com_mod
 from footsim import params, simulation
 from footsim.coordinates import Coordinate, coordinates
 from footsim.fit_inputs import Stance
@@ -39,6 +41,8 @@ DURATION_FD_S = 5e-5
 """[s] forward-difference step of the duration columns."""
 SHIFT_FD_S = 5e-6
 """[s] forward-difference step of the shift column of a stance with a measured weight share."""
+COM_FD = 1e-4
+"""[m/s^2] forward-difference step of the centre-of-mass amplitudes' columns."""
 
 
 @dataclass
@@ -70,7 +74,8 @@ class Problem:
 
     def __init__(self, stances: list[Stance], values: dict[str, float], names,
                  lib: Library | None = None, nuisance: bool = True, smooth: bool = True,
-                 bounds: dict[str, tuple[float, float, bool]] | None = None, exact: bool = True) -> None:
+                 bounds: dict[str, tuple[float, float, bool]] | None = None, exact: bool = True,
+                 com_harmonics: int = 0) -> None:
         self.lib = lib or load()
         self.values = dict(values)
         self.values.setdefault("v_impact", self.values["v0"])
@@ -81,7 +86,9 @@ class Problem:
         self.nuisance = nuisance and all(s.shift_bound_s > 0 and s.duration_bound_s > 0 for s in stances)
         self.n_params = len(self.coords)
         self.fit_v0 = self.nuisance and "v0" not in self.names   # touchdown velocity of each stance
-        self.per_stance = (3 if self.fit_v0 else 2) if self.nuisance else 0
+        self.com_terms = 2 * int(com_harmonics)   # amplitudes per stance
+        self._com_offset = (3 if self.fit_v0 else 2) if self.nuisance else 0
+        self.per_stance = self._com_offset + self.com_terms
         self.n_z = self.n_params + self.per_stance * len(stances)
         self.rolling = params.CHOICES["rolling"][int(self.values.get("rolling", 0))]
         self.sharp_mode = simulation.mode(self.values)
@@ -106,6 +113,7 @@ class Problem:
         self._p_index = [(i, n) for i, n in enumerate(manifest.parameters) if n in self.values and n != "H_ref"]
         self._geometry_fitted = any(n in ("theta1_start", "theta1_end") for n in self.names)
         self._base = [self._model(s, self.values, s.duration_s) for s in stances]
+        self.com_start = np.array([self._com_static(s) for s in stances]).reshape(len(stances), self.com_terms)
         self._cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
         self.evaluations = 0
 
@@ -121,27 +129,28 @@ class Problem:
         return dict(v, M_max=s.body_mass_kg - v["m_p"])
 
     def _model(self, s: Stance, v: dict[str, float], T: float, mode: str | None = None,
-               shift: float = 0.0) -> _StanceModel:
+               shift: float = 0.0, com: np.ndarray | None = None) -> _StanceModel:
         v = self.stance_values(s, v)
         reach = float(np.max(s.tau)) + s.shift_bound_s + float(np.max(_sample_width(s)))
         n = int(math.floor(reach / self.dt)) + 3   # grid k dt covers every shifted sample interval
-        inp = s.inputs(T, v["theta1_start"], v["theta1_end"], shift)
+        inp = s.inputs(T, v["theta1_start"], v["theta1_end"], shift, com, v["g"])
         # H_ref at the touchdown angle (the table of a measured share starts before the model's start)
         p = simulation.parameter_vector(v, float(np.interp(0.0, inp.time, inp.theta1)), self.lib, mode or self.mode)
         return _StanceModel(s, n, T, inp.stages(self.dt, n), p)
 
-    def _model_at(self, k: int, v: dict[str, float], dT: float, shift: float = 0.0) -> _StanceModel:
+    def _model_at(self, k: int, v: dict[str, float], dT: float, shift: float = 0.0,
+                  com: np.ndarray | None = None) -> _StanceModel:
         """The stance's model; a weight share from the other plate keeps to the recording's clock,
         so it moves against the model when the model's start shifts."""
         base = self._base[k]
         moved = shift != 0.0 and base.stance.share is not None
-        if dT == 0.0 and not self._geometry_fitted and not moved:
+        if dT == 0.0 and not self._geometry_fitted and not moved and (com is None or not np.any(com)):
             vs = self.stance_values(base.stance, v)
             p = base.p.copy()
             for i, name in self._p_index:
                 p[i] = vs[name]
             return _StanceModel(base.stance, base.n, base.T, base.stages, p)
-        return self._model(base.stance, v, base.T + dT, shift=shift)
+        return self._model(base.stance, v, base.T + dT, shift=shift, com=com)
 
     def parameters(self, z: np.ndarray) -> dict[str, float]:
         """All values with the fitted ones at ``z``."""
@@ -166,9 +175,22 @@ class Problem:
             return np.full(len(self.stances), self.parameters(z)["v0"])
         return np.asarray(z[self.n_params + 2::self.per_stance], dtype=float) * V0_UNIT
 
+    def stances_T(self, z: np.ndarray) -> np.ndarray:
+        """Each stance's duration T [s] at ``z`` (the estimate plus the fitted change)."""
+        return np.array([b.T for b in self._base]) + self.nuisance_s(z)[1]
+
+    def com_amplitudes(self, z: np.ndarray) -> np.ndarray:
+        """(stances, com_terms): each stance's centre-of-mass amplitudes [m/s^2] at ``z``."""
+        rest = np.asarray(z[self.n_params:], dtype=float).reshape(len(self.stances), self.per_stance)
+        return rest[:, self._com_offset:]
+
     def nuisance_index(self, k: int, what: int) -> int:
         """The z index of stance k's shift (0), duration change (1) or touchdown velocity (2)."""
         return self.n_params + self.per_stance * k + what
+
+    def com_index(self, k: int, j: int) -> int:
+        """The z index of stance k's centre-of-mass amplitude j (0-based)."""
+        return self.n_params + self.per_stance * k + self._com_offset + j
 
     def _with_v0(self, v: dict[str, float], v0: float) -> dict[str, float]:
         out = dict(v, v0=v0)
@@ -235,8 +257,9 @@ class Problem:
         """The piecewise-linear model force at model times ``t`` (zero before its start)."""
         return np.where(t >= 0.0, (1.0 - f) * F[j] + f * F[j + 1], 0.0)
 
-    def _stance_force(self, k: int, v: dict[str, float], shift: float, dT: float, sens: bool):
-        model = self._model_at(k, v, dT, shift)
+    def _stance_force(self, k: int, v: dict[str, float], shift: float, dT: float, sens: bool,
+                      com: np.ndarray | None = None):
+        model = self._model_at(k, v, dT, shift, com)
         win = self._window(k, model, shift)
         F, dF = self._run(model, v, sens)
         return model, win, F, dF
@@ -247,12 +270,14 @@ class Problem:
         v_all = self.parameters(z)
         shifts, dTs = self.nuisance_s(z)
         v0s = self.touchdown_velocities(z)
+        coms = self.com_amplitudes(z)
         use_sens = sens and self.has_sens
         forces, jacs = [], []
         fd = [i for i in range(self.n_params) if not self.exact[i]] if sens else []
         for k in range(len(self.stances)):
             v = self._with_v0(v_all, float(v0s[k]))
-            model, win, F, dF = self._stance_force(k, v, shifts[k], dTs[k], use_sens)
+            com = coms[k]
+            model, win, F, dF = self._stance_force(k, v, shifts[k], dTs[k], use_sens, com)
             f = self._mean(F, win)
             forces.append(f)
             if not sens:
@@ -277,22 +302,27 @@ class Problem:
                 vp = self.parameters(zp)
                 if self.fit_v0:
                     vp = self._with_v0(vp, v["v0"])
-                fp = self._mean(self._stance_force(k, vp, shifts[k], dTs[k], False)[2], win)
+                fp = self._mean(self._stance_force(k, vp, shifts[k], dTs[k], False, com)[2], win)
                 J[:, i] = (fp - base) / FD_STEP
             if self.nuisance and self.stances[k].share is None:
                 # d/ds of the mean of F over [a - s, b - s] is -(F(b - s) - F(a - s)) / width
                 ends = self._at(F, win.jb, win.fb, win.b) - self._at(F, win.ja, win.fa, win.a)
                 J[:, self.nuisance_index(k, 0)] = -ends / win.width * NUISANCE_UNIT_S
             elif self.nuisance:   # the measured weight share stays put: differences
-                _, w1, F1, _ = self._stance_force(k, v, shifts[k] + SHIFT_FD_S, dTs[k], False)
+                _, w1, F1, _ = self._stance_force(k, v, shifts[k] + SHIFT_FD_S, dTs[k], False, com)
                 J[:, self.nuisance_index(k, 0)] = (self._mean(F1, w1) - base) / SHIFT_FD_S * NUISANCE_UNIT_S
             if self.nuisance:
-                _, w2, F2, _ = self._stance_force(k, v, shifts[k], dTs[k] + DURATION_FD_S, False)
+                _, w2, F2, _ = self._stance_force(k, v, shifts[k], dTs[k] + DURATION_FD_S, False, com)
                 J[:, self.nuisance_index(k, 1)] = (self._mean(F2, w2) - base) / DURATION_FD_S * NUISANCE_UNIT_S
             if self.fit_v0:
                 vh = self._with_v0(v, v["v0"] + FD_STEP * V0_UNIT)
-                F3 = self._stance_force(k, vh, shifts[k], dTs[k], False)[2]
+                F3 = self._stance_force(k, vh, shifts[k], dTs[k], False, com)[2]
                 J[:, self.nuisance_index(k, 2)] = (self._mean(F3, win) - base) / FD_STEP
+            for j in range(self.com_terms):
+                cp = com.copy()
+                cp[j] += COM_FD
+                F4 = self._stance_force(k, v, shifts[k], dTs[k], False, cp)[2]
+                J[:, self.com_index(k, j)] = (self._mean(F4, win) - base) / COM_FD
             jacs.append(J)
         self.evaluations += 1
         f = np.concatenate(forces)
@@ -308,10 +338,11 @@ class Problem:
         v_all = self.parameters(z)
         shifts, dTs = self.nuisance_s(z)
         v0s = self.touchdown_velocities(z)
+        coms = self.com_amplitudes(z)
         out = []
         for k, s in enumerate(self.stances):
             v = self._with_v0(v_all, float(v0s[k]))
-            model, _, F, _ = self._stance_force(k, v, shifts[k], dTs[k], self.has_sens)
+            model, _, F, _ = self._stance_force(k, v, shifts[k], dTs[k], self.has_sens, coms[k])
             t = s.heel_strike_s + shifts[k] + np.arange(model.n) * self.dt
             keep = t <= s.heel_strike_s + float(np.max(s.tau))
             out.append((t[keep], F[keep]))
@@ -324,12 +355,13 @@ class Problem:
         v_all = self.parameters(z)
         shifts, dTs = self.nuisance_s(z)
         v0s = self.touchdown_velocities(z)
+        coms = self.com_amplitudes(z)
         worst, peak, where = 0.0, 0.0, None
         for k, s in enumerate(self.stances):
             v = self._with_v0(v_all, float(v0s[k]))
             T = self._base[k].T + dTs[k]
-            smooth = self._model(s, v, T, shift=float(shifts[k]))
-            sharp = self._model(s, v, T, self.sharp_mode, shift=float(shifts[k]))
+            smooth = self._model(s, v, T, shift=float(shifts[k]), com=coms[k])
+            sharp = self._model(s, v, T, self.sharp_mode, shift=float(shifts[k]), com=coms[k])
             x0 = simulation.initial_state(v["v0"])
             F_s = self.lib.run(x0, smooth.p, smooth.stages, self.dt, simulation.BOUND, self.mode)[1][:, self.i_force]
             F_t = self.lib.run(x0, sharp.p, sharp.stages, self.dt, simulation.BOUND, self.sharp_mode)[1][:, self.i_force]
@@ -396,22 +428,39 @@ class Problem:
     def z_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of every coordinate (the parameters', then the nuisances' in ms)."""
         b = [c.z_bounds() for c in self.coords]
-        if self.nuisance:
-            u = NUISANCE_UNIT_S
-            for s in self.stances:
+        u = NUISANCE_UNIT_S
+        for s in self.stances:
+            if self.nuisance:
                 up = s.duration_bound_s if s.duration_upper_s is None else s.duration_upper_s
                 b += [(-s.shift_bound_s / u, s.shift_bound_s / u), (-s.duration_bound_s / u, up / u)]
                 if self.fit_v0:
                     b.append((0.0, V0_MAX / V0_UNIT))
+            b += list(zip(*self.com_bounds(s)))
         arr = np.array(b)
         return arr[:, 0], arr[:, 1]
 
+    def _com_static(self, s: Stance) -> np.ndarray:
+        """A stance's centre-of-mass amplitudes of the quasi-static force (:func:`footsim.com.static_amplitudes`)."""
+        if not self.com_terms:
+            return np.zeros(0)
+        v = self.stance_values(s, self.values)
+        t, w = s.weight_share(s.duration_s, unclipped=True)
+        weight = (v["M_max"] + v["m_p"]) * v["g"]
+        return com_mod.static_amplitudes(s.tau, s.force, np.interp(s.tau, t, w), s.duration_s, weight, v["g"],
+                                         self.com_terms)
+
+    def com_bounds(self, s: Stance) -> tuple[np.ndarray, np.ndarray]:
+        """The ranges [m/s^2] of a stance's centre-of-mass amplitudes (:func:`footsim.com.bounds`)."""
+        return com_mod.bounds(s.duration_s, self.com_terms, self.values["g"])
+
     def start(self, z_params: np.ndarray) -> np.ndarray:
-        """A full z from the parameters' coordinates (no shift, no duration change, the preset's v0)."""
-        rest = np.zeros(self.n_z - self.n_params)
+        """A full z from the parameters' coordinates (no shift, no duration change, the preset's v0,
+        the centre-of-mass amplitudes of the quasi-static force)."""
+        rest = np.zeros((len(self.stances), self.per_stance))
         if self.fit_v0:
-            rest[2::self.per_stance] = min(self.values["v0"], V0_MAX) / V0_UNIT
-        return np.concatenate((np.asarray(z_params, dtype=float), rest))
+            rest[:, 2] = min(self.values["v0"], V0_MAX) / V0_UNIT
+        rest[:, self._com_offset:] = self.com_start
+        return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel()))
 
     def copy(self) -> "Problem":
         """An independent problem (own cache and counters) for another thread."""

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from footsim import com as com_mod
 from footsim.fit_inputs import Stance
 from footsim.intervals import Interval, Intervals
 
@@ -57,6 +58,10 @@ class Result:
     duration_ci_ms: np.ndarray | None = None
     touchdown_m_s: np.ndarray | None = None     # fitted touchdown velocity v0 of each stance [m/s]
     touchdown_ci_m_s: np.ndarray | None = None  # half width of its 95 % interval [m/s]
+    com_m_s2: np.ndarray | None = None      # (stances, 2 K) centre-of-mass amplitudes [m/s^2] (footsim.com)
+    com_ci_m_s2: np.ndarray | None = None   # half widths of their 95 % intervals [m/s^2]
+    com_bounds_m_s2: list = field(default_factory=list)   # per stance: (lower, upper) arrays [m/s^2]
+    com_T_s: np.ndarray | None = None       # the fitted stance durations the harmonics span [s]
     dense: list = field(default_factory=list)      # per stance: model time grid [s] and force [N]
     smoothing: dict = field(default_factory=dict)  # the contact mode fitted and its difference to the sharp one
     z: np.ndarray | None = None                    # the optimum in the problem's coordinates
@@ -128,6 +133,14 @@ class Result:
         lines.append(f"RMSE {self.rmse_N:.3g} N, R^2 {self.r_squared:.4f}, {self.samples} samples in "
                      f"{n_st} stance{'s' * (n_st != 1)}, {self.iterations} iterations, {status}, "
                      f"{self.wall_s:.2f} s")
+        if self.com_m_s2 is not None:
+            for k, s in enumerate(self.stances):
+                c = self._com_json(k)
+                terms = ", ".join(f"{n} {a:+.3g} {com_mod.UNIT}" + (f" (at {b} bound)" if b else "")
+                                  for n, a, b in zip(c["names"], c["amplitudes_m_s2"], c["at_bound"]))
+                lines.append(f"  {s.label}: CoM acceleration {terms}; excursion "
+                             f"{100 * c['excursion_peak_to_peak_m']:.2f} cm peak to peak, highest at "
+                             f"{c['highest_after_start_s']:.3f} s")
         many = len(self.files()) > 1
         if many or n_st > 1:
             for f in self.per_file():
@@ -163,7 +176,28 @@ class Result:
             v0, h = float(self.touchdown_m_s[k]), float(self.touchdown_ci_m_s[k])
             out["touchdown_velocity_m_s"] = v0
             out["touchdown_velocity_ci95_m_s"] = _around(v0, h, 0.0)
+        if self.com_m_s2 is not None:
+            out["com_acceleration"] = self._com_json(k)
         return out
+
+    def com_at_bound(self, k: int) -> list[str | None]:
+        """Per amplitude of stance k: "lower", "upper" or None."""
+        lo, hi = self.com_bounds_m_s2[k]
+        tol = 1e-6 * np.maximum(hi - lo, 1.0)
+        return [("lower" if a - l < t else "upper" if h - a < t else None)
+                for a, l, h, t in zip(self.com_m_s2[k], lo, hi, tol)]
+
+    def _com_json(self, k: int) -> dict:
+        """The centre-of-mass extension of stance k: amplitudes, intervals, bounds, the excursion."""
+        amps, T = [float(a) for a in self.com_m_s2[k]], float(self.com_T_s[k])
+        lo, hi = self.com_bounds_m_s2[k]
+        return {"shape": com_mod.SHAPE, "effective_share": com_mod.DEFINITION, "T_s": T,
+                "names": com_mod.names(len(amps)), "amplitudes_m_s2": amps,
+                "amplitudes_ci95_m_s2": [_around(a, float(h)) for a, h in zip(amps, self.com_ci_m_s2[k])],
+                "bounds_m_s2": [[float(a), float(b)] for a, b in zip(lo, hi)],
+                "at_bound": self.com_at_bound(k),
+                "excursion_peak_to_peak_m": com_mod.excursion_m(amps, T),
+                "highest_after_start_s": com_mod.highest_s(amps, T)}
 
     def to_json(self) -> dict:
         iv = self.intervals
@@ -284,6 +318,16 @@ def warnings_for(res: Result) -> list[str]:
                 tol = 1e-3 * max(hi * 1e3, 1.0)
                 if abs(val - lo * 1e3) < tol or abs(val - hi * 1e3) < tol:
                     out.append(f"{s.label}: the {what} ended at its bound ({val:+.2f} ms)")
+    if res.com_m_s2 is not None:
+        for k, s in enumerate(res.stances):
+            lo, hi = res.com_bounds_m_s2[k]
+            for j, side in enumerate(res.com_at_bound(k)):
+                if side:
+                    out.append(f"{s.label}: the CoM acceleration amplitude {com_mod.names(j + 1)[j]} ended at its "
+                               f"{side} bound "
+                               f"({res.com_m_s2[k][j]:+.3g} {com_mod.UNIT}, range [{lo[j]:.3g}, {hi[j]:.3g}]: "
+                               f"{100 * com_mod.MAX_EXCURSION_M:.0f} cm of excursion or "
+                               f"{com_mod.MAX_ACCELERATION_G:g} g per amplitude)")
     for s in res.stances:
         for c in s.completion:
             t0, t1 = c["span_s"]

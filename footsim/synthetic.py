@@ -1,10 +1,13 @@
 """Synthetic force-plate recordings of simulated stances, for round trips, tests and the benchmark.
 
     rec, heel_strikes = synthetic_recording(truth, samples=1000, noise=0.01, seed=0, stances=1)
+    rec, _ = synthetic_recording(truth, com=(2.5, -0.8), contra=True)   # a(t) = 2.5 cos - 0.8 sin [m/s^2]
 
 The force is the paper's sharp model (tangent mode), as a plate would record it: each sample the
 mean over its interval (:mod:`footsim.problem`); the fit runs the smooth mode, so round trips
-include the smoothing's error. Noise is Gaussian (white, or AR(1) with ``noise_ar1``).
+include the smoothing's error. Noise is Gaussian (white, or AR(1) with ``noise_ar1``). ``com``
+gives every stance the body's vertical acceleration of the centre-of-mass extension
+(:mod:`footsim.com`): its amplitudes [A_1, B_1, ...] in m/s^2, two per harmonic.
 """
 from __future__ import annotations
 
@@ -32,7 +35,8 @@ def ar1_noise(rng: np.random.Generator, size: int, sd: float, rho: float) -> np.
 def synthetic_recording(truth: dict[str, float], samples: int = 1000, noise: float = 0.01, seed: int = 0,
                         stances: int = 1, swing: float = 0.3, contra: bool = False,
                         lib: Library | None = None, noise_ar1: float = 0.0,
-                        contra_noise: float | None = None) -> tuple[Recording, list[float]]:
+                        contra_noise: float | None = None, com: tuple[float, ...] = ()
+                        ) -> tuple[Recording, list[float]]:
     """A recording of ``stances`` simulated stances of ``truth`` with ``samples`` samples per stance
     duration, zero force in the swing phases between them, and Gaussian noise of ``noise`` x the
     peak force; and the true heel strikes [s].
@@ -59,8 +63,8 @@ def synthetic_recording(truth: dict[str, float], samples: int = 1000, noise: flo
         tau = t[inside] - hs
         st = Stance(k + 1, hs, T, np.flatnonzero(inside), tau, np.zeros(tau.size), 1.0, None, None,
                     sample_interval_s=step)
-        problem = Problem([st], truth, ["E"], lib, nuisance=False, smooth=False)
-        force[inside] = problem.force(np.zeros(1))
+        problem = Problem([st], truth, ["E"], lib, nuisance=False, smooth=False, com_harmonics=len(com) // 2)
+        force[inside] = problem.force(np.concatenate(([0.0], com)))
         other[inside] = (1.0 - np.interp(tau, template.time, template.weight_share)) * weight
     force += ar1_noise(rng, force.size, noise * float(np.max(force)), noise_ar1)
     if not contra:

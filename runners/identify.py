@@ -4,7 +4,7 @@
                                [--stance [FILE=]K|all] [--time-col [FILE=]C] [--force-col [FILE=]C]
                                [--contra-col [FILE=]C] [--params TOML] [--fit NAMES]
                                [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
-                               [--out DIR]
+                               [--com K] [--out DIR]
 
 Reads CSV (with or without header) and OpenSim .mot/.sto ground-reaction files, detects the
 stance phases of the prosthetic side, fits the simulated contact force to the measured one with
@@ -16,6 +16,10 @@ stance with its own heel-strike shift, duration change and touchdown velocity) a
 file and per stance. The per-file options take a plain value for every file, or FILE=VALUE for
 one (FILE as given on the command line, or its name); both may be repeated, e.g.
 ``a.mot b.csv --mass 72.6 --side a.mot=left``.
+
+``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
+vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
+per stance, acts as an effective weight share w + a(t) / g (footsim/com.py, docs/identification.md).
 
 Bad input is one line on stderr naming the file and line or column, exit status 2, and no output
 folder left behind.
@@ -72,6 +76,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--intervals", choices=("auto", "profile", "wald"), default="auto",
                    help="95 %% intervals: Wald where the chi-square is quadratic enough, else profile "
                         "likelihood (auto, default), always profile, or always Wald")
+    p.add_argument("--com", default="0", metavar="K",
+                   help="centre-of-mass extension: K harmonics (1-3) of the body's vertical acceleration per "
+                        "stance, added to the weight share as a(t) / g; 0 (default) is the paper's model")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     return p
 
@@ -142,7 +149,8 @@ def run(argv: list[str]) -> int:
         raise InputError(f"--out {out}: exists and is not a folder")
     from footsim import coordinates, identify_files
     job = identify_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
-                                 coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals)
+                                 coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
+                                 args.com)
     for f in job.files:
         print(f"{f['recording']}: force {f['force_column']!r}"
               + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")

@@ -366,6 +366,8 @@ def test_simulated_walk_round_trip(tmp_path: Path) -> None:
     (("--mass", "other.csv=70"), "other.csv is not one of the recordings"),
     (("--side", "walk.csv=up"), "invalid choice: 'up'"),
     (("--intervals", "bayes"), "invalid choice: 'bayes'"),
+    (("--com", "4"), "--com '4': give the number of harmonics"),
+    (("--com", "one"), "--com 'one': give the number of harmonics"),
 ])
 def test_bad_options(tmp_path: Path, args: tuple[str, ...], message: str) -> None:
     data = write(tmp_path / "walk.csv", csv_lines())
