@@ -18,7 +18,7 @@ from footsim import artifacts
 from footsim.library import Library, StaleBuildError
 
 ROOT = artifacts.ROOT
-FILES = ("footsim_model.c", "footsim_model.h", "manifest.json")
+FILES = ("footsim_model.c", "footsim_model.h", "footsim_lanes.c", "footsim_lanes.h", "manifest.json")
 
 
 def derive_into(out: Path, seed: str | None) -> subprocess.Popen:
