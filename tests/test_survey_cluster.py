@@ -1,0 +1,84 @@
+"""Surveys on Dask: a real LocalCluster, a real `dask scheduler` with a `dask worker` on loopback
+(random free ports), and an unreachable scheduler. The rows equal the local run's byte for byte."""
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from footsim.survey import runner
+
+ROOT = Path(__file__).resolve().parent.parent
+DASK = Path(sys.executable).with_name("dask")
+ARGS = ["--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5", "--samples", "256", "--chunk", "64"]
+"""Four tasks of 64 stances."""
+
+
+@pytest.fixture(scope="module")
+def local_rows(tmp_path_factory) -> bytes:
+    out = tmp_path_factory.mktemp("local") / "s"
+    assert runner.main([*ARGS, "--out", str(out)]) == 0
+    return (out / "samples.csv").read_bytes()
+
+
+def test_local_cluster_rows_equal_the_local_run(tmp_path, local_rows):
+    out = tmp_path / "s"
+    assert runner.main([*ARGS, "--workers", "2", "--out", str(out)]) == 0
+    assert (out / "samples.csv").read_bytes() == local_rows
+
+
+@pytest.fixture
+def scheduler(tmp_path):
+    """`dask scheduler` on 127.0.0.1 (port 0: a free one) and a `dask worker` of two threads (one
+    process: no nanny)."""
+    info = tmp_path / "scheduler.json"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(info)], **quiet)]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() or not info.read_text().strip():
+            assert time.monotonic() < deadline and procs[0].poll() is None, "the scheduler did not start"
+            time.sleep(0.05)
+        address = json.loads(info.read_text())["address"]
+        procs.append(subprocess.Popen([str(DASK), "worker", address, "--host", "127.0.0.1", "--nthreads", "2",
+                                       "--no-nanny", "--no-dashboard"], cwd=tmp_path, **quiet))
+        from distributed import Client
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(1, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_dask_scheduler_and_worker_rows_equal_the_local_run(tmp_path, scheduler, local_rows):
+    out = tmp_path / "s"
+    proc = subprocess.run([sys.executable, str(ROOT / "runners" / "survey.py"), *ARGS, "--scheduler", scheduler,
+                           "--out", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "samples.csv").read_bytes() == local_rows
+
+
+def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path):
+    with socket.socket() as s:      # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "s"
+    proc = subprocess.run([sys.executable, str(ROOT / "runners" / "survey.py"), *ARGS, "--scheduler",
+                           f"tcp://127.0.0.1:{port}", "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
+                          timeout=60)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith(f"error: --scheduler tcp://127.0.0.1:{port}: cannot reach the scheduler")
+    assert proc.stderr.count("\n") == 1
+    assert not out.exists()
