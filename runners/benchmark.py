@@ -1,6 +1,6 @@
 """Time one walking stance: the compiled runner against NumPy and SciPy over the SymPy model (issue 2, Sec. 6).
 
-    python runners/benchmark.py [--json FILE] [--repeats N] [--no-identify]
+    python runners/benchmark.py [--json FILE] [--repeats N] [--no-identify] [--no-survey]
 
 Side by side, on the stance of the preset (case ``walk``, dt of the preset, steps(values) RK4 steps):
 
@@ -19,10 +19,11 @@ The three peak contact forces must agree within 0.5 % (else exit status 1). Then
 ``make derive``: (d) cold generation (``python -m derive --out TMP --force --no-compile`` in a
 subprocess) and compilation with the gcc command of ``derive.__main__.compile_library`` into a
 temporary folder, and (e) the no-op ``python -m derive`` when generated/ and the library are up to
-date (skipped, never regenerated, when they are not). If ``runners/benchmark_identify.py`` exposes
-``run() -> dict``, it runs last (``--no-identify`` skips it) and its dict is merged into the JSON;
-its table is printed with its ``table(dict) -> str`` when it has one, else from a ``"table"`` entry
-of the dict, else as one line per key.
+date (skipped, never regenerated, when they are not). If ``runners/benchmark_identify.py`` and
+``runners/benchmark_survey.py`` expose ``run() -> dict``, they run last (``--no-identify``,
+``--no-survey`` skip them) and their dicts are merged into the JSON; each table is printed with its
+``table(dict) -> str`` when it has one, else from a ``"table"`` entry of the dict, else as one line
+per key.
 """
 from __future__ import annotations
 
@@ -60,6 +61,7 @@ TARGETS = {
     "derive_noop_s": ("<", 2.0, "s"),
 }
 IDENTIFY = Path(__file__).with_name("benchmark_identify.py")
+SURVEY = Path(__file__).with_name("benchmark_survey.py")
 
 
 @dataclass
@@ -335,11 +337,11 @@ def table(s: dict) -> str:
     return "\n".join(lines)
 
 
-def identify() -> tuple[dict, str] | None:
-    """runners/benchmark_identify.py's run() and its table, when that file exists and has run()."""
-    if not IDENTIFY.exists():
+def extra(path: Path) -> tuple[dict, str] | None:
+    """runners/benchmark_NAME.py's run() and its table, when that file exists and has run()."""
+    if not path.exists():
         return None
-    spec = importlib.util.spec_from_file_location("benchmark_identify", IDENTIFY)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses and pickling look the module up by name
     spec.loader.exec_module(module)
@@ -369,24 +371,27 @@ def main() -> int:
     ap.add_argument("--json", type=Path, help="write the results to this JSON file")
     ap.add_argument("--repeats", type=int, default=20, help="repeats of the compiled run (best is kept)")
     ap.add_argument("--no-identify", action="store_true", help="skip runners/benchmark_identify.py")
+    ap.add_argument("--no-survey", action="store_true", help="skip runners/benchmark_survey.py")
     args = ap.parse_args()
     pr = problem()
     cmp = compare(pr, Lambdified(pr.mode), max(1, args.repeats))
     result = summary(pr, cmp, {**derive_cold(), **derive_noop()})
     print(table(result))
     code = 0 if result["peaks_agree"] else 1
-    if not args.no_identify:
+    for name, path, skip in (("identify", IDENTIFY, args.no_identify), ("survey", SURVEY, args.no_survey)):
+        if skip:
+            continue
         try:
-            found = identify()
+            found = extra(path)
         except Exception as exc:  # report it, keep the results above
-            print(f"benchmark_identify: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-            result["identify_error"] = f"{type(exc).__name__}: {exc}"
+            print(f"{path.stem}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            result[f"{name}_error"] = f"{type(exc).__name__}: {exc}"
             code = 1
         else:
             if found:
-                extra, text = found
+                numbers, text = found
                 print(text)
-                result.update(extra)
+                result.update(numbers)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result, indent=2, default=_json_default) + "\n")

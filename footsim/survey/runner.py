@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
+import time
 from pathlib import Path
 
 from footsim import params, simulation
@@ -124,26 +125,30 @@ def _survey(args: argparse.Namespace, method: str, stance: stance_mod.Stance, va
     folder = store.Folder.create(args.out, info)
     if not folder.samples.exists():
         try:
-            _run(folder, executor, jobs, runs)
+            ran, seconds = _run(folder, executor, jobs, runs)
         except KeyboardInterrupt:
             print(f"\ninterrupted: {len(folder.done())} of {len(jobs)} chunks are saved in {args.out}; run the "
                   "same command with --resume to continue", file=sys.stderr)
             return 130
         folder.assemble(len(jobs), runs)
+        print(f"ran {ran} stances in {len(jobs)} chunks in {seconds:.2f} s ({ran / max(seconds, 1e-9):.0f} per s)")
     return _report(args.out, varies, method, args.seed)
 
 
-def _run(folder: store.Folder, executor, jobs: list[chunks.Job], runs: int) -> None:
-    """The chunks not yet in the folder, each written as it finishes; a progress bar after 1 s."""
+def _run(folder: store.Folder, executor, jobs: list[chunks.Job], runs: int) -> tuple[int, float]:
+    """The chunks not yet in the folder, each written as it finishes; a progress bar after 1 s.
+    Returns the stances run and the seconds it took."""
     from tqdm import tqdm
 
     done = folder.done()
     todo = [j for j in jobs if j.index not in done]
-    with tqdm(total=runs, initial=runs - sum(len(j.X) for j in todo), unit="stance", delay=1.0,
-              file=sys.stderr, dynamic_ncols=True) as bar:
+    ran = sum(len(j.X) for j in todo)
+    start = time.perf_counter()
+    with tqdm(total=runs, initial=runs - ran, unit="stance", delay=1.0, file=sys.stderr, dynamic_ncols=True) as bar:
         for job, results in executor.run(todo):
             folder.write_chunk(job, results)
             bar.update(len(job.X))
+    return ran, time.perf_counter() - start
 
 
 def _report(out: Path, varies: list[sampling.Vary], method: str, seed: int) -> int:
