@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim import params, simulation
+from footsim import params, simulation, stance_inputs
 from footsim.errors import DivergenceError, InputError
 from footsim.survey import chunks, runner, sampling
 
@@ -214,6 +214,18 @@ def test_inputs_file_equals_the_walk_case(tmp_path):
                                 for m in chunks.METRICS})
 
 
+def test_recording_rows_equal_simulate_stance(tmp_path):
+    """A force-plate recording's stance (simulate.py --inputs FILE --stance 1) with E and K_T varied."""
+    rec = ROOT / "footsim" / "data" / "treadmill_vertical_grf.csv"
+    out = tmp_path / "s"
+    assert survey(out, "--inputs", str(rec), "--stance", "1", "--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5",
+                  "--samples", "8") == 0
+    options = stance_inputs.RecordingOptions(stance=1)
+    for r in read(out / "samples.csv")[:3]:
+        st = stance_inputs.load(rec, params.load(None, _sets(r, ("E", "K_T"))), options)
+        assert_same_summary(r, simulation.simulate_stance(st.name, st.values, st.inputs).summary)
+
+
 BAD = {
     "unknown name": (["--vary", "E_sole=1:2"], "--vary E_sole: unknown parameter"),
     "discrete": (["--vary", "n_spheres=0:8"], "--vary n_spheres: cannot be varied (a discrete choice"),
@@ -238,17 +250,18 @@ BAD = {
     "threads 0": (["--vary", "E=1e6:2e6", "--threads", "0"], "--threads 0: give at least 1"),
     "a bad --set": (["--vary", "E=1e6:2e6", "--set", "M_min=60"], "--set M_min: parameter M_min = 60 kg"),
     "T of an inputs file": (["--vary", "T=0.5:0.8", "--inputs", "{inputs}"], "--vary T: cannot be varied"),
-    "inputs: no such file": (["--vary", "E=1e6:2e6", "--inputs", "{missing}"], "cannot read it"),
+    "inputs: no such file": (["--vary", "E=1e6:2e6", "--inputs", "{missing}"], "none.csv: file not found"),
+    "M_max of a mass table": (["--vary", "M_max=50:60", "--inputs", "{mass}"],
+                              "--vary M_max: cannot be varied in this survey (the weight share is effective_mass_kg"),
+    "--stance without --inputs": (["--vary", "E=1e6:2e6", "--stance", "1"], "--stance apply to --inputs FILE"),
 }
 INPUTS = {
-    "missing column": ("time_s,theta1_deg\n0,10\n0.5,-10\n", "the header must name time_s and one of"),
-    "both share columns": ("time_s,weight_share,effective_mass_kg\n0,0,0\n1,1,54\n", "one of weight_share or"),
-    "non-numeric": ("time_s,weight_share\n0,0\n0.3,abc\n0.6,0\n", "line 3: weight_share = 'abc' is not a number"),
-    "non-increasing time": ("time_s,weight_share\n0,0\n0.3,1\n0.3,0\n", "line 4: time_s = 0.3 does not increase"),
-    "share above 1": ("time_s,weight_share\n0,0\n0.3,1.2\n0.6,0\n", "line 3: weight_share = 1.2: the share lies"),
-    "mass above M_max": ("time_s,effective_mass_kg\n0,0\n0.3,60\n0.6,0\n", "line 3: effective_mass_kg = 60.0 kg"),
-    "one row": ("time_s,weight_share\n0,0\n", "needs at least two rows"),
+    "missing column": ("time_s,theta1_deg\n0,10\n0.5,-10\n", "missing column weight_share or effective_mass_kg"),
+    "non-numeric": ("time_s,weight_share\n0,0\n0.3,abc\n0.6,0\n", "line 3, column 'weight_share': 'abc' is not a"),
+    "non-increasing time": ("time_s,weight_share\n0,0\n0.3,1\n0.3,0\n", "line 4: time_s = 0.3 s does not increase"),
+    "share above 1": ("time_s,weight_share\n0,0\n0.3,1.2\n0.6,0\n", "weight share of 1.2, outside [0, 1]"),
 }
+"""The reader is footsim.stance_inputs (its own tests); here: the survey passes its errors on."""
 
 
 def _one_line_error(out: Path, args: list[str], expected: str) -> None:
@@ -260,9 +273,10 @@ def _one_line_error(out: Path, args: list[str], expected: str) -> None:
 
 @pytest.mark.parametrize("args, expected", BAD.values(), ids=BAD.keys())
 def test_bad_input(tmp_path, args, expected):
-    inputs = tmp_path / "in.csv"
+    inputs, mass = tmp_path / "in.csv", tmp_path / "mass.csv"
     inputs.write_text("time_s,weight_share\n0,0\n0.4,1\n0.7,0\n")
-    args = [a.format(inputs=inputs, missing=tmp_path / "none.csv") for a in args]
+    mass.write_text("time_s,effective_mass_kg\n0,0\n0.4,54\n0.7,0\n")
+    args = [a.format(inputs=inputs, mass=mass, missing=tmp_path / "none.csv") for a in args]
     _one_line_error(tmp_path / "s", args, expected)
 
 

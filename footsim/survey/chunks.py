@@ -5,8 +5,8 @@
     results = chunks.evaluate(jobs[0], threads=2)            # per sample: the summary keys, status, message
 
 The same :func:`evaluate` runs in this process and on Dask workers. A sample whose parameters
-params.check refuses is ``refused`` with the reason; ``diverged`` and ``ok`` come from the batch
-runner; an ``ok`` sample's message holds simulate.py's warnings (:func:`warnings`).
+params.check (or the stance, Stance.check) refuses is ``refused`` with the reason; ``diverged`` and ``ok`` come from the batch
+runner; an ``ok`` sample's message holds simulate.py's warnings (simulation.warnings).
 """
 from __future__ import annotations
 
@@ -66,6 +66,7 @@ def evaluate(job: Job, threads: int | None = None) -> list[dict]:
         v = dict(job.base, **dict(zip(job.names, map(float, x))))
         try:
             params.check(v, "sample")
+            job.stance.check(v)
         except InputError as exc:
             out[i] = {**dict.fromkeys(METRICS, math.nan), "status": "refused",
                       "message": str(exc).removeprefix("sample: ")}
@@ -73,20 +74,12 @@ def evaluate(job: Job, threads: int | None = None) -> list[dict]:
             valid.append((i, v))
     if valid:
         rows = batch.summaries(job.stance.case, [v for _, v in valid], job.stance.table, job.stance.T, threads)
-        for (i, _), row in zip(valid, rows):
+        for (i, v), row in zip(valid, rows):
             if row["status"] == "ok":
-                row["message"] = "; ".join(warnings(row))
+                result = simulation.Result(job.stance.name, np.empty(0), {}, v, row)
+                row["message"] = "; ".join(simulation.warnings(result))
+            elif job.stance.case is None:   # simulate_stance names a file's stance by its name
+                row["message"] = row["message"].replace("case inputs:", f"{job.stance.name}:", 1)
             out[i] = row
     return out
 
-
-def warnings(summary: dict) -> list[str]:
-    """What simulate.py warns about a stance: implausible numbers, the contact off the sole, and an
-    Eq. 6 residual (the contact chatters: such a stance's numbers depend on rounding)."""
-    out = simulation.implausible(summary)
-    if summary["contact_left_sole"]:
-        out.append("the foot angle left the sole's range; the end arcs were extended")
-    if summary["eq6_residual_max_Nm"] > simulation.RESIDUAL_WARN:
-        out.append(f"Eq. 6 left a residual of {summary['eq6_residual_max_Nm']:.3g} N m: the contact chatters, "
-                   "the numbers depend on rounding")
-    return out

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from footsim import params, simulation
 from footsim.errors import InputError
+from footsim.stance_inputs import RecordingOptions
 from footsim.survey import chunks, cluster, report, sampling, store
 from footsim.survey import stance as stance_mod
 
@@ -30,7 +31,8 @@ def parser() -> argparse.ArgumentParser:
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--case", choices=simulation.CASES, help="a case of the paper (default: walk)")
     which.add_argument("--inputs", type=Path, metavar="FILE",
-                       help="a stance of its own: CSV with time_s, weight_share or effective_mass_kg, theta1_deg")
+                       help="a stance of its own: an inputs table (CSV: time_s, weight_share or effective_mass_kg, "
+                            "theta1_deg) or a force-plate recording (simulate.py --inputs)")
     ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI units)")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI[:log]",
@@ -45,6 +47,13 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", action="store_true", help="continue an interrupted survey in --out")
     ap.add_argument("--chunk", type=int, help="samples per task (default: about 8 million RK4 steps)")
     ap.add_argument("--threads", type=int, help="threads of a local run (default: every core)")
+    rec = ap.add_argument_group("force-plate recordings (--inputs), as in simulate.py and identify.py")
+    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
+    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
+    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
+    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
+    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
+    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="run on a Dask LocalCluster of N processes")
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler")
@@ -66,8 +75,11 @@ def _check_counts(args: argparse.Namespace) -> str:
 
 
 def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_mod.Stance, dict[str, float]]:
+    options = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col)
     if args.inputs is not None:
-        return stance_mod.of_file(args.inputs, values)
+        return stance_mod.of_file(args.inputs, values, options)
+    if options.given():
+        raise InputError(f"survey.py: {', '.join(options.given())} apply to --inputs FILE (a force-plate recording)")
     return stance_mod.of_case(args.case or "walk"), values
 
 
@@ -76,6 +88,7 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.Stance, value
     """survey.json: what decides the rows (a --resume must match all of it)."""
     return {
         "arguments": {"case": stance.case, "inputs": str(args.inputs) if args.inputs else None,
+                      **{k: getattr(args, k) for k in ("stance", "mass", "side", "time_col", "force_col", "contra_col")},
                       "params": str(args.params) if args.params else None, "set": list(args.set),
                       "vary": [v.spec() for v in varies], "samples": args.samples, "method": method,
                       "seed": args.seed, "chunk": size},

@@ -1,30 +1,26 @@
-"""The stance a survey repeats: one of the paper's cases, or a stance of its own inputs (a CSV).
+"""The stance a survey repeats: one of the paper's cases, or the stance of a file (simulate.py --inputs).
 
     stance = stance_mod.of_case("walk")
-    stance, values = stance_mod.of_file(Path("my_stance.csv"), values)    # values["T"]: the file's span
+    stance, values = stance_mod.of_file(Path("my_stance.csv"), values)    # values["T"]: the stance's
     stance_mod.check_variable("E", stance)                                # InputError if it cannot vary
 
-An inputs file is a CSV (comma-separated) whose header names ``time_s``, one of ``weight_share``
-(0-1) or ``effective_mass_kg`` (w = M / M_max), and optionally ``theta1_deg`` (without it, the
-preset's linear leg angle); other columns are ignored; the stance lasts the span of ``time_s``.
-This reader is the survey's own, minimal, until ``simulate.py --inputs`` (footsim.stance_inputs)
-provides the shared one.
+A file is read by footsim.stance_inputs, as simulate.py --inputs reads it: an inputs table (CSV:
+time_s, weight_share or effective_mass_kg, optionally theta1_deg) or a force-plate recording's
+stance (RecordingOptions). Its inputs are tabulated once for the whole survey, so what they were
+made from (the span, the leg angle, M_max where the share came from a mass) cannot vary.
 """
 from __future__ import annotations
 
-import csv
 import hashlib
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from footsim import batch, params
+from footsim import batch, params, simulation, stance_inputs
 from footsim.errors import InputError
-from footsim.inputs import Inputs
+from footsim.inputs import MAX_STEP_ROTATION_RAD, Inputs, check_stages
 
-TIME, SHARE, MASS, THETA1 = "time_s", "weight_share", "effective_mass_kg", "theta1_deg"
 DISCRETE = ("n_spheres", *params.CHOICES)
 """Parameters that are choices or whole numbers: set them with --set, not --vary."""
 CASE_ONLY = {"M_run": "run", "impact_velocity_factor": "impact"}
@@ -35,72 +31,62 @@ CASE_ONLY = {"M_run": "run", "impact_velocity_factor": "impact"}
 class Stance:
     """What footsim.batch.summaries needs besides the parameters, and what may not vary."""
 
-    case: str | None                  # walk, impact, run; None: an inputs file
-    label: str                        # the case, or the file's name
+    case: str | None                  # walk, impact, run; None: a file's stance
+    name: str                         # the case, or the file's stance (stance_inputs' name)
     table: batch.Table
-    T: float | None                   # the file's span [s]; None for a case (T is a parameter)
+    T: float | None                   # a file's span [s]; None for a case (T is a parameter)
+    inputs: Inputs | None = None      # a file's inputs
     fixed: dict[str, str] = field(default_factory=dict)   # name: why it cannot vary here
-    sha256: str = ""                  # of the inputs file
+    sha256: str = ""                  # of the file
+
+    def leg_angle_rate(self, values: dict[str, float]) -> float:
+        """Fastest change of theta1 [rad/s] (linear between the table's points)."""
+        if self.case is not None:
+            return abs(values["theta1_end"] - values["theta1_start"]) / values["T"]
+        return float(np.max(np.abs(np.diff(self.inputs.theta1) / np.diff(self.inputs.time))))
+
+    def check(self, values: dict[str, float]) -> None:
+        """What simulate.py refuses besides params.check: a file's stance shorter than
+        stance_inputs.MIN_SPAN_STEPS steps, a leg angle that turns too fast within an RK4 step
+        (checked on the stages only where the rate allows it)."""
+        dt = values["dt"]
+        if self.case is None and self.T < stance_inputs.MIN_SPAN_STEPS * dt:
+            raise InputError(f"{self.name}: the stance spans {self.T:g} s, less than {stance_inputs.MIN_SPAN_STEPS} "
+                             f"RK4 steps (dt = {dt:g} s)")
+        if self.leg_angle_rate(values) * dt <= MAX_STEP_ROTATION_RAD:
+            return
+        inp = self.inputs if self.case is None else simulation.case_setup(self.case, values)[1]
+        check_stages(inp.stages(dt, simulation.steps(values)), dt, self.name)
 
 
 def of_case(case: str) -> Stance:
     """A case of the paper (footsim.simulation.CASES)."""
     fixed = {n: f"it acts on the {c} case only" for n, c in CASE_ONLY.items() if c != case}
-    return Stance(case, case, batch.case_table(case), None, fixed)
+    return Stance(case, case, batch.case_table(case), None, fixed=fixed)
 
 
-def of_file(path: Path, values: dict[str, float]) -> tuple[Stance, dict[str, float]]:
-    """The stance of an inputs file, and ``values`` with T its span; InputError naming the line."""
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"--inputs {path}: cannot read it ({exc.strerror})") from None
-    try:
-        rows = list(csv.reader(data.decode("utf-8-sig").splitlines()))
-    except UnicodeDecodeError:
-        raise InputError(f"--inputs {path}: not a text (UTF-8) file") from None
-    header = [h.strip() for h in rows[0]] if rows else []
-    if TIME not in header or (SHARE in header) == (MASS in header):
-        raise InputError(f"--inputs {path}: the header must name {TIME} and one of {SHARE} or {MASS} "
-                         f"(optional: {THETA1}); it has {', '.join(header) or 'nothing'}")
-    share_col = SHARE if SHARE in header else MASS
-    cols = [TIME, share_col, *([THETA1] if THETA1 in header else [])]
-    lines = [k for k, r in enumerate(rows[1:], start=2) if any(x.strip() for x in r)]
-    table = np.array([[_number(rows[k - 1], header.index(c), c, path, k) for c in cols]
-                      for k in lines]).reshape(-1, len(cols))
-    if len(table) < 2:
-        raise InputError(f"--inputs {path}: needs at least two rows of inputs")
-    t = table[:, 0]
-    for k in np.flatnonzero(np.diff(t) <= 0):
-        raise InputError(f"--inputs {path}: line {lines[k + 1]}: {TIME} = {float(t[k + 1])!r} does not increase")
-    w = table[:, 1] if share_col == SHARE else table[:, 1] / values["M_max"]
-    for k in np.flatnonzero((w < 0) | (w > 1)):
-        what = (f"{SHARE} = {float(w[k])!r}" if share_col == SHARE else
-                f"{MASS} = {float(table[k, 1])!r} kg (M_max = {values['M_max']:g} kg)")
-        raise InputError(f"--inputs {path}: line {lines[k]}: {what}: the share lies in [0, 1]")
-    span = float(t[-1] - t[0])
-    theta = (np.radians(table[:, 2]) if THETA1 in header else
-             values["theta1_start"] + (values["theta1_end"] - values["theta1_start"]) * (t - t[0]) / span)
-    v = dict(values, T=span)
-    params.check(v, f"--inputs {path}")
-    fixed = {"T": "the stance lasts the inputs file's span",
-             "theta1_start": "the leg angle is tabulated once from the inputs file",
-             "theta1_end": "the leg angle is tabulated once from the inputs file",
-             **({"M_max": f"the weight share is {MASS} / M_max, tabulated once"} if share_col == MASS else {}),
+def of_file(path: Path, values: dict[str, float],
+            options: stance_inputs.RecordingOptions | None = None) -> tuple[Stance, dict[str, float]]:
+    """The stance of an inputs table or recording, and ``values`` with its T (and a recording's M_max)."""
+    st = stance_inputs.load(path, values, options)
+    table = stance_inputs.is_inputs_table(path)
+    leg = "the leg angle is tabulated once from the file" if table else "the leg angle is tabulated once"
+    fixed = {"T": "the stance lasts the file's span", "theta1_start": leg, "theta1_end": leg,
              **{n: "it acts on a case of the paper only" for n in CASE_ONLY}}
-    table_ = batch.inputs_table(Inputs(t - t[0], w, theta))
-    return Stance(None, path.name, table_, span, fixed, hashlib.sha256(data).hexdigest()), v
+    if not table:
+        fixed["M_max"] = "the recording's body mass gives it"
+    elif stance_inputs.MASS in _header(path):
+        fixed["M_max"] = f"the weight share is {stance_inputs.MASS} / M_max, tabulated once"
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return Stance(None, st.name, batch.inputs_table(st.inputs), st.values["T"], st.inputs, fixed, digest), st.values
 
 
-def _number(row: list[str], col: int, name: str, path: Path, line: int) -> float:
-    text = row[col].strip() if col < len(row) else ""
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(f"--inputs {path}: line {line}: {name} = {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise InputError(f"--inputs {path}: line {line}: {name} = {text!r} is not finite")
-    return value
+def _header(path: Path) -> list[str]:
+    """The column names of an inputs table."""
+    with open(path, encoding="utf-8-sig", newline="") as fh:
+        first = fh.readline()
+    sep = next((s for s in (",", ";", "\t") if s in first), ",")
+    return [c.strip() for c in first.split(sep)]
 
 
 def check_variable(name: str, stance: Stance) -> None:
@@ -114,4 +100,3 @@ def check_variable(name: str, stance: Stance) -> None:
         raise InputError(f"--vary {name}: unknown parameter (variable: {', '.join(sorted(names))})")
     if name in stance.fixed:
         raise InputError(f"--vary {name}: cannot be varied in this survey ({stance.fixed[name]})")
-
