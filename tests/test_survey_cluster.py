@@ -82,3 +82,24 @@ def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path):
     assert proc.stderr.startswith(f"error: --scheduler tcp://127.0.0.1:{port}: cannot reach the scheduler")
     assert proc.stderr.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_plain_install_ships_what_workers_compile():
+    """Workers elsewhere `pip install` footsim and compile the library on first use: the wheel's
+    package data holds every C source and header of footsim.artifacts.units (checked on the
+    pyproject globs; the wheel itself was checked by hand)."""
+    import fnmatch
+    import tomllib
+
+    from footsim import artifacts
+
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "footsim.survey" in tool["packages"]
+    data = tool["package-data"]
+    needed = [src for src, _ in artifacts.units(ROOT / "generated")]
+    needed += [*(ROOT / "generated").glob("*.h"), *(ROOT / "footsim" / "csrc").glob("*.h")]
+    for path in needed:
+        package, folder = ("footsim.generated", ROOT / "generated") if path.parent.name == "generated" else \
+            ("footsim", ROOT / "footsim")
+        rel = path.relative_to(folder).as_posix()
+        assert any(fnmatch.fnmatch(rel, g) for g in data[package]), f"{rel} is not in {package}'s package data"
