@@ -24,7 +24,7 @@ METRICS = ("peak_contact_force_N", "impact_factor_pct", "theta2_min_deg", "theta
            "body_displacement_peak_mm", "foot_displacement_peak_mm", "eq6_residual_max_Nm", "contact_left_sole")
 """The keys of summary.json (simulation.summarize), in its order."""
 STEPS_PER_CHUNK = 8_000_000
-"""RK4 steps of work per chunk: 1066 walk stances, 0.35 s on 2 threads here, 0.7 s on one."""
+"""RK4 steps of work per chunk: 1024 walk stances (rounded to ALIGN), 0.3 s on 2 threads here, 0.6 s on one."""
 MIN_CHUNK, MAX_CHUNK, ALIGN = 64, 4096, 64
 """Chunk sizes are multiples of ALIGN (SIMD lanes times threads, with room)."""
 
