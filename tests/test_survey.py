@@ -237,6 +237,8 @@ BAD = {
     "twice": (["--vary", "E=1:2", "--vary", "E=2:3"], "--vary E: given twice"),
     "varied and set": (["--vary", "E=1e6:2e6", "--set", "E=3e6"], "also given with --set"),
     "no --vary": ([], "--vary: give at least one"),
+    "not a number": (["--vary", "E=1e6:2e6", "--samples", "many"], "survey.py: argument --samples: invalid int"),
+    "case and inputs": (["--vary", "E=1e6:2e6", "--case", "run", "--inputs", "{inputs}"], "not allowed with"),
     "samples < 1": (["--vary", "E=1e6:2e6", "--samples", "0"], "--samples 0: give at least 1"),
     "too many samples": (["--vary", "E=1e6:2e6", "--samples", "2000000"], "exceed the limit of 1000000"),
     "saltelli not a power of 2": (["--vary", "E=1e6:2e6", "--samples", "100", "--sensitivity"],

@@ -26,8 +26,15 @@ DESCRIPTION = """Survey a stance over ranges of parameters: one row per sample i
 the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivity.json, .png)."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one-line InputErrors (as simulate.py's)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"survey.py: {message} (see --help)")
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="survey.py", description=DESCRIPTION)
+    ap = _Parser(prog="survey.py", description=DESCRIPTION)
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--case", choices=simulation.CASES, help="a case of the paper (default: walk)")
     which.add_argument("--inputs", type=Path, metavar="FILE",
@@ -60,7 +67,7 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _check_counts(args: argparse.Namespace) -> str:
+def _method(args: argparse.Namespace) -> str:
     """The method; refuse counts and combinations that cannot work."""
     method = args.method or ("saltelli" if args.sensitivity else "sobol")
     if args.sensitivity and method != "saltelli":
@@ -103,7 +110,7 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.Stance, value
 
 def main(argv: list[str]) -> int:
     args = parser().parse_args(argv)
-    method = _check_counts(args)
+    method = _method(args)
     varies = sampling.parse_vary(args.vary)
     sampling.check_samples(method, args.samples, len(varies))
     values = params.load(args.params, args.set)
