@@ -71,7 +71,8 @@ class Dask:
         try:
             theirs = self.client.run(library_name)
         except Exception as exc:
-            raise InputError(f"{where}: a worker cannot run footsim ({type(exc).__name__}: {exc})") from None
+            reason = str(exc).splitlines()[0] if str(exc) else ""
+            raise InputError(f"{where}: a worker cannot run footsim ({type(exc).__name__}: {reason})") from None
         for worker, name in theirs.items():
             if name != here:
                 raise InputError(f"{where}: worker {worker} runs {name}, this process {here}: install the same "

@@ -4,7 +4,7 @@
     store.check_resume(out, meta)                 # (--resume) InputError unless survey.json equals meta
     folder = store.Folder.create(out, meta)       # survey.json first (kept as it is on --resume)
     folder.write_chunk(job, results)              # chunks/NNNNNN.csv: written aside, fsynced, renamed
-    folder.assemble(n_chunks)                     # samples.csv from the chunks (atomically), chunks/ removed
+    folder.assemble(n_chunks, n_rows)             # samples.csv from the chunks (atomically), chunks/ removed
 
 Nothing is lost: a chunk is in chunks/ complete or not at all (each file is written under a
 temporary name, fsynced and renamed), so after an interruption ``--resume`` runs only the chunks
