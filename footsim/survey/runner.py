@@ -145,19 +145,19 @@ def _survey(args: argparse.Namespace, method: str, stance: stance_mod.Stance, va
     folder = store.Folder.create(args.out, info)
     if not folder.samples.exists():
         try:
-            ran, seconds = _run(folder, executor, jobs, runs)
+            ran, count, seconds = _run(folder, executor, jobs, runs)
         except KeyboardInterrupt:
             print(f"\ninterrupted: {len(folder.done())} of {len(jobs)} chunks are saved in {args.out}; run the "
                   "same command with --resume to continue", file=sys.stderr)
             return 130
         folder.assemble(len(jobs), runs)
-        print(f"ran {ran} stances in {len(jobs)} chunks in {seconds:.2f} s ({ran / max(seconds, 1e-9):.0f} per s)")
+        print(f"ran {ran} stances in {count} chunks in {seconds:.2f} s ({ran / max(seconds, 1e-9):.0f} per s)")
     return _report(args.out, varies, method, args.seed)
 
 
-def _run(folder: store.Folder, executor, jobs: list[chunks.Job], runs: int) -> tuple[int, float]:
+def _run(folder: store.Folder, executor: cluster.Local | cluster.Dask, jobs: list[chunks.Job], runs: int) -> tuple[int, int, float]:
     """The chunks not yet in the folder, each written as it finishes; a progress bar after 1 s.
-    Returns the stances run and the seconds it took."""
+    Returns the stances and chunks run and the seconds it took."""
     from tqdm import tqdm
 
     done = folder.done()
@@ -168,7 +168,7 @@ def _run(folder: store.Folder, executor, jobs: list[chunks.Job], runs: int) -> t
         for job, results in executor.run(todo):
             folder.write_chunk(job, results)
             bar.update(len(job.X))
-    return ran, time.perf_counter() - start
+    return ran, len(todo), time.perf_counter() - start
 
 
 def _report(out: Path, varies: list[sampling.Vary], method: str, seed: int) -> int:
