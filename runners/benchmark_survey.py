@@ -70,8 +70,9 @@ def run(samples: int = SAMPLES) -> dict:
     with tempfile.TemporaryDirectory(prefix="footsim-bench-survey-") as tmp:
         local = _survey(Path(tmp) / "local", samples)
         cluster = _survey(Path(tmp) / "cluster", samples, "--workers", "2")
-        same = (Path(tmp) / "local" / "samples.csv").read_bytes() == (Path(tmp) / "cluster" / "samples.csv").read_bytes()
-        per_stance = _loop(Path(tmp) / "local" / "samples.csv", min(LOOP, samples))
+        rows = {name: (Path(tmp) / name / "samples.csv") for name in ("local", "cluster")}
+        same = rows["local"].read_bytes() == rows["cluster"].read_bytes()
+        per_stance = _loop(rows["local"], min(LOOP, samples))
     return {
         "survey_stances": samples,
         "survey_wall_s": local["wall_s"],
@@ -95,12 +96,14 @@ def table(r: dict) -> str:
     yes = {True: "met", False: "NOT met"}
     return "\n".join([
         f"survey, {n} walk stances (E, K_T), whole survey.py process:",
-        f"  local threads       {r['survey_wall_s']:7.2f} s wall ({r['survey_run_s']:.2f} s in {r['survey_chunks']} chunks)"
+        f"  local threads       {r['survey_wall_s']:7.2f} s wall ({r['survey_run_s']:.2f} s in "
+        f"{r['survey_chunks']} chunks)"
         f"   target < {TARGET_S:g} s: {yes[r['survey_target_met']]}",
         f"  simulate() loop     {1e3 * r['survey_loop_per_stance_s']:7.2f} ms per stance (timed on "
         f"{r['survey_loop_stances']}): {n} would take {r['survey_loop_per_stance_s'] * n:.1f} s, "
         f"{r['survey_speedup_vs_simulate_loop']:.1f} times the survey's wall time",
-        f"  LocalCluster, 2     {r['survey_cluster_wall_s']:7.2f} s wall ({r['survey_cluster_run_s']:.2f} s in the chunks)"
+        f"  LocalCluster, 2     {r['survey_cluster_wall_s']:7.2f} s wall ({r['survey_cluster_run_s']:.2f} s in the "
+        "chunks)"
         f"   {r['survey_cluster_ratio']:.2f}x local (chunks {r['survey_cluster_run_ratio']:.2f}x), target <= "
         f"{CLUSTER_RATIO:g}x: {yes[r['survey_cluster_target_met']]}; rows identical: {r['survey_cluster_identical']}",
     ])

@@ -5,8 +5,8 @@
     results = chunks.evaluate(jobs[0], threads=2)            # per sample: the summary keys, status, message
 
 The same :func:`evaluate` runs in this process and on Dask workers. A sample whose parameters
-params.check (or the stance, Stance.check) refuses is ``refused`` with the reason; ``diverged`` and ``ok`` come from the batch
-runner; an ``ok`` sample's message holds simulate.py's warnings (simulation.warnings).
+params.check (or the stance, Stance.check) refuses is ``refused`` with the reason; ``diverged``
+and ``ok`` come from the batch runner; an ``ok`` sample's message holds simulate.py's warnings (simulation.warnings).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Where the chunks run: in this process on threads, or on a Dask cluster (distributed).
 
-    executor = cluster.Local(threads=2)               # or cluster.Dask(workers=2), cluster.Dask(scheduler="tcp://h:8786")
+    executor = cluster.Local(threads=2)    # or cluster.Dask(workers=2), cluster.Dask(scheduler="tcp://h:8786")
     try:
         for job, results in executor.run(jobs):       # in any order: each chunk as it finishes
             ...

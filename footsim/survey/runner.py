@@ -22,6 +22,8 @@ from footsim.stance_inputs import RecordingOptions
 from footsim.survey import chunks, cluster, report, sampling, store
 from footsim.survey import stance as stance_mod
 
+RECORDING = ("stance", "mass", "side", "time_col", "force_col", "contra_col")
+"""The options of a force-plate recording (RecordingOptions)."""
 DESCRIPTION = """Survey a stance over ranges of parameters: one row per sample in DIR/samples.csv,
 the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivity.json, .png)."""
 
@@ -41,7 +43,8 @@ def parser() -> argparse.ArgumentParser:
                        help="a stance of its own: an inputs table (CSV: time_s, weight_share or effective_mass_kg, "
                             "theta1_deg) or a force-plate recording (simulate.py --inputs)")
     ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
-    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI units)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="override one parameter (SI units)")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI[:log]",
                     help="a parameter to vary over [LO, HI] (log: uniformly in log space); repeatable")
     ap.add_argument("--samples", type=int, default=1024,
@@ -82,7 +85,7 @@ def _method(args: argparse.Namespace) -> str:
 
 
 def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_mod.Stance, dict[str, float]]:
-    options = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col)
+    options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
     if options.given():
@@ -95,7 +98,7 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.Stance, value
     """survey.json: what decides the rows (a --resume must match all of it)."""
     return {
         "arguments": {"case": stance.case, "inputs": str(args.inputs) if args.inputs else None,
-                      **{k: getattr(args, k) for k in ("stance", "mass", "side", "time_col", "force_col", "contra_col")},
+                      **{k: getattr(args, k) for k in RECORDING},
                       "params": str(args.params) if args.params else None, "set": list(args.set),
                       "vary": [v.spec() for v in varies], "samples": args.samples, "method": method,
                       "seed": args.seed, "chunk": size},
@@ -155,7 +158,8 @@ def _survey(args: argparse.Namespace, method: str, stance: stance_mod.Stance, va
     return _report(args.out, varies, method, args.seed)
 
 
-def _run(folder: store.Folder, executor: cluster.Local | cluster.Dask, jobs: list[chunks.Job], runs: int) -> tuple[int, int, float]:
+def _run(folder: store.Folder, executor: cluster.Local | cluster.Dask, jobs: list[chunks.Job],
+         runs: int) -> tuple[int, int, float]:
     """The chunks not yet in the folder, each written as it finishes; a progress bar after 1 s.
     Returns the stances and chunks run and the seconds it took."""
     from tqdm import tqdm
