@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -64,14 +64,24 @@ def linear_leg_angle(T: float, start: float, end: float, n: int = 101) -> tuple[
     return t, start + (end - start) * t / T
 
 
+def _frozen(inp: Inputs) -> Inputs:
+    for a in (inp.time, inp.weight_share, inp.theta1):
+        a.flags.writeable = False
+    return inp
+
+
+@lru_cache(maxsize=4096)
 def walk(T: float, theta1_start: float, theta1_end: float) -> Inputs:
-    """Walking: weight share from the template scaled to the stance duration, linear leg angle."""
+    """Walking: weight share from the template scaled to the stance duration, linear leg angle
+    (cached: the arrays are read-only)."""
     s, w = walk_weight_share()
     t, th = linear_leg_angle(T, theta1_start, theta1_end, len(s))
-    return Inputs(s * T, w, np.interp(s * T, t, th))
+    return _frozen(Inputs(s * T, w.copy(), np.interp(s * T, t, th)))
 
 
+@lru_cache(maxsize=4096)
 def constant_share(T: float, share: float, theta1_start: float, theta1_end: float) -> Inputs:
-    """Constant weight share (running: one foot carries the body all the time), linear leg angle."""
+    """Constant weight share (running: one foot carries the body all the time), linear leg angle
+    (cached: the arrays are read-only)."""
     t, th = linear_leg_angle(T, theta1_start, theta1_end)
-    return Inputs(t, np.full_like(t, share), th)
+    return _frozen(Inputs(t, np.full_like(t, share), th))

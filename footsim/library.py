@@ -70,7 +70,7 @@ class Library:
         self._dll = ctypes.CDLL(str(self.path))
         self._dll.footsim_batch.restype = ctypes.c_int
         self._dll.footsim_batch.argtypes = [ctypes.c_int, ctypes.c_long, ctypes.c_long, _DOUBLE_P, _DOUBLE_P,
-                                            ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_int,
+                                            ctypes.c_long, ctypes.c_long, _DOUBLE_P, ctypes.c_int,
                                             np.ctypeslib.ndpointer(dtype=np.intc, flags="C_CONTIGUOUS"),
                                             ctypes.c_double, ctypes.c_double, ctypes.c_int, _DOUBLE_P]
         head = [ctypes.c_int, ctypes.c_long, _DOUBLE_P, _DOUBLE_P, _DOUBLE_P, ctypes.c_double, ctypes.c_double]
@@ -118,25 +118,27 @@ class Library:
                                           X, Y, dY)
         return X, Y, dY.transpose(0, 2, 1), int(done)
 
-    def batch(self, mode: str, rolling: str, P: np.ndarray, settings: np.ndarray, table: tuple[np.ndarray, ...],
+    def batch(self, mode: str, rolling: str, P: np.ndarray, settings: np.ndarray, tables: np.ndarray,
               bound: float, theta2_bound: float, threads: int = 1) -> np.ndarray:
         """Many stances in one compiled call (footsim/csrc/batch.c), on ``threads`` threads:
-        ``P`` (n, np) the model's parameters (H_ref computed in C), ``settings`` (n, 8) per
-        stance (T, dt, v0, w_scale, theta_a, theta_b, theta_lo, theta_hi), ``table`` (s, w, theta)
-        the inputs over the stance fraction s. Returns (n, 9): peak contact force [N], theta2 min
-        and max [rad], q3 and q1 max [m], max |Eq. 6 residual| [N m], left the sole (0/1), steps
-        whose state stayed in range, first step with a bad output (-1: none)."""
-        P, S = _c(P), _c(settings)
-        ts, tw, tth = (_c(a) for a in table)
+        ``P`` (n, np) the model's parameters (H_ref computed in C), ``settings`` (n, 6) per
+        stance (RK4 steps, dt, v0, table, theta_lo, theta_hi), ``tables`` (ntab, 3, nt) the
+        inputs, rows time [s], w, theta1 [rad] (interpolated as numpy.interp). Returns (n, 9):
+        peak contact force [N], theta2 min and max [rad], q3 and q1 max [m], max |Eq. 6 residual|
+        [N m], left the sole (0/1), steps whose state stayed in range, first step with a bad
+        output (-1: none)."""
+        P, S, TB = _c(P), _c(settings), _c(tables)
+        if TB.ndim != 3 or TB.shape[1] != 3:
+            raise ValueError(f"footsim_batch: tables are (ntab, 3, nt), got {TB.shape}")
         M = np.zeros((len(P), 9))
         outs = self.manifest.outputs
         channels = np.array([outs.index(c) for c in ("contact_force_N", "theta1_rad", "theta2_rad", "q3_m", "q1_m",
                                                      "eq6_residual_Nm")], dtype=np.intc)
-        code = self._dll.footsim_batch(self.code(mode, rolling), len(P), P.shape[1], P, S, len(ts), ts, tw, tth,
-                                       self.manifest.parameters.index("H_ref"), channels, bound, theta2_bound,
+        code = self._dll.footsim_batch(self.code(mode, rolling), len(P), P.shape[1], P, S, TB.shape[0], TB.shape[2],
+                                       TB, self.manifest.parameters.index("H_ref"), channels, bound, theta2_bound,
                                        int(threads), M)
         if code != 0:
-            raise ValueError(f"footsim_batch refused mode {mode!r} / {rolling!r} or the table")
+            raise ValueError(f"footsim_batch refused mode {mode!r} / {rolling!r} or a table index")
         return M
 
     @property

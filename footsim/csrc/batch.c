@@ -2,13 +2,14 @@
  *
  * Only loops: the equations are the generated steps'. Sample i has the model's parameters
  * P[i] (H_ref is computed here: the ankle height at the first leg angle) and the settings
- * S[i] = (T, dt, v0, w_scale, theta_a, theta_b, theta_lo, theta_hi): the stance lasts T [s] in
- * round(T / dt) + 1 RK4 steps from x0 = (0, 0, v0, v0); the inputs at time t are
- *   w(t) = w_scale interp(ts, tw, t / T),  theta1(t) = theta_a + theta_b interp(ts, tth, t / T)
- * (tables over the stance fraction, held beyond its ends, as numpy.interp); [theta_lo, theta_hi]
- * is the foot-angle range on the sole [rad]. Per sample it writes NM numbers (enum below): the
- * extremes over the steps before the first bad one, the number of steps whose state stayed finite
- * and within bound, and the first step with a non-finite output or |theta2| > theta2_bound.
+ * S[i] = (steps, dt, v0, table, theta_lo, theta_hi): the stance runs `steps` RK4 steps of dt from
+ * x0 = (0, 0, v0, v0) under the inputs of table `table` of TB, rows (time [s], w, theta1 [rad])
+ * of nt points each, interpolated at the stage times exactly as numpy.interp does (the same
+ * operations in the same order: a stance equals footsim.simulation.simulate_stance bit for bit);
+ * [theta_lo, theta_hi] is the foot-angle range on the sole [rad]. Per sample it writes NM numbers
+ * (enum below): the extremes over the steps before the first bad one, the number of steps whose
+ * state stayed finite and within bound, and the first step with a non-finite output or
+ * |theta2| > theta2_bound.
  *
  * Modes tangent and sharp (exact rolling) run FS_LANES stances in lockstep on the generated
  * *_fast_lanes steps; the others one stance at a time. Work is shared by `threads` POSIX threads
@@ -24,13 +25,13 @@
 
 enum { M_PEAK_FORCE, M_THETA2_MIN, M_THETA2_MAX, M_Q3_MAX, M_Q1_MAX, M_RESIDUAL_MAX, M_LEFT_SOLE, M_DONE,
        M_FIRST_BAD, NM };
-enum { S_T, S_DT, S_V0, S_W_SCALE, S_THETA_A, S_THETA_B, S_THETA_LO, S_THETA_HI, NS };
+enum { S_STEPS, S_DT, S_V0, S_TABLE, S_THETA_LO, S_THETA_HI, NS };
 enum { C_FORCE, C_THETA1, C_THETA2, C_Q3, C_Q1, C_RESIDUAL, NCH };
 
 typedef struct {
   int mode, h_ref, threads;
-  long n, np, nt;
-  const double *P, *S, *ts, *tw, *tth;
+  long n, np, nt, ntab;
+  const double *P, *S, *TB;
   const int *ch;
   double bound, theta2_bound;
   double *M;
@@ -38,40 +39,55 @@ typedef struct {
   pthread_mutex_t lock;
 } job;
 
-/* One stance's inputs: a cursor in the tables (the stage times only increase). */
+/* One stance's inputs: its table and a cursor in it. */
 typedef struct {
-  const job *jb;
-  const double *s;
-  long j;
+  const double *s, *t, *w, *th;
+  long nt, j;
 } inputs;
 
+/* numpy.interp(x, t, f) for the stance's table t (increasing): f held beyond the ends, the
+ * segment's slope times the distance from its start, NumPy's fallbacks for a non-finite result. */
 static double interp(inputs *in, const double *f, double x) {
-  const double *ts = in->jb->ts;
-  long nt = in->jb->nt;
-  if (x <= ts[0]) return f[0];
-  if (x >= ts[nt - 1]) return f[nt - 1];
-  while (in->j + 2 < nt && ts[in->j + 1] <= x) ++in->j;
-  return f[in->j] + (x - ts[in->j]) * (f[in->j + 1] - f[in->j]) / (ts[in->j + 1] - ts[in->j]);
+  const double *t = in->t;
+  const long n = in->nt;
+  long j = in->j;
+  double slope, r;
+  if (x != x) return x;
+  if (n == 1 || x < t[0]) return f[0];
+  if (x >= t[n - 1]) return f[n - 1];
+  while (j > 0 && x < t[j]) --j;
+  while (j + 1 < n && t[j + 1] <= x) ++j;
+  in->j = j;
+  if (t[j] == x) return f[j];
+  slope = (f[j + 1] - f[j]) / (t[j + 1] - t[j]);
+  r = slope * (x - t[j]) + f[j];
+  if (r != r) {
+    r = slope * (x - t[j + 1]) + f[j + 1];
+    if (r != r && f[j] == f[j + 1]) r = f[j];
+  }
+  return r;
 }
 
-/* (w, theta1) at t, t + dt/2, t + dt of step k. */
+/* (w, theta1) at t, t + dt/2, t + dt of step k, t = k dt (footsim.inputs.Inputs.stages). */
 static void stages_at(inputs *in, long k, double *st) {
-  const double *s = in->s, dt = s[S_DT], T = s[S_T];
+  const double dt = in->s[S_DT], t = (double)k * dt, times[3] = {t, t + dt / 2, t + dt};
   for (int h = 0; h < 3; ++h) {
-    double x = ((double)k * dt + 0.5 * h * dt) / T;
-    st[2 * h] = s[S_W_SCALE] * interp(in, in->jb->tw, x); /* the tables share ts, so the cursor */
-    st[2 * h + 1] = s[S_THETA_A] + s[S_THETA_B] * interp(in, in->jb->tth, x);
+    st[2 * h] = interp(in, in->w, times[h]); /* the same x: the cursor stays */
+    st[2 * h + 1] = interp(in, in->th, times[h]);
   }
 }
 
-static long steps_of(const double *s) { return (long)llround(s[S_T] / s[S_DT]) + 1; }
+static long steps_of(const double *s) { return (long)s[S_STEPS]; }
 
 /* The sample's p with H_ref, its first stages and the initial state. */
 static void start(const job *jb, long i, const stepper *st, double *p, inputs *in, double *x0, double *st0) {
   double xc, yc, R, active, e, height, dq2, theta;
   memcpy(p, jb->P + i * jb->np, (size_t)jb->np * sizeof(double));
-  in->jb = jb;
   in->s = jb->S + i * NS;
+  in->nt = jb->nt;
+  in->t = jb->TB + (long)in->s[S_TABLE] * 3 * jb->nt;
+  in->w = in->t + jb->nt;
+  in->th = in->w + jb->nt;
   in->j = 0;
   stages_at(in, 0, st0);
   in->j = 0;
@@ -143,11 +159,10 @@ static void one(const job *jb, long i) {
 typedef void (*lanes_fn)(const fs_vd *x, const fs_vd *carry, const fs_vd *stages, const fs_vd *d, fs_vd *x_next,
                          fs_vd *carry_next, fs_vd *y);
 
-/* Lanes with the same inputs (T, dt, w_scale, theta_a, theta_b) share their stages. */
+/* Lanes with the same table and dt share their stages. */
 static int same_inputs(const inputs *in, int count) {
   for (int l = 1; l < count; ++l)
-    for (int j = S_T; j <= S_THETA_B; ++j)
-      if (j != S_V0 && in[l].s[j] != in[0].s[j]) return 0;
+    if (in[l].t != in[0].t || in[l].s[S_DT] != in[0].s[S_DT]) return 0;
   return 1;
 }
 
@@ -262,14 +277,16 @@ static void *work(void *arg) {
 
 int footsim_batch_lanes(void) { return FS_LANES; }
 
-int footsim_batch(int mode, long n, long np, const double *P, const double *S, long nt, const double *ts,
-                  const double *tw, const double *tth, int h_ref, const int *channels, double bound,
-                  double theta2_bound, int threads, double *M) {
-  job jb = {mode, h_ref, threads, n, np, nt, P, S, ts, tw, tth, channels, bound, theta2_bound, M, 0,
+int footsim_batch(int mode, long n, long np, const double *P, const double *S, long ntab, long nt,
+                  const double *TB, int h_ref, const int *channels, double bound, double theta2_bound,
+                  int threads, double *M) {
+  job jb = {mode, h_ref, threads, n, np, nt, ntab, P, S, TB, channels, bound, theta2_bound, M, 0,
             PTHREAD_MUTEX_INITIALIZER};
   pthread_t pool[64];
   int started = 0;
-  if (!stepper_of(mode) || np != FOOTSIM_STEP_TANGENT_NNZ_P || nt < 1) return -1;
+  if (!stepper_of(mode) || np != FOOTSIM_STEP_TANGENT_NNZ_P || nt < 1 || ntab < 1) return -1;
+  for (long i = 0; i < n; ++i)
+    if (S[i * NS + S_TABLE] < 0 || S[i * NS + S_TABLE] >= (double)ntab) return -1;
   if (threads < 1) threads = 1;
   if (threads > 64) threads = 64;
   for (int t = 1; t < threads; ++t)

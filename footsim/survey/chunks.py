@@ -73,13 +73,11 @@ def evaluate(job: Job, threads: int | None = None) -> list[dict]:
         else:
             valid.append((i, v))
     if valid:
-        rows = batch.summaries(job.stance.case, [v for _, v in valid], job.stance.table, job.stance.T, threads)
+        rows = batch.summaries(job.stance.case, [v for _, v in valid], job.stance.inputs, job.stance.name, threads)
         for (i, v), row in zip(valid, rows):
             if row["status"] == "ok":
                 result = simulation.Result(job.stance.name, np.empty(0), {}, v, row)
                 row["message"] = "; ".join(simulation.warnings(result))
-            elif job.stance.case is None:   # simulate_stance names a file's stance by its name
-                row["message"] = row["message"].replace("case inputs:", f"{job.stance.name}:", 1)
             out[i] = row
     return out
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from footsim import batch, params, simulation, stance_inputs
+from footsim import params, simulation, stance_inputs
 from footsim.errors import InputError
 from footsim.inputs import MAX_STEP_ROTATION_RAD, Inputs, check_stages
 
@@ -33,7 +33,6 @@ class Stance:
 
     case: str | None                  # walk, impact, run; None: a file's stance
     name: str                         # the case, or the file's stance (stance_inputs' name)
-    table: batch.Table
     T: float | None                   # a file's span [s]; None for a case (T is a parameter)
     inputs: Inputs | None = None      # a file's inputs
     fixed: dict[str, str] = field(default_factory=dict)   # name: why it cannot vary here
@@ -62,7 +61,7 @@ class Stance:
 def of_case(case: str) -> Stance:
     """A case of the paper (footsim.simulation.CASES)."""
     fixed = {n: f"it acts on the {c} case only" for n, c in CASE_ONLY.items() if c != case}
-    return Stance(case, case, batch.case_table(case), None, fixed=fixed)
+    return Stance(case, case, None, fixed=fixed)
 
 
 def of_file(path: Path, values: dict[str, float],
@@ -78,7 +77,7 @@ def of_file(path: Path, values: dict[str, float],
     elif stance_inputs.MASS in _header(path):
         fixed["M_max"] = f"the weight share is {stance_inputs.MASS} / M_max, tabulated once"
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return Stance(None, st.name, batch.inputs_table(st.inputs), st.values["T"], st.inputs, fixed, digest), st.values
+    return Stance(None, st.name, st.values["T"], st.inputs, fixed, digest), st.values
 
 
 def _header(path: Path) -> list[str]:
