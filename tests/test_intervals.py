@@ -22,6 +22,9 @@ DRAWS = 20
 SAMPLES = 600
 ALPHA = 0.01
 """Each statistical check fails by chance with probability 1 %."""
+Z95 = float(stats.norm.ppf(0.975))
+"""The two-sided 95 % quantile the widths are read with, independent of footsim.intervals (its t
+quantile of several hundred degrees of freedom is 0.2 % larger)."""
 
 
 @cache
@@ -55,18 +58,20 @@ def band(dof: float, n_tests: int = 1) -> tuple[float, float]:
     return stats.chi2.ppf(a, dof) / dof, stats.chi2.ppf(1 - a, dof) / dof
 
 
-def equivalent_sd(c, interval, q: float) -> float:
-    """The standard deviation in z that a (possibly asymmetric) interval stands for."""
+def equivalent_sd(c, interval, q: float = Z95) -> float:
+    """The standard deviation in z that a (possibly asymmetric) 95 % interval stands for."""
     return (c.z(interval.high) - c.z(interval.low)) / (2 * q)
 
 
 def test_white_noise_intervals_are_calibrated_on_both_sides() -> None:
     """Over 20 draws: the intervals hold the truth about 95 % of the time (binomial lower bound),
     the reported covariance matches the spread of the estimates (Mahalanobis distances of the
-    errors against chi2(4), two-sided), and so do the interval widths parameter by parameter
-    (mean squared error in units of the interval's standard deviation against chi2(20)/20)."""
+    errors against chi2(4), two-sided), and so do the interval widths: jointly (the distances with
+    the standard deviations the widths stand for, against chi2(80)/80: widths 1.5x too wide or
+    too narrow fail) and parameter by parameter (mean squared error in units of the interval's
+    standard deviation against chi2(20)/20)."""
     hits = {n: 0 for n in NAMES}
-    d2, e2 = [], {n: [] for n in NAMES}
+    d2, d2_widths, e2 = [], [], {n: [] for n in NAMES}
     for seed in range(DRAWS):
         result, problem, z = draw(seed)
         err = z[:problem.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
@@ -74,12 +79,18 @@ def test_white_noise_intervals_are_calibrated_on_both_sides() -> None:
         for k, (c, iv) in enumerate(zip(problem.coords, result.ci)):
             assert iv.determined, (c.name, iv)
             hits[c.name] += iv.low <= truth()[c.name] <= iv.high
-            e2[c.name].append((err[k] / equivalent_sd(c, iv, result.intervals.quantile)) ** 2)
+            e2[c.name].append((err[k] / equivalent_sd(c, iv)) ** 2)
+        sd = np.sqrt(np.diag(result.covariance))
+        widths = np.array([equivalent_sd(c, iv) for c, iv in zip(problem.coords, result.ci)])
+        implied = result.covariance / np.outer(sd, sd) * np.outer(widths, widths)
+        d2_widths.append(float(err @ np.linalg.solve(implied, err)))
     lowest = stats.binom.ppf(ALPHA / len(NAMES), DRAWS, 0.95)
     for name, count in hits.items():
         assert count >= lowest, f"{name}: the 95 % interval held the truth {count} of {DRAWS} times"
     lo, hi = band(len(NAMES) * DRAWS)
     assert lo < np.mean(d2) / len(NAMES) < hi, f"Mahalanobis: mean d^2 / 4 = {np.mean(d2) / 4:.2f}, band {lo:.2f}-{hi:.2f}"
+    assert lo < np.mean(d2_widths) / len(NAMES) < hi, \
+        f"Mahalanobis with the intervals' widths: mean d^2 / 4 = {np.mean(d2_widths) / 4:.2f}, band {lo:.2f}-{hi:.2f}"
     lo, hi = band(DRAWS, len(NAMES))
     for name, values in e2.items():
         assert lo < np.mean(values) < hi, f"{name}: mean squared error / sd^2 = {np.mean(values):.2f}, band {lo:.2f}-{hi:.2f}"
@@ -130,8 +141,8 @@ def test_profile_interval_ends_are_where_the_profile_reaches_the_threshold() -> 
         for end in (p.low, p.high):
             delta, _ = prof.point(i, c.z(end), z)
             assert abs(math.sqrt(delta / thr) - 1.0) < 2 * intervals.ROOT_TOLERANCE, (c.name, end, delta)
-        wald = equivalent_sd(c, w, iv.quantile)
-        assert abs(equivalent_sd(c, p, iv.quantile) / wald - 1.0) < 0.1, c.name
+        wald = equivalent_sd(c, w)
+        assert abs(equivalent_sd(c, p) / wald - 1.0) < 0.1, c.name
 
 
 def test_correlated_residuals_are_allowed_for() -> None:
@@ -145,8 +156,8 @@ def test_correlated_residuals_are_allowed_for() -> None:
         err = z[:problem.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
         iv = result.intervals
         for k, c in enumerate(problem.coords):
-            e2_white[c.name].append((err[k] / equivalent_sd(c, result.ci[k], iv.quantile)) ** 2)
-            e2_corr[c.name].append((err[k] / equivalent_sd(c, result.ci_correlated[k], iv.quantile_correlated)) ** 2)
+            e2_white[c.name].append((err[k] / equivalent_sd(c, result.ci[k])) ** 2)
+            e2_corr[c.name].append((err[k] / equivalent_sd(c, result.ci_correlated[k])) ** 2)
     lo, hi = band(DRAWS * len(NAMES))
     assert np.mean([np.mean(v) for v in e2_white.values()]) > hi, "independent-residual intervals should be too narrow"
     lo, hi = band(DRAWS, len(NAMES))
