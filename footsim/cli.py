@@ -1,12 +1,37 @@
-"""What every command-line runner shares: bad input is one line on stderr and exit status 2."""
+"""What every command-line runner shares: bad input is one line on stderr and exit status 2.
+
+    ap = cli.Parser(prog="simulate.py", description=...)   # argparse errors as one-line InputErrors
+    cli.add_recording_options(ap)                          # --stance, --mass, --side, --time-col, ...
+    cli.run(lambda: main(ap.parse_args()), out_dir)        # InputError, DivergenceError: one line, exit 2
+"""
 from __future__ import annotations
 
+import argparse
 import shutil
 import sys
 from pathlib import Path
 from typing import Callable
 
 from footsim.errors import DivergenceError, InputError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse whose errors are one-line InputErrors naming the runner (exit 2 through :func:`run`)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"{self.prog}: {message} (see --help)")
+
+
+def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
+    """The options that pick a stance of a force-plate recording (``--inputs``), as identify.py
+    names them; ``others`` names the runners that share them, for the group's title."""
+    rec = ap.add_argument_group(f"force-plate recordings (--inputs), as in {others}")
+    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
+    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
+    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
+    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
+    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
+    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
 
 
 def _expected(exc: BaseException) -> bool:

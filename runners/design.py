@@ -25,15 +25,8 @@ from footsim import cli, design_goals, design_space, output, params, preset_file
 from footsim.errors import InputError  # noqa: E402
 
 
-class Parser(argparse.ArgumentParser):
-    """argparse whose errors are one line (InputError) like every other bad input."""
-
-    def error(self, message: str):
-        raise InputError(message)
-
-
 def arguments() -> argparse.Namespace:
-    ap = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.Parser(prog="design.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", type=Path, help="preset to start from (default: the embedded paper.toml)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI)")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME[=LO:HI]",

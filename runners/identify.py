@@ -37,15 +37,8 @@ DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse whose errors are one-line InputErrors (exit 2 through footsim.cli)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(f"identify.py: {message} (see --help)")
-
-
 def parser() -> argparse.ArgumentParser:
-    p = _Parser(description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 2)[2],
+    p = cli.Parser(prog="identify.py", description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 2)[2],
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("data", nargs="+", help="CSV or OpenSim .mot/.sto files with time [s] and vertical GRF [N]")
     each = " (repeatable; VALUE for every file or FILE=VALUE for one)"

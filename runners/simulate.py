@@ -38,13 +38,6 @@ SUMMARY_ROWS = (
 )
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse whose errors are one-line InputErrors (exit 2 through footsim.cli)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(f"simulate.py: {message} (see --help)")
-
-
 def table(results: dict[str, simulation.Result]) -> str:
     """Ours against the paper's, for the cases that ran."""
     summaries = {c: r.summary for c, r in results.items()}
@@ -69,19 +62,13 @@ def stance_table(r: simulation.Result) -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.Parser(prog="simulate.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", choices=[*simulation.CASES, "all"], help="the paper's case (default walk)")
     ap.add_argument("--inputs", type=Path, metavar="FILE", help="simulate the stance of an inputs table or a recording")
     ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI units)")
     ap.add_argument("--out", type=Path, help="folder for CSV, summary.json and figures")
-    rec = ap.add_argument_group("force-plate recordings (--inputs), as in identify.py")
-    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
-    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
-    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
-    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
-    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
-    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
+    cli.add_recording_options(ap, "identify.py and survey.py")
     return ap
 
 

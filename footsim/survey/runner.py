@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from footsim import params, simulation
+from footsim import cli, params, simulation
 from footsim.errors import InputError
 from footsim.stance_inputs import RecordingOptions
 from footsim.survey import chunks, cluster, report, sampling, store
@@ -28,15 +28,8 @@ DESCRIPTION = """Survey a stance over ranges of parameters: one row per sample i
 the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivity.json, .png)."""
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse whose errors are one-line InputErrors (as simulate.py's)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(f"survey.py: {message} (see --help)")
-
-
 def parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="survey.py", description=DESCRIPTION)
+    ap = cli.Parser(prog="survey.py", description=DESCRIPTION)
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--case", choices=simulation.CASES, help="a case of the paper (default: walk)")
     which.add_argument("--inputs", type=Path, metavar="FILE",
@@ -57,13 +50,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", action="store_true", help="continue an interrupted survey in --out")
     ap.add_argument("--chunk", type=int, help="samples per task (default: about 8 million RK4 steps)")
     ap.add_argument("--threads", type=int, help="threads of a local run (default: every core)")
-    rec = ap.add_argument_group("force-plate recordings (--inputs), as in simulate.py and identify.py")
-    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
-    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
-    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
-    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
-    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
-    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
+    cli.add_recording_options(ap, "simulate.py and identify.py")
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="run on a Dask LocalCluster of N processes")
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler")
