@@ -99,7 +99,7 @@ def test_theta2_against_scipy_brentq(sample):
 
 def test_newton_converges_where_eq6_has_a_root(sample):
     """How often the unrolled Newton of Eq. 6 (3 steps from a fixed-point start) reaches 1e-11 of
-    the residual's terms. Tangent mode: nearly always (the misses are theta2 of 10-40 deg, a start on
+    the residual's terms. Tangent and sharp modes: nearly always (the misses are theta2 of 10-40 deg, a start on
     another arc, or no root at a change of arc, where K_H jumps with the radius). Sphere mode: the
     lever arm jumps from sphere to sphere, so at ~10 % of the states Eq. 6 has no root at all; the
     residual output then says so (test above)."""
@@ -109,10 +109,10 @@ def test_newton_converges_where_eq6_has_a_root(sample):
     has_root = exists[1] <= 1e-12 * exists[2]
     print(f"\n[{s.mode}{s.n or ''}] Newton converged at {frac:.1%}; Eq. 6 has no root at {1 - has_root.mean():.1%}; "
           f"converged where a root exists: {s.converged[has_root].mean():.1%}")
-    if s.mode == "tangent":
+    if s.mode in ("tangent", "sharp"):
         assert frac >= 0.98
-    else:
-        assert s.converged[has_root].mean() >= 0.8
+    else:   # measured 99.8 % (3 spheres per arc) and 95.9 % (8) with 3 steps
+        assert s.converged[has_root].mean() >= 0.93
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,0 +1,213 @@
+"""Mutation check: does the test suite catch a wrong model?
+
+Each mutation is one deliberate bug, applied to a temporary copy of the project (the committed
+HEAD; --worktree: the working tree as it is); the copy is regenerated (``python -m derive``, where
+the bug is in the derivation) and the tests that should see it run there. A mutation is caught when
+at least one of them fails (or the derivation refuses it). A control row runs the same tests on an
+unmutated copy first: they must all pass.
+
+    .venv/bin/python scripts/mutation_check.py                 # every mutation: out/mutations.md, .json
+    .venv/bin/python scripts/mutation_check.py --only rk4_weight --only e_star
+    .venv/bin/python scripts/mutation_check.py --all-tests     # the whole suite for every mutation
+
+Not part of ``make test``: a full run takes about 25 minutes on two cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+IGNORE = shutil.ignore_patterns(".venv", ".git", "out", "__pycache__", ".pytest_cache", "*.egg-info", ".ruff_cache")
+
+MODEL = ("test_reference_walk.py", "test_physics.py", "test_geometry.py", "test_simulate.py",
+         "test_smoothing.py", "test_consistency.py", "test_identify.py")
+"""What a bug of the equations should trip: the independent reference, physics, the presets."""
+FIT = ("test_intervals.py", "test_identify.py", "test_identify_cli.py")
+PINNED = ("test_preset_regression", "test_the_paper_all_preset_meets_all_seven_numbers")
+"""The tests that pin calibrated presets (the summaries, and the paper's bands that the calibration
+was fitted to): regression checks, not validation. The table says whether a mutation is caught
+without them too."""
+DATA = ("test_stances.py", "test_fit_inputs.py", "test_identify_cli.py", "test_c3d.py", "test_readers.py")
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    what: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...] = MODEL
+
+    @property
+    def derives(self) -> bool:
+        return self.path.startswith("derive/")
+
+
+MUTATIONS = (
+    Mutation("e_star", "E* x1.2 (derive/contact.py)", "derive/contact.py",
+             'return 1 / ((1 - s["nu"] ** 2)', 'return 1.2 / ((1 - s["nu"] ** 2)'),
+    Mutation("cold_newton", "cold Newton steps 3 -> 2 (derive/codegen.py)", "derive/codegen.py",
+             "NEWTON_STEPS = 3", "NEWTON_STEPS = 2"),
+    Mutation("intervals_wide", "95 % intervals twice too wide (footsim/intervals.py)", "footsim/intervals.py",
+             "q = float(stats.t.ppf(0.975, dof))", "q = 2.0 * float(stats.t.ppf(0.975, dof))", FIT),
+    Mutation("smooth_k", "contact stiffness x1.05 in the smooth mode only (derive/contact.py)", "derive/contact.py",
+             "return contact_force(d, root, ddelta, K, visc, c.smooth)",
+             "return contact_force(d, root, ddelta, K * (1.05 if c.smooth else 1), visc, c.smooth)"),
+    Mutation("dq2_sign", "sign of Delta q2, the rolling drop (derive/sole.py)", "derive/sole.py",
+             'return parameters.SYMBOLS["H_ref"] - ankle_height(c, theta)',
+             'return ankle_height(c, theta) - parameters.SYMBOLS["H_ref"]'),
+    Mutation("eq12_sign", "sign of Eq. 12's increment, y' - y (derive/sole.py)", "derive/sole.py",
+             "return y_before(c, theta) - y_after(c, theta, dtheta)",
+             "return y_after(c, theta, dtheta) - y_before(c, theta)"),
+    Mutation("k_theta_eq6", "K_theta x0.9 in Eq. 6 only (derive/dynamics.py)", "derive/dynamics.py",
+             'return force, parameters.SYMBOLS["K_theta"] * theta2',
+             'return force, 0.9 * parameters.SYMBOLS["K_theta"] * theta2'),
+    Mutation("hunt_crossley", "Hunt-Crossley factor 3(1-e)/2 -> (1-e) (derive/contact.py)", "derive/contact.py",
+             "(3 * (1 - e) / 2, law < 1 + half)", "((1 - e), law < 1 + half)"),
+    Mutation("rk4_weight", "RK4 weights 1 2 2 1 -> 1 3 1 1 (derive/codegen.py)", "derive/codegen.py",
+             "(k1 + 2 * k2 + 2 * k3 + k4)", "(k1 + 3 * k2 + 1 * k3 + k4)"),
+    Mutation("m_min_floor", "M_min floor doubled, M = max(M_max w, 2 M_min) (derive/dynamics.py)",
+             "derive/dynamics.py", 'sp.Max(s["M_max"] * W, s["M_min"])', 'sp.Max(s["M_max"] * W, 2 * s["M_min"])'),
+    Mutation("patch_width", "contact patch twice as wide at the junctions (derive/contact.py)", "derive/contact.py",
+             "return sp.Max(root, sp.sqrt(PATCH_DELTA_MIN))", "return 2 * sp.Max(root, sp.sqrt(PATCH_DELTA_MIN))"),
+    Mutation("rotation_sign", "sign of sin in the rotation of cos (derive/codegen.py)", "derive/codegen.py",
+             "return sin * c + cos * s, cos * c - sin * s", "return sin * c + cos * s, cos * c + sin * s"),
+    Mutation("tangent_stiffness", "contact damping from K_H instead of 3/2 K_H (derive/contact.py)",
+             "derive/contact.py", 'sp.sqrt(s["m_p"] * sp.Rational(3, 2) * K_H)', 'sp.sqrt(s["m_p"] * K_H)'),
+    Mutation("damper_sign", "ankle damper pushes the body the wrong way, Eq. 3 (derive/dynamics.py)",
+             "derive/dynamics.py", "a3 = (M * s[\"g\"] - spring + damping) / M",
+             "a3 = (M * s[\"g\"] - spring - damping) / M"),
+    Mutation("body_mass", "body mass from one foot 10 % high (footsim/stances.py)", "footsim/stances.py",
+             "return 2.0 * mean / g, method", "return 2.2 * mean / g, method", DATA),
+)
+
+
+def copy_project(dest: Path, worktree: bool) -> Path:
+    """A copy of the project: the committed HEAD (``git archive``), or the working tree without the
+    venv, git and outputs; the compiled library is copied too (the copy recompiles when its
+    derivation changes)."""
+    if worktree:
+        shutil.copytree(ROOT, dest, ignore=IGNORE)
+        return dest
+    dest.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", "HEAD"], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    if (ROOT / "build").is_dir():
+        shutil.copytree(ROOT / "build", dest / "build", ignore=IGNORE)
+    return dest
+
+
+def apply(root: Path, m: Mutation) -> None:
+    path = root / m.path
+    text = path.read_text()
+    if text.count(m.old) != 1:
+        raise SystemExit(f"mutation {m.name}: {m.path} holds {text.count(m.old)} copies of {m.old!r}, not one")
+    path.write_text(text.replace(m.old, m.new))
+
+
+def environment(root: Path) -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONHASHSEED="0")
+    env.pop("PYTEST_ADDOPTS", None)
+    return env
+
+
+def failures(junit: Path) -> list[str]:
+    """Names of the failed and errored tests of a JUnit XML report."""
+    if not junit.exists():
+        return []
+    out = []
+    for case in ET.parse(junit).iter("testcase"):
+        if case.find("failure") is not None or case.find("error") is not None:
+            out.append(f"{Path(case.get('classname', '').replace('.', '/')).name}::{case.get('name')}")
+    return out
+
+
+def check(m: Mutation | None, tests: tuple[str, ...], workers: int, worktree: bool) -> dict:
+    """Apply ``m`` (None: the control) to a fresh copy, regenerate it, run ``tests`` there."""
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="footsim-mutant-") as tmp:
+        root = copy_project(Path(tmp) / "footsim", worktree)
+        env = environment(root)
+        if m is not None:
+            apply(root, m)
+        if m is None or m.derives:
+            derive = subprocess.run([sys.executable, "-m", "derive"], cwd=root, env=env, capture_output=True, text=True)
+            if derive.returncode != 0:
+                last = (derive.stderr.strip().splitlines() or ["(no message)"])[-1]
+                return dict(caught=True, by=[f"the derivation refused it: {last}"], tests=0, seconds=time.perf_counter() - start)
+        junit = Path(tmp) / "junit.xml"
+        run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", str(workers),
+                              "--dist", "loadfile", f"--junitxml={junit}", *[f"tests/{t}" for t in tests]],
+                             cwd=root, env=env, capture_output=True, text=True)
+        failed = failures(junit)
+        if run.returncode not in (0, 1) or (run.returncode == 1 and not failed):
+            tail = "\n".join(run.stdout.strip().splitlines()[-15:])
+            raise SystemExit(f"pytest could not run in the copy (status {run.returncode}):\n{tail}")
+        count = len(list(ET.parse(junit).iter("testcase"))) if junit.exists() else 0
+    return dict(caught=bool(failed), by=failed, tests=count, seconds=time.perf_counter() - start)
+
+
+CONTROL = "none (control)"
+
+
+def table(rows: list[tuple[str, dict]]) -> str:
+    lines = ["| mutation | caught | without the pinned presets | by (failing tests) | tests run | s |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for what, r in rows:
+        if what == CONTROL:
+            lines.append(f"| {what} | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
+            continue
+        unpinned = [b for b in r["by"] if not any(p in b for p in PINNED)]
+        shown = ", ".join(f"`{b}`" if "::" in b else b for b in unpinned[:4])
+        more = f" and {len(r['by']) - min(len(unpinned), 4)} more" if len(r["by"]) > min(len(unpinned), 4) else ""
+        lines.append(f"| {what} | {'yes' if r['caught'] else '**no**'} | {'yes' if unpinned else '**no**'} | "
+                     f"{shown or '-'}{more} | {r['tests']} | {r['seconds']:.0f} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", action="append", choices=[m.name for m in MUTATIONS], help="run this mutation (repeatable)")
+    ap.add_argument("--all-tests", action="store_true", help="run the whole suite for every mutation")
+    ap.add_argument("--no-control", action="store_true", help="skip the unmutated control run")
+    ap.add_argument("--workers", type=int, default=2, help="pytest-xdist workers per run")
+    ap.add_argument("--worktree", action="store_true", help="mutate the working tree as it is, not HEAD")
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "mutations.md",
+                    help="the table (Markdown); the failing tests in full beside it (.json)")
+    args = ap.parse_args(argv)
+    chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
+    every = tuple(sorted(p.name for p in (ROOT / "tests").glob("test_*.py")))
+    selection = lambda m: every if args.all_tests else m.tests  # noqa: E731
+    rows: list[tuple[str, dict]] = []
+    if not args.no_control:
+        control = check(None, every if args.all_tests else tuple(sorted({t for m in chosen for t in m.tests})),
+                        args.workers, args.worktree)
+        if control["caught"]:
+            raise SystemExit(f"the unmutated copy fails its tests: {', '.join(control['by'])}")
+        rows.append((CONTROL, control))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    for m in tqdm(chosen, desc="mutations", unit="mutant"):
+        rows.append((m.what, check(m, selection(m), args.workers, args.worktree)))
+        args.out.write_text(table(rows) + "\n")
+        args.out.with_suffix(".json").write_text(json.dumps(dict(rows), indent=1) + "\n")
+    print(table(rows))
+    caught = sum(r["caught"] for what, r in rows if what != CONTROL)
+    print(f"\n{caught} of {len(chosen)} mutations caught; table in {args.out}")
+    return 0 if caught == len(chosen) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
