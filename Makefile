@@ -1,4 +1,4 @@
-# footsim: make derive | demo | test | bench | fmu. The first use creates .venv and installs footsim into it.
+# footsim: make derive | demo (both presets' tables) | test | bench | fmu. The first use creates .venv and installs footsim into it.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -17,6 +17,7 @@ derive: $(VENV)/.installed
 
 demo: derive
 	$(PY) runners/simulate.py --case all --out out
+	$(PY) runners/simulate.py --case all --params footsim/presets/paper_all.toml --out out/paper_all
 
 test: derive
 	$(PY) -m pytest

@@ -38,10 +38,11 @@ SUMMARY_ROWS = (
 )
 
 
-def table(results: dict[str, simulation.Result]) -> str:
-    """Ours against the paper's, for the cases that ran."""
+def table(results: dict[str, simulation.Result], preset: str) -> str:
+    """Ours against the paper's, for the cases that ran, and whether each is within its band."""
     summaries = {c: r.summary for c, r in results.items()}
-    lines = [f"{'quantity':34s} {'paper':>9s} {'ours':>9s}  unit"]
+    lines = [f"preset {preset}: the paper's numbers and ours",
+             f"{'quantity':34s} {'paper':>9s} {'ours':>9s}  {'unit':7s} {'band':>7s}  within"]
     for case, peak in PEAK_FORCES_N.items():
         if case in summaries:
             lines.append(f"{case + ' peak contact force':34s} {peak:9.1f} {summaries[case]['peak_contact_force_N']:9.1f}  N")
@@ -50,7 +51,8 @@ def table(results: dict[str, simulation.Result]) -> str:
             ours = t.ours(summaries)
         except KeyError:
             continue
-        lines.append(f"{t.label:34s} {t.paper:9.2f} {ours:9.2f}  {t.unit} (tolerance {t.tolerance:g})")
+        within = "yes" if abs(ours - t.paper) <= t.tolerance else "NO"
+        lines.append(f"{t.label:34s} {t.paper:9.2f} {ours:9.2f}  {t.unit:7s} {'+-' + format(t.tolerance, 'g'):>7s}  {within}")
     return "\n".join(lines)
 
 
@@ -96,7 +98,7 @@ def main() -> int:
                 output.write_csv(tmp / f"{c}.csv", r)
             output.write_summary(tmp / "summary.json", list(results.values()))
             figures.write_figures(tmp, results)
-    print(table(results))
+    print(table(results, args.params.name if args.params else "paper.toml"))
     if args.out:
         print(f"wrote {args.out}/: {', '.join(f'{c}.csv' for c in cases)}, summary.json, figures")
     return 0
