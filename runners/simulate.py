@@ -38,17 +38,11 @@ SUMMARY_ROWS = (
 )
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse whose errors are one-line InputErrors (exit 2 through footsim.cli)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(f"simulate.py: {message} (see --help)")
-
-
-def table(results: dict[str, simulation.Result]) -> str:
-    """Ours against the paper's, for the cases that ran."""
+def table(results: dict[str, simulation.Result], preset: str) -> str:
+    """Ours against the paper's, for the cases that ran, and whether each is within its band."""
     summaries = {c: r.summary for c, r in results.items()}
-    lines = [f"{'quantity':34s} {'paper':>9s} {'ours':>9s}  unit"]
+    lines = [f"preset {preset}: the paper's numbers and ours",
+             f"{'quantity':34s} {'paper':>9s} {'ours':>9s}  {'unit':7s} {'band':>7s}  within"]
     for case, peak in PEAK_FORCES_N.items():
         if case in summaries:
             lines.append(f"{case + ' peak contact force':34s} {peak:9.1f} {summaries[case]['peak_contact_force_N']:9.1f}  N")
@@ -57,7 +51,8 @@ def table(results: dict[str, simulation.Result]) -> str:
             ours = t.ours(summaries)
         except KeyError:
             continue
-        lines.append(f"{t.label:34s} {t.paper:9.2f} {ours:9.2f}  {t.unit} (tolerance {t.tolerance:g})")
+        within = "yes" if abs(ours - t.paper) <= t.tolerance else "NO"
+        lines.append(f"{t.label:34s} {t.paper:9.2f} {ours:9.2f}  {t.unit:7s} {'+-' + format(t.tolerance, 'g'):>7s}  {within}")
     return "\n".join(lines)
 
 
@@ -69,19 +64,13 @@ def stance_table(r: simulation.Result) -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = cli.Parser(prog="simulate.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", choices=[*simulation.CASES, "all"], help="the paper's case (default walk)")
     ap.add_argument("--inputs", type=Path, metavar="FILE", help="simulate the stance of an inputs table or a recording")
     ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (SI units)")
     ap.add_argument("--out", type=Path, help="folder for CSV, summary.json and figures")
-    rec = ap.add_argument_group("force-plate recordings (--inputs), as in identify.py")
-    rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
-    rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")
-    rec.add_argument("--side", choices=("left", "right"), help="prosthetic side (default: right / first plate)")
-    rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
-    rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
-    rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
+    cli.add_recording_options(ap, "identify.py and survey.py")
     return ap
 
 
@@ -109,7 +98,7 @@ def main() -> int:
                 output.write_csv(tmp / f"{c}.csv", r)
             output.write_summary(tmp / "summary.json", list(results.values()))
             figures.write_figures(tmp, results)
-    print(table(results))
+    print(table(results, args.params.name if args.params else "paper.toml"))
     if args.out:
         print(f"wrote {args.out}/: {', '.join(f'{c}.csv' for c in cases)}, summary.json, figures")
     return 0
