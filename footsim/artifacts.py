@@ -113,17 +113,17 @@ def compile_library(generated: Path = GENERATED_DIR, build: Path = BUILD_DIR, qu
     build.mkdir(parents=True, exist_ok=True)
     if not quiet:
         print(f"footsim: compiling {target.name} (once, about 20 s)", file=sys.stderr)
-    stem = target.with_name(f".{target.stem}.{os.getpid()}")
-    objects = [stem.with_suffix(f".{k}.o") for k in range(len(units(generated)))]
+    stem = f".{target.stem}.{os.getpid()}"   # this process's own intermediate files
+    objects = [target.with_name(f"{stem}.{k}.o") for k in range(len(units(generated)))]
+    tmp = target.with_name(f"{stem}.so")
     try:
         procs = [subprocess.Popen(["gcc", *flags, "-c", f"-I{generated}", f"-I{CSRC}", str(src), "-o", str(obj)])
                  for (src, flags), obj in zip(units(generated), objects)]
         if any(p.wait() != 0 for p in procs):
             raise RuntimeError(f"footsim: gcc failed on the sources in {generated} and {CSRC}")
-        tmp = stem.with_suffix(".so")
         subprocess.run(["gcc", "-shared", "-pthread", *map(str, objects), "-o", str(tmp), "-lm"], check=True)
         tmp.replace(target)
     finally:
-        for path in [*objects, stem.with_suffix(".so")]:
+        for path in [*objects, tmp]:
             path.unlink(missing_ok=True)
     return target
