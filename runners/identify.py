@@ -64,8 +64,8 @@ def parser() -> argparse.ArgumentParser:
                    help="search range of a fitted parameter, SI units (repeatable; defaults in "
                         "footsim/coordinates.py)")
     p.add_argument("--end-fraction", type=float, default=None,
-                   help="fit the stance up to this fraction (default 0.9: the toe roll-off, where even the "
-                        "smoothed contact differs from the paper's by up to 9 %% of the peak, is left out)")
+                   help="fit the stance up to this fraction (default 0.9: the toe roll-off, where the contact "
+                        "opens and the model unloads, is left out)")
     p.add_argument("--intervals", choices=("auto", "profile", "wald"), default="auto",
                    help="95 %% intervals: Wald where the chi-square is quadratic enough, else profile "
                         "likelihood (auto, default), always profile, or always Wald")

@@ -154,7 +154,6 @@ def test_correlated_residuals_are_allowed_for() -> None:
     for seed in range(DRAWS):
         result, problem, z = draw(seed, rho)
         err = z[:problem.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
-        iv = result.intervals
         for k, c in enumerate(problem.coords):
             e2_white[c.name].append((err[k] / equivalent_sd(c, result.ci[k])) ** 2)
             e2_corr[c.name].append((err[k] / equivalent_sd(c, result.ci_correlated[k])) ** 2)
