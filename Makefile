@@ -26,7 +26,7 @@ bench: derive
 	$(PY) runners/benchmark.py --json out/benchmark.json
 
 fmu: derive
-	$(PY) -m footsim.fmu --out build/footsim.fmu
+	$(PY) -m footsim.embed.fmu --out build/footsim.fmu
 
 clean:
 	rm -rf build out

@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from footsim import artifacts
+from footsim.model import artifacts
 
 
 def generate(out: Path) -> None:

@@ -344,7 +344,7 @@ class Printer:
     def lanes(self, prefix: str = "") -> str:
         """``NAME_fast_lanesW``: the variant part on fs_vd vectors of W lanes (one stance per lane),
         the derived vector ``d`` of each lane transposed into fs_vd (d[j] holds entry j of every
-        lane); W is FS_LANES where the source is compiled (footsim.artifacts compiles it for 4 and 8)."""
+        lane); W is FS_LANES where the source is compiled (footsim.model.artifacts compiles it for 4 and 8)."""
         if not self._invariant_inputs:
             raise ValueError(f"{self.f.name()}: lanes need the invariant inputs hoisted")
         everything = self._needed({v for _, _, v in self.outputs})

@@ -26,6 +26,7 @@ import sympy as sp
 
 from derive import parameters
 
+
 class floor(sp.floor):
     """floor with the derivative zero (almost everywhere), so that Eq. 6 can be differentiated."""
 

@@ -8,7 +8,7 @@ foot identified from force-plate recordings.
     values = footsim.load_params("my_foot.toml", zeta=0.3)
 
 ``import footsim`` loads nothing else: each function imports what it needs when called (the
-pieces are footsim.simulation, footsim.stance_inputs, footsim.identify_files, ...).
+pieces are footsim.model.simulation, footsim.recordings.stance_inputs, footsim.fitting.identify_files, ...).
 """
 from __future__ import annotations
 
@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from footsim.inputs import Inputs
-    from footsim.simulation import Result
+    from footsim.model.inputs import Inputs
+    from footsim.model.simulation import Result
 
 __all__ = ["simulate", "identify", "load_params"]
 
@@ -27,25 +27,26 @@ __all__ = ["simulate", "identify", "load_params"]
 def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, float]:
     """A preset's parameters (default: the embedded paper.toml) with ``NAME=VALUE`` overrides,
     checked like ``--set`` (SI units; choices such as ``law="flores"`` by name)."""
-    from footsim import params
+    from footsim.model import params
     return params.load(Path(path) if path else None, _as_set(overrides))
 
 
 def simulate(source: str | Path | Inputs, params: str | Path | dict | None = None, *, stance: int | None = None,
              mass: float | None = None, side: str | None = None, time_col: str | None = None,
              force_col: str | None = None, contra_col: str | None = None, **overrides: Any) -> Result:
-    """Simulate one stance and return its :class:`~footsim.simulation.Result`.
+    """Simulate one stance and return its :class:`~footsim.model.simulation.Result`.
 
     ``source``: a case (``"walk"``, ``"impact"``, ``"run"``), the path of an inputs table or of a
     force-plate recording (``stance``, ``mass``, ``side`` and the columns as in simulate.py
-    --inputs), or an :class:`~footsim.inputs.Inputs` table (w [-], theta1 [rad]; its span is the
+    --inputs), or an :class:`~footsim.model.inputs.Inputs` table (w [-], theta1 [rad]; its span is the
     stance). ``params``: a preset's path or a complete parameter dict (:func:`load_params`);
     ``overrides``: parameters by name, checked like ``--set``. What simulate.py would warn about is
     a UserWarning. Bad input raises footsim.errors.InputError.
     """
-    from footsim import simulation, stance_inputs
     from footsim.errors import InputError
-    from footsim.inputs import Inputs
+    from footsim.model import simulation
+    from footsim.model.inputs import Inputs
+    from footsim.recordings import stance_inputs
     values = _values(params, overrides)
     options = stance_inputs.RecordingOptions(stance, mass, side, time_col, force_col, contra_col)
     if isinstance(source, Inputs) or (isinstance(source, str) and source in simulation.CASES):
@@ -72,9 +73,9 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     there. The per-recording options (``mass`` [kg], ``side``, ``stance``, the columns) take one
     value for all recordings or a dict {path: value}; ``bounds`` replaces search ranges
     ({name: (lo, hi)}, SI); ``com`` K > 0 fits the centre-of-mass extension (K harmonics of the
-    body's vertical acceleration per stance, footsim.com; 0, the paper's model, by default). As
-    runners/identify.py, which shares the implementation (footsim.identify_files)."""
-    from footsim import identify_files
+    body's vertical acceleration per stance, footsim.fitting.com; 0, the paper's model, by default). As
+    runners/identify.py, which shares the implementation (footsim.fitting.identify_files)."""
+    from footsim.fitting import identify_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
            "contra_col": contra_col}
@@ -98,7 +99,7 @@ def _for_file(value: Any, path: str, default: Any) -> Any:
 
 
 def _values(params: str | Path | dict | None, overrides: dict[str, Any]) -> dict[str, float]:
-    from footsim import params as params_mod
+    from footsim.model import params as params_mod
     if isinstance(params, dict):
         return params_mod.apply(params, _as_set(overrides), "params (a dict)")
     return params_mod.load(Path(params) if params else None, _as_set(overrides))
@@ -111,7 +112,7 @@ def _as_set(overrides: dict[str, Any]) -> list[str]:
 
 
 def _warned(result: Result, notes: tuple[str, ...]) -> Result:
-    from footsim.simulation import warnings as result_warnings
+    from footsim.model.simulation import warnings as result_warnings
     for line in (*notes, *result_warnings(result)):
         warnings.warn(f"{result.case}: {line}", stacklevel=3)
     return result

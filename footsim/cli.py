@@ -39,7 +39,7 @@ def _expected(exc: BaseException) -> bool:
     was loaded: importing it pulls in SymPy, too slow for a runner that refuses a file first)."""
     if isinstance(exc, (InputError, DivergenceError)):
         return True
-    library = sys.modules.get("footsim.library")
+    library = sys.modules.get("footsim.model.library")
     return library is not None and isinstance(exc, library.StaleBuildError)
 
 

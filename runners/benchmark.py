@@ -30,10 +30,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from footsim import artifacts  # noqa: E402
-from footsim import cli, params, simulation  # noqa: E402
-from footsim.inputs import Inputs  # noqa: E402
-from footsim.library import Library, load  # noqa: E402
+from footsim import cli  # noqa: E402
+from footsim.model import (
+    artifacts,  # noqa: E402
+    params,
+    simulation,
+)
+from footsim.model.inputs import Inputs  # noqa: E402
+from footsim.model.library import Library, load  # noqa: E402
 
 TOLERANCE = 0.005
 """Largest relative difference of the three peak contact forces."""

@@ -7,7 +7,7 @@ zeta x0.6), sampled at 1000 points, given 1 % Gaussian noise and identified from
 times start at the call; loading the compiled library and building the SymPy model are excluded.
 Side by side, in the same run:
 
-* ``identify``: footsim.identification.identify, as ``runners/identify.py`` runs it (robust start,
+* ``identify``: footsim.fitting.identification.identify, as ``runners/identify.py`` runs it (robust start,
   exact Jacobian from footsim_run_sens, heel-strike shift and duration fitted too).
 * ``compiled_fd``: scipy.optimize.least_squares (trf, 2-point finite differences) over the compiled
   runner without sensitivities (footsim_run), the 4 parameters only, from the preset.
@@ -21,7 +21,7 @@ Side by side, in the same run:
   (``compiled_fd``: same algorithm, same data). The output says that it is extrapolated.
 * optimizer measurement (``--no-optimizers`` skips it): one start from the preset, the same
   problem, trf with the exact Jacobian versus IPOPT (casadi.nlpsol) with the exact gradient and a
-  limited-memory Hessian; this is the measurement behind the choice in footsim/identification.py.
+  limited-memory Hessian; this is the measurement behind the choice in footsim/fitting/identification.py.
 
 ``run() -> dict`` returns the numbers (``identify_s``, ``identify_speedup_vs_scipy_fd`` and the
 intermediate timings); run as a script it prints them side by side.
@@ -39,9 +39,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import fit_inputs, identification, params, simulation  # noqa: E402
-from footsim.library import load  # noqa: E402
-from footsim.readers import Recording  # noqa: E402
+from footsim.fitting import fit_inputs, identification  # noqa: E402
+from footsim.model import params, simulation
+from footsim.model.library import load  # noqa: E402
+from footsim.recordings.readers import Recording  # noqa: E402
 
 NAMES = ("E", "K_T", "K_theta", "zeta")
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
@@ -182,6 +183,7 @@ class _SympyModel:
 
     def __init__(self) -> None:
         import sympy as sp
+
         from derive import dynamics, parameters
         model = dynamics.build("tangent")
         args = list(dynamics.STATE) + list(dynamics.INPUTS) + [dynamics.THETA2] + parameters.vector()

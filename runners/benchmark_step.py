@@ -19,8 +19,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import artifacts, params, simulation  # noqa: E402
-from footsim.library import load  # noqa: E402
+from footsim.model import artifacts, params, simulation  # noqa: E402
+from footsim.model.library import load  # noqa: E402
 
 REFERENCE = Path(__file__).resolve().parent / "reference"
 TARGET_RATIO = 1.0

@@ -6,7 +6,7 @@ In one run, side by side:
 
 * ``survey``: ``runners/survey.py`` as a user runs it (local threads, every core), wall time of the
   whole process: imports, sampling, the chunks, samples.csv, survey_scatter.png, the table.
-* ``loop``: a Python loop over ``footsim.simulation.simulate()`` on the first ``LOOP`` samples of
+* ``loop``: a Python loop over ``footsim.model.simulation.simulate()`` on the first ``LOOP`` samples of
   the same survey (one compiled call per stance, its 7501 x 14 outputs back in Python), per stance.
 * ``cluster``: the same survey with ``--workers 2`` (a Dask LocalCluster of 2 processes, one thread
   each), whole process, and whether its samples.csv equals the local one byte for byte.
@@ -52,8 +52,8 @@ def _survey(out: Path, samples: int, *extra: str) -> dict:
 
 def _loop(samples_csv: Path, n: int) -> float:
     """Seconds per stance of simulate() over the first ``n`` rows' values."""
-    from footsim import params, simulation
-    from footsim.library import load
+    from footsim.model import params, simulation
+    from footsim.model.library import load
 
     load()
     with samples_csv.open(newline="") as fh:

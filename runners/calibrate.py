@@ -20,10 +20,11 @@ from scipy.optimize import differential_evolution, least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import cli, params, simulation  # noqa: E402
+from footsim import cli  # noqa: E402
 from footsim.errors import DivergenceError, InputError  # noqa: E402
-from footsim.paper import TARGETS  # noqa: E402
-from footsim.sole import join_tangent  # noqa: E402
+from footsim.model import params, simulation
+from footsim.model.paper import TARGETS  # noqa: E402
+from footsim.model.sole import join_tangent  # noqa: E402
 
 POSITIVE_FREE = ("E", "K_T", "K_theta", "zeta", "v0")
 BOUNDS = {"theta1_start": (0.2, 0.45), "theta1_end": (-0.6, -0.2), "arc2_cx": (0.0, 0.06),

@@ -21,8 +21,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import cli, design_goals, design_space, output, params, preset_file  # noqa: E402
+from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
+from footsim.model import output, params, preset_file
+from footsim.studies import design_goals, design_space
 
 
 def arguments() -> argparse.Namespace:
@@ -53,7 +55,10 @@ def main() -> int:
     objective = design_goals.parse_objective(args.objective)
     space = design_space.parse_vary(args.vary, base)
     constraints = design_goals.parse_constraints(args.constraint, objective, design_space.sole_length(base))
-    from footsim import design, design_figures   # (the compiled model: after the input is checked)
+    from footsim.studies import (  # (the compiled model: after the input is checked)
+        design,
+        design_figures,
+    )
     before = design.simulate_all(base)
     problem = design.Problem(space, objective, constraints)
     outcome = design.optimise(problem, args.maxiter, args.popsize, args.seed)
@@ -86,7 +91,7 @@ def main() -> int:
 
 def unwatched(report: dict, constraints: list[design_goals.Constraint]) -> list[str]:
     """The design's numerical problems (as simulate.py warns of them) in cases no constraint watches."""
-    from footsim.simulation import RESIDUAL_WARN
+    from footsim.model.simulation import RESIDUAL_WARN
     watched = {(c.case, c.name) for c in constraints}
     out = []
     for case, s in report["after"].items():

@@ -8,7 +8,7 @@
 
 Reads CSV (with or without header) and OpenSim .mot/.sto ground-reaction files, detects the
 stance phases of the prosthetic side, fits the simulated contact force to the measured one with
-the exact Jacobian of the compiled model (footsim.identification), prints a table and writes
+the exact Jacobian of the compiled model (footsim.fitting.identification), prints a table and writes
 ``identified.json``, ``fit.csv`` and ``fit.png`` to ``--out`` (default ``out/identify``).
 
 Several files are trials of one subject and foot: fitted jointly (shared parameters, each
@@ -19,7 +19,7 @@ one (FILE as given on the command line, or its name); both may be repeated, e.g.
 
 ``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
 vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
-per stance, acts as an effective weight share w + a(t) / g (footsim/com.py, docs/identification.md).
+per stance, acts as an effective weight share w + a(t) / g (footsim/fitting/com.py, docs/identification.md).
 
 Bad input is one line on stderr naming the file and line or column, exit status 2, and no output
 folder left behind.
@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
-from footsim.identify_files import FileOptions  # noqa: E402
+from footsim.fitting.identify_files import FileOptions  # noqa: E402
 
 DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
@@ -62,7 +62,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fit", default="E,K_T,K_theta,zeta", help="comma-separated parameters to fit")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
                    help="search range of a fitted parameter, SI units (repeatable; defaults in "
-                        "footsim/coordinates.py)")
+                        "footsim/fitting/coordinates.py)")
     p.add_argument("--end-fraction", type=float, default=None,
                    help="fit the stance up to this fraction (default 0.9: the toe roll-off, where the contact "
                         "opens and the model unloads, is left out)")
@@ -140,7 +140,7 @@ def run(argv: list[str]) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
-    from footsim import coordinates, identify_files
+    from footsim.fitting import coordinates, identify_files
     job = identify_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
                                  coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
                                  args.com)

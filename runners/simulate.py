@@ -22,9 +22,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import cli, output, params, simulation  # noqa: E402
+from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
-from footsim.paper import PEAK_FORCES_N, TARGETS  # noqa: E402
+from footsim.model import output, params, simulation
+from footsim.model.paper import PEAK_FORCES_N, TARGETS  # noqa: E402
 
 SUMMARY_ROWS = (
     # (summary key, label, unit, format)
@@ -81,7 +82,7 @@ def main() -> int:
         if args.case is not None:
             raise InputError("simulate.py: give --case or --inputs, not both")
         return stance(args, values)
-    from footsim.stance_inputs import RecordingOptions
+    from footsim.recordings.stance_inputs import RecordingOptions
     given = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col).given()
     if given:
         raise InputError(f"simulate.py: {', '.join(given)} apply to --inputs FILE (a force-plate recording)")
@@ -92,7 +93,7 @@ def main() -> int:
         for line in simulation.warnings(r):
             print(f"warning: case {c}: {line}", file=sys.stderr)
     if args.out:
-        from footsim import figures   # matplotlib: only when figures are written
+        from footsim.model import figures  # matplotlib: only when figures are written
         with output.staged(args.out) as tmp:
             for c, r in results.items():
                 output.write_csv(tmp / f"{c}.csv", r)
@@ -106,7 +107,7 @@ def main() -> int:
 
 def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     """--inputs FILE: one stance, its summary and outputs."""
-    from footsim import stance_inputs
+    from footsim.recordings import stance_inputs
     options = stance_inputs.RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
                                              args.contra_col)
     st = stance_inputs.load(args.inputs, values, options)
@@ -114,7 +115,7 @@ def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     for line in (*st.notes, *simulation.warnings(r)):
         print(f"warning: {st.name}: {line}", file=sys.stderr)
     if args.out:
-        from footsim import figures
+        from footsim.model import figures
         with output.staged(args.out) as tmp:
             output.write_csv(tmp / f"{st.name}.csv", r)
             output.write_summary(tmp / "summary.json", [r])

@@ -7,7 +7,7 @@
     python runners/survey.py ... --resume                         # continue an interrupted survey
 
 Writes DIR/samples.csv (one row per sample), survey_scatter.png and, with --sensitivity,
-sensitivity.json and sensitivity.png; prints the summary table (footsim/survey/, README).
+sensitivity.json and sensitivity.png; prints the summary table (footsim/studies/survey/, README).
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from footsim import cli  # noqa: E402
-from footsim.survey import runner  # noqa: E402
+from footsim.studies.survey import runner  # noqa: E402
 
 if __name__ == "__main__":
     cli.run(lambda: runner.main(sys.argv[1:]))

@@ -22,7 +22,8 @@ from scipy.optimize import differential_evolution, minimize
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim import design, design_goals, design_space, params  # noqa: E402
+from footsim.model import params
+from footsim.studies import design, design_goals, design_space  # noqa: E402
 
 PENALTY = 100.0
 """[N per unit of violation: deg, mm, N m] the penalty variant's weight."""

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from footsim import params, simulation  # noqa: E402
+from footsim.model import params, simulation  # noqa: E402
 
 
 def main() -> None:

@@ -15,8 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from footsim.readers import Recording, read_recording
-from footsim.stances import contact_threshold, detect_stances, estimate_body_mass, weight_share
+from footsim.recordings.readers import Recording, read_recording
+from footsim.recordings.stances import (
+    contact_threshold,
+    detect_stances,
+    estimate_body_mass,
+    weight_share,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "footsim" / "data"
 SOURCE = DATA / "treadmill_vertical_grf.csv"

@@ -61,7 +61,7 @@ MUTATIONS = (
              'return 1 / ((1 - s["nu"] ** 2)', 'return 1.2 / ((1 - s["nu"] ** 2)'),
     Mutation("cold_newton", "cold Newton steps 3 -> 2 (derive/codegen.py)", "derive/codegen.py",
              "NEWTON_STEPS = 3", "NEWTON_STEPS = 2"),
-    Mutation("intervals_wide", "95 % intervals twice too wide (footsim/intervals.py)", "footsim/intervals.py",
+    Mutation("intervals_wide", "95 % intervals twice too wide (footsim/fitting/intervals.py)", "footsim/fitting/intervals.py",
              "q = float(stats.t.ppf(0.975, dof))", "q = 2.0 * float(stats.t.ppf(0.975, dof))", FIT),
     Mutation("smooth_k", "contact stiffness x1.05 in the smooth mode only (derive/contact.py)", "derive/contact.py",
              "return contact_force(d, root, ddelta, K, visc, c.smooth)",
@@ -90,7 +90,7 @@ MUTATIONS = (
     Mutation("damper_sign", "ankle damper pushes the body the wrong way, Eq. 3 (derive/dynamics.py)",
              "derive/dynamics.py", "a3 = (M * s[\"g\"] - spring + damping) / M",
              "a3 = (M * s[\"g\"] - spring - damping) / M"),
-    Mutation("body_mass", "body mass from one foot 10 % high (footsim/stances.py)", "footsim/stances.py",
+    Mutation("body_mass", "body mass from one foot 10 % high (footsim/recordings/stances.py)", "footsim/recordings/stances.py",
              "return 2.0 * mean / g, method", "return 2.2 * mean / g, method", DATA),
 )
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from footsim import com
+from footsim.fitting import com
 
 
 def read_fit(folder: Path) -> tuple[dict, dict[str, np.ndarray]]:

@@ -10,8 +10,8 @@ import pytest
 import sympy as sp
 
 from derive import dynamics, parameters
-from footsim import params, simulation
-from footsim.library import load
+from footsim.model import params, simulation
+from footsim.model.library import load
 
 
 @pytest.fixture(scope="session")

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import footsim
-from footsim import params, simulation
 from footsim.errors import InputError
+from footsim.model import params, simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 

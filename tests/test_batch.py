@@ -1,4 +1,4 @@
-"""footsim.batch against footsim.simulation, row by row: the same numbers bit for bit, in every
+"""footsim.model.batch against footsim.model.simulation, row by row: the same numbers bit for bit, in every
 runner mode (the lanes of tangent and sharp, one stance at a time for spheres and the incremental
 rolling), for the cases and for a file's stance, and also where the stance is chaotic (Eq. 6
 without a root, near divergence), where any rounding difference of the inputs would grow to
@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from footsim import batch, inputs, params, simulation
 from footsim.errors import DivergenceError
-from footsim.library import load
+from footsim.model import batch, inputs, params, simulation
+from footsim.model.library import load
 
 CONFIGS = {
     "walk": ("walk", {}),

@@ -1,4 +1,4 @@
-"""C3D files (footsim.c3d through footsim.readers.read_recording and runners/identify.py).
+"""C3D files (footsim.recordings.c3d through footsim.recordings.readers.read_recording and runners/identify.py).
 
 The files are written here with ezc3d: a marker at 100 Hz and force platforms sampled at 1000 Hz,
 their vertical channels holding the force on the plate (negative while loaded).
@@ -15,10 +15,11 @@ import ezc3d
 import numpy as np
 import pytest
 
-from footsim import identification, params
 from footsim.errors import InputError
-from footsim.library import load
-from footsim.readers import Recording, read_recording
+from footsim.fitting import identification
+from footsim.model import params
+from footsim.model.library import load
+from footsim.recordings.readers import Recording, read_recording
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNNER = ROOT / "runners" / "identify.py"
@@ -266,7 +267,7 @@ def test_identify_refuses_bad_c3d(tmp_path: Path, case: str, message: str) -> No
 def test_reading_imports_no_symbolic_modules(tmp_path: Path) -> None:
     rec, _ = synthetic()
     path = two_plates(tmp_path / "walk.c3d", rec)
-    code = ("import sys; from footsim.readers import read_recording; read_recording(sys.argv[1]); "
+    code = ("import sys; from footsim.recordings.readers import read_recording; read_recording(sys.argv[1]); "
             "print(sorted(m for m in ('sympy', 'casadi', 'derive') if m in sys.modules))")
     run = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from footsim import artifacts, params, simulation
+from footsim.model import artifacts, params, simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "c"

@@ -1,4 +1,4 @@
-"""The centre-of-mass extension of the identification (footsim/com.py, ``identify.py --com K``).
+"""The centre-of-mass extension of the identification (footsim/fitting/com.py, ``identify.py --com K``).
 
 A synthetic stance whose body moves with a known vertical acceleration is fitted with and without
 the extension: with it the amplitudes come back within their intervals; without it (the default,
@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 import footsim
-from footsim import com, fit_inputs, identification, params
 from footsim.errors import InputError
-from footsim.library import load
+from footsim.fitting import com, fit_inputs, identification
+from footsim.model import params
+from footsim.model.library import load
 
 TRUE_COM = (2.0, -0.7)
 """[m/s^2] a(t) = 2.0 cos(2 pi t / T) - 0.7 sin(2 pi t / T): a CoM excursion of 6 cm peak to peak."""

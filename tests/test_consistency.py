@@ -19,9 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
-
 import reference as ref
+from scipy.optimize import brentq
 
 EPS = np.finfo(float).eps
 CASES = [("tangent", 0, 1200), ("sharp", 0, 600), ("spheres", 3, 600), ("spheres", 8, 600)]

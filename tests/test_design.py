@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim import design, design_goals, design_space, params, preset_file, simulation
 from footsim.errors import InputError
-from footsim.sole import check_sole
+from footsim.model import params, preset_file, simulation
+from footsim.model.sole import check_sole
+from footsim.studies import design, design_goals, design_space
 
 ROOT = Path(__file__).resolve().parent.parent
 DESIGN = ROOT / "runners" / "design.py"

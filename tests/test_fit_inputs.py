@@ -1,4 +1,4 @@
-"""Tests of footsim.fit_inputs and footsim.contralateral: cropped recordings, and the effective mass
+"""Tests of footsim.fitting.fit_inputs and footsim.recordings.contralateral: cropped recordings, and the effective mass
 where the other plate missed the other foot (walking) or did not (running)."""
 from __future__ import annotations
 
@@ -7,11 +7,13 @@ from functools import cache
 import numpy as np
 import pytest
 
-from footsim import contralateral, fit_inputs, identification, params
 from footsim.errors import InputError
-from footsim.inputs import walk_weight_share
-from footsim.library import load
-from footsim.readers import Recording
+from footsim.fitting import fit_inputs, identification
+from footsim.model import params
+from footsim.model.inputs import walk_weight_share
+from footsim.model.library import load
+from footsim.recordings import contralateral
+from footsim.recordings.readers import Recording
 
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
 

@@ -1,4 +1,4 @@
-"""footsim.fmu: valid FMI 2.0, and the walk through fmpy equals footsim's walk."""
+"""footsim.embed.fmu: valid FMI 2.0, and the walk through fmpy equals footsim's walk."""
 from __future__ import annotations
 
 import subprocess
@@ -13,9 +13,10 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from footsim import fmu, params, simulation
+from footsim.embed import fmu
 from footsim.errors import InputError
-from footsim.library import load
+from footsim.model import params, simulation
+from footsim.model.library import load
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -168,7 +169,7 @@ def test_stale_generated_is_one_line(tmp_path):
 
 
 def test_cli_bad_preset_is_one_line(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "footsim.fmu", "--params", str(tmp_path / "none.toml"),
+    proc = subprocess.run([sys.executable, "-m", "footsim.embed.fmu", "--params", str(tmp_path / "none.toml"),
                            "--out", str(tmp_path / "f.fmu")], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such parameter file" in proc.stderr
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from derive import parameters
-from footsim import artifacts
-from footsim.library import Library, StaleBuildError
+from footsim.model import artifacts
+from footsim.model.library import Library, StaleBuildError
 
 ROOT = artifacts.ROOT
 FILES = ("footsim_model.c", "footsim_model.h", "footsim_lanes.c", "footsim_lanes.h", "manifest.json")
@@ -86,7 +86,7 @@ def test_a_missing_manifest_is_refused(tmp_path):
 def test_a_library_is_named_after_its_sources(tmp_path):
     """Edited C (or a library compiled from other sources): the library's name carries the hash of
     the C, the header, the driver and the flags, so the unedited sources' library is never loaded
-    for it (a missing library is compiled, footsim.artifacts.compile_library)."""
+    for it (a missing library is compiled, footsim.model.artifacts.compile_library)."""
     gen = copy_generated(tmp_path)
     assert artifacts.library_path(gen) == artifacts.library_path()
     with (gen / "footsim_model.c").open("a") as fh:

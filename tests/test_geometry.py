@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+import reference as ref
 import sympy as sp
 
-import reference as ref
 from derive import sole
-from footsim import sole as sole_checks
 from derive.parameters import NAMES
-from footsim import params, simulation
+from footsim.model import params, simulation
+from footsim.model import sole as sole_checks
 
 
 def sole_range(p, margin=1e-9):

@@ -1,4 +1,4 @@
-"""Tests of footsim.identification and footsim.fit_inputs: round trips on simulated recordings.
+"""Tests of footsim.fitting.identification and footsim.fitting.fit_inputs: round trips on simulated recordings.
 
 Truth values are taken relative to the preset (which is being recalibrated): E x0.5, K_T x0.7,
 K_theta x1.3, zeta x0.6. The recordings are simulated with the sensitivity runner (the function
@@ -12,10 +12,11 @@ from functools import cache
 import numpy as np
 import pytest
 
-from footsim import fit_inputs, identification, params
 from footsim.errors import InputError
-from footsim.library import load
-from footsim.readers import Recording
+from footsim.fitting import fit_inputs, identification
+from footsim.model import params
+from footsim.model.library import load
+from footsim.recordings.readers import Recording
 
 NAMES = list(identification.FIT_DEFAULT)
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
@@ -215,7 +216,7 @@ def test_stances_heel_strikes_and_noise() -> None:
 
 def test_weight_share_from_the_contralateral_force() -> None:
     """The synthetic other foot carries (1 - w) of the body weight, w of the template."""
-    from footsim.inputs import walk
+    from footsim.model.inputs import walk
     rec, _ = identification.synthetic_recording(truth(), 1100, 0.005, 5, 1, contra=True, lib=load())
     stances, _ = fit_inputs.build(rec, start_values(), mass(), "all")
     s = stances[0]
@@ -276,7 +277,8 @@ def test_undetermined_numbers_are_null_in_json() -> None:
     """A nuisance whose variance is infinite (an undetermined direction) gets a null interval;
     no inf or nan reaches identified.json."""
     import json
-    from footsim import results
+
+    from footsim.fitting import results
     assert results._around(1.0, math.inf) is None and results._around(0.1, 0.3, 0.0) == [0.0, 0.4]
     out = results.json_safe({"a": [1.0, -math.inf], "b": np.float64(np.nan), "c": (np.int64(2), np.bool_(True))})
     assert out == {"a": [1.0, None], "b": None, "c": [2, True]}

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim import identification, params
-from footsim.library import load
+from footsim.fitting import identification
+from footsim.model import params
+from footsim.model.library import load
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNNER = ROOT / "runners" / "identify.py"

@@ -1,4 +1,4 @@
-"""Tests of footsim.intervals: calibration of the 95 % intervals over seeded noise draws, checked on
+"""Tests of footsim.fitting.intervals: calibration of the 95 % intervals over seeded noise draws, checked on
 both sides (not too narrow, not too wide), the profile likelihood, and correlated residuals.
 
 To stay affordable the draws are short (600 samples of one stance, RK4 step 0.2 ms for truth and
@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from footsim import fit_inputs, identification, intervals, params, synthetic
-from footsim.library import load
+from footsim.fitting import fit_inputs, identification, intervals, synthetic
+from footsim.model import params
+from footsim.model.library import load
 
 NAMES = ["E", "K_T", "K_theta", "zeta"]
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
@@ -23,7 +24,7 @@ SAMPLES = 600
 ALPHA = 0.01
 """Each statistical check fails by chance with probability 1 %."""
 Z95 = float(stats.norm.ppf(0.975))
-"""The two-sided 95 % quantile the widths are read with, independent of footsim.intervals (its t
+"""The two-sided 95 % quantile the widths are read with, independent of footsim.fitting.intervals (its t
 quantile of several hundred degrees of freedom is 0.2 % larger)."""
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import reference as ref
 
 G_PRESET = 9.81
@@ -300,11 +299,11 @@ def test_hysteresis_damping_adds_on_compression_and_relieves_on_restitution(lib,
                                        ["law=lankarani-nikravesh", "v_impact=-0.1"]],
                          ids=["v0=0", "v_impact=0", "v_impact<0"])
 def test_hysteresis_laws_refuse_a_non_positive_impact_velocity(overrides):
-    """The hysteresis laws divide by v_impact (which defaults to the case's v0): footsim/params.py
+    """The hysteresis laws divide by v_impact (which defaults to the case's v0): footsim/model/params.py
     refuses a non-positive one (v_impact is POSITIVE; v0 must be positive for these laws when
     v_impact is not given). Accepted, v_impact = 0 would make F_C infinite while the penetration
     grows, and v_impact = -0.1 would reverse the damping (the contact pumping energy in)."""
     from footsim.errors import InputError
-    from footsim import params
+    from footsim.model import params
     with pytest.raises(InputError, match="v_impact|v0"):
         params.load(overrides=overrides)

@@ -1,4 +1,4 @@
-"""Tests of footsim.readers: formats, column detection, overrides and bad input."""
+"""Tests of footsim.recordings.readers: formats, column detection, overrides and bad input."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.readers import read_recording
+from footsim.recordings.readers import read_recording
 
 N = 20  # data rows in the synthetic files
 

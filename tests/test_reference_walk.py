@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import reference as ref
-from footsim import params, simulation
-from footsim.library import load
+
+from footsim.model import params, simulation
+from footsim.model.library import load
 
 DT = 5e-4
 CASES = [("tangent", 0), ("sharp", 0), ("smooth", 0), ("spheres", 16)]

@@ -14,8 +14,8 @@ SCRIPT = """
 import json, pkgutil, sys
 from pathlib import Path
 import footsim
-from footsim import params
-from footsim.synthetic import synthetic_recording
+from footsim.model import params
+from footsim.fitting.synthetic import synthetic_recording
 
 walk = footsim.simulate("walk")
 values = params.load()

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from footsim import params, simulation
-from footsim.paper import TARGETS
+from footsim.model import params, simulation
+from footsim.model.paper import TARGETS
 
 ROOT = Path(__file__).resolve().parent.parent
 SIMULATE = ROOT / "runners" / "simulate.py"

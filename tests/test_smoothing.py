@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 from scipy.signal import argrelextrema
 
-from footsim import params, simulation
-from footsim.library import load
+from footsim.model import params, simulation
+from footsim.model.library import load
 
 FITTED = ("E", "K_T", "K_theta", "zeta")
 

@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim import inputs, params, simulation, stance_inputs
 from footsim.errors import InputError
-from footsim.synthetic import synthetic_recording
+from footsim.fitting.synthetic import synthetic_recording
+from footsim.model import inputs, params, simulation
+from footsim.recordings import stance_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 SIMULATE = ROOT / "runners" / "simulate.py"
@@ -204,7 +205,7 @@ def test_an_inputs_object_is_checked_like_a_table():
 
 
 def test_a_mot_recording_gives_the_csvs_stance(tmp_path, two_stances):
-    """The same recording as OpenSim .mot (the other formats go through footsim.readers too)."""
+    """The same recording as OpenSim .mot (the other formats go through footsim.recordings.readers too)."""
     path, mass = two_stances
     with path.open(newline="") as fh:
         rows = list(csv.reader(fh))[1:]

@@ -1,4 +1,4 @@
-"""Tests of footsim.stances and of the walk template derived from the treadmill recording."""
+"""Tests of footsim.recordings.stances and of the walk template derived from the treadmill recording."""
 
 from __future__ import annotations
 
@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.readers import read_recording
-from footsim.stances import detect_stances, estimate_body_mass, heel_strikes, weight_share
+from footsim.recordings.readers import read_recording
+from footsim.recordings.stances import (
+    detect_stances,
+    estimate_body_mass,
+    heel_strikes,
+    weight_share,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 TREADMILL = ROOT / "footsim" / "data" / "treadmill_vertical_grf.csv"

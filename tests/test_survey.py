@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim import params, simulation, stance_inputs
 from footsim.errors import DivergenceError, InputError
-from footsim.survey import chunks, runner, sampling
+from footsim.model import params, simulation
+from footsim.recordings import stance_inputs
+from footsim.studies.survey import chunks, runner, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
 SURVEY = ROOT / "runners" / "survey.py"
@@ -263,7 +264,7 @@ INPUTS = {
     "non-increasing time": ("time_s,weight_share\n0,0\n0.3,1\n0.3,0\n", "line 4: time_s = 0.3 s does not increase"),
     "share above 1": ("time_s,weight_share\n0,0\n0.3,1.2\n0.6,0\n", "weight share of 1.2, outside [0, 1]"),
 }
-"""The reader is footsim.stance_inputs (its own tests); here: the survey passes its errors on."""
+"""The reader is footsim.recordings.stance_inputs (its own tests); here: the survey passes its errors on."""
 
 
 def _one_line_error(out: Path, args: list[str], expected: str) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from footsim.survey import runner
+from footsim.studies.survey import runner
 
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).with_name("dask")
@@ -86,15 +86,15 @@ def test_unreachable_scheduler_is_one_line_and_exit_2(tmp_path):
 
 def test_a_plain_install_ships_what_workers_compile():
     """Workers elsewhere `pip install` footsim and compile the library on first use: the wheel's
-    package data holds every C source and header of footsim.artifacts.units (checked on the
+    package data holds every C source and header of footsim.model.artifacts.units (checked on the
     pyproject globs; the wheel itself was checked by hand)."""
     import fnmatch
     import tomllib
 
-    from footsim import artifacts
+    from footsim.model import artifacts
 
     tool = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    assert "footsim.survey" in tool["packages"]
+    assert "footsim.studies.survey" in tool["packages"]
     data = tool["package-data"]
     needed = [src for src, _ in artifacts.units(ROOT / "generated")]
     needed += [*(ROOT / "generated").glob("*.h"), *(ROOT / "footsim" / "csrc").glob("*.h")]

@@ -16,8 +16,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from footsim import params, simulation  # noqa: E402
-from footsim.library import load  # noqa: E402
+from footsim.model import params, simulation  # noqa: E402
+from footsim.model.library import load  # noqa: E402
 
 
 def stance_text(case: str) -> str:

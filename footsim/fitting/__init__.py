@@ -1,0 +1,1 @@
+"""Identification: fitting the model's force to recordings, with intervals."""

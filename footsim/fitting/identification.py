@@ -1,0 +1,209 @@
+"""Identify stiffness and damping of the foot from measured vertical ground reaction forces.
+
+    stances, _ = fit_inputs.build(recording, values, body_mass_kg)     # one or several recordings
+    result = identification.identify(stances, values, ["E", "K_T", "K_theta", "zeta"])
+    result.table(), result.to_json()
+
+Weighted nonlinear least squares with shared parameters over all stances (:mod:`footsim.fitting.problem`),
+each stance with its own heel-strike shift and duration change; a robust start (the preset and
+a Sobol scan ranked with the fast runner, the best :data:`STARTS` refined with SciPy's ``trf``
+and the exact Jacobian, two at a time on two threads); 95 % intervals by
+:mod:`footsim.fitting.intervals`; the report by :mod:`footsim.fitting.results`. The measurements behind the
+choices (optimizer, window, smoothing) are in docs/identification.md.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from scipy import optimize
+from scipy.stats import qmc
+
+from footsim.errors import InputError
+from footsim.fitting import intervals as intervals_mod
+from footsim.fitting.coordinates import BOUNDS, NOT_FITTABLE, Coordinate, coordinates  # noqa: F401 (re-exported)
+from footsim.fitting.fit_inputs import Stance
+from footsim.fitting.problem import FORCE, NUISANCE_UNIT_S, V0_UNIT, Problem  # noqa: F401 (re-exported)
+from footsim.fitting.results import CORRELATION_WARN, Result, warnings_for  # noqa: F401 (re-exported)
+from footsim.model.library import Library
+
+FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
+SCAN_POINTS = 32
+SCAN_DECADE = math.log(20.0)
+STARTS = 3
+MAX_NFEV = 100
+FTOL = 1e-6
+"""Relative change of the cost that ends a start; 1e-6 of a cost of m/2 is far below one unit of
+chi-square, the scale on which optima differ statistically."""
+XTOL = 1e-6
+OPTIMIZER = "scipy.optimize.least_squares(method='trf') with the exact Jacobian of footsim_run_sens"
+
+
+def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = STARTS,
+                seed: int = 0, threads: int = 2) -> list[np.ndarray]:
+    """The best distinct starts (parameters' coordinates only) among the preset and a Sobol scan
+    of ``theta_ref / 20 .. theta_ref x 20`` within the bounds (the costs on ``threads`` threads:
+    the compiled runs release the GIL)."""
+    lo, hi = (b[: problem.n_params] for b in problem.z_bounds())
+    n = problem.n_params
+    box_lo = np.array([max(l, -SCAN_DECADE) if c.log else l for l, c in zip(lo, problem.coords)])
+    box_hi = np.array([min(h, SCAN_DECADE) if c.log else h for h, c in zip(hi, problem.coords)])
+    cands = [np.clip(np.zeros(n), lo, hi)]
+    if points > 0:
+        sob = qmc.Sobol(n, scramble=True, seed=seed).random(points)
+        cands += list(box_lo + sob * (box_hi - box_lo))
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+        costs = list(pool.map(lambda z: problem.copy().fast_cost(problem.start(z)), cands))
+    chosen: list[np.ndarray] = []
+    width = np.maximum(box_hi - box_lo, 1e-12)
+    for i in np.argsort(costs):
+        if all(np.max(np.abs(cands[i] - c) / width) > 0.15 for c in chosen):
+            chosen.append(cands[i])
+        if len(chosen) == starts:
+            break
+    return chosen
+
+
+def _solve(problem: Problem, z0: np.ndarray) -> optimize.OptimizeResult:
+    lo, hi = problem.z_bounds()
+    z0 = np.clip(problem.start(z0) if z0.size == problem.n_params else z0, lo + 1e-10, hi - 1e-10)
+    res = optimize.least_squares(problem.residuals, z0, jac=problem.jacobian, bounds=(lo, hi),
+                                 method="trf", x_scale=1.0, max_nfev=MAX_NFEV,
+                                 ftol=FTOL, xtol=XTOL, gtol=1e-8)
+    res.start = z0
+    res.model_evaluations = problem.evaluations
+    return res
+
+
+def _same(a: optimize.OptimizeResult, b: optimize.OptimizeResult, n: int, dof: int) -> bool:
+    """Two optima agree: costs within one unit of (reduced) chi-square, parameters within 5 %."""
+    tol = max(a.cost, b.cost) / max(dof, 1)
+    return abs(a.cost - b.cost) <= tol and np.max(np.abs(a.x[:n] - b.x[:n]), initial=0.0) < 0.05
+
+
+def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
+             lib: Library | None = None, starts: list[np.ndarray] | None = None,
+             scan_points: int = SCAN_POINTS, n_starts: int = STARTS, threads: int = 2,
+             nuisance: bool = True, bounds: dict[str, tuple[float, float, bool]] | None = None,
+             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0) -> Result:
+    """Fit ``names`` to the measured force of ``stances`` (module docstring).
+
+    ``starts`` (the parameters' coordinates: ln(theta / preset) for log coordinates) replaces the
+    robust start; ``nuisance`` fits the heel-strike shift and the duration of each stance too;
+    ``bounds`` replaces :data:`BOUNDS` (:func:`footsim.fitting.coordinates.with_overrides`); ``intervals``:
+    "auto", "profile" or "wald" (:func:`footsim.fitting.intervals.compute`); ``exact``: the Jacobian's
+    columns from the sensitivity runner, else forward differences over the fast one; ``com_harmonics``:
+    the centre-of-mass extension's harmonics per stance (:mod:`footsim.fitting.com`; 0, the paper's
+    model, by default).
+    """
+    t0 = _time.perf_counter()
+    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact,
+                      com_harmonics=com_harmonics)
+    m = problem.measured.size
+    if m <= problem.n_z:
+        raise InputError(f"{m} samples cannot determine {problem.n_z} parameters")
+    if starts is None:
+        starts = scan_starts(problem, scan_points, n_starts, threads=threads)
+    results: list[optimize.OptimizeResult] = []
+    pending = [np.asarray(s, dtype=float) for s in starts]
+    workers = max(1, min(threads, len(pending)))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        while pending:
+            batch, pending = pending[:workers], pending[workers:]
+            results += list(pool.map(lambda z: _solve(problem.copy(), z), batch))
+            if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], problem.n_params, m - problem.n_z):
+                break
+    best = min(results, key=lambda r: r.cost)
+    out = _summarize(problem, best, results, intervals)
+    out.wall_s = _time.perf_counter() - t0
+    return out
+
+
+def _at_bound(problem: Problem, z: np.ndarray) -> dict[str, str]:
+    """The fitted parameters whose value ended at a bound of their range."""
+    zl, zh = problem.z_bounds()
+    out = {}
+    for k, c in enumerate(problem.coords):
+        if z[k] - zl[k] < 1e-6:
+            out[c.name] = "lower"
+        elif zh[k] - z[k] < 1e-6:
+            out[c.name] = "upper"
+    return out
+
+
+def _summarize(problem: Problem, best, results, mode: str) -> Result:
+    z = best.x
+    iv = intervals_mod.compute(problem, z, mode)
+    r = problem.residuals(z)
+    f = r / problem.weights + problem.measured
+    n = problem.n_params
+    cov = iv.covariance_full[:n, :n]
+    std = iv.std_z[:n]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(std, std)
+    coords = problem.coords
+    resid = f - problem.measured
+    res = Result(
+        names=problem.names, units=[c.unit for c in coords], log=[c.log for c in coords],
+        value=np.array([c.value(zi) for c, zi in zip(coords, z[:n])]),
+        ci=iv.white, ci_correlated=iv.correlated,
+        start=np.array([c.value(zi) for c, zi in zip(coords, best.start[:n])]),
+        bounds=[(c.lower, c.upper) for c in coords], covariance=cov, correlation=corr, std_z=std,
+        rmse_N=float(np.sqrt(np.mean(resid**2))), r_squared=_r2(problem.measured, f), samples=r.size,
+        stances=problem.stances, simulated=f, measured=problem.measured.copy(),
+        iterations=int(best.njev),
+        evaluations=int(problem.evaluations + sum(x.model_evaluations for x in results)),
+        converged=bool(best.status > 0), message=str(best.message), wall_s=0.0, intervals=iv,
+        values=problem.parameters(z), at_bound=_at_bound(problem, z))
+    if problem.nuisance:
+        unit, k = NUISANCE_UNIT_S * 1e3, problem.per_stance
+        res.shift_ms, res.duration_change_ms = z[n::k] * unit, z[n + 1::k] * unit
+        res.shift_ci_ms = iv.quantile * iv.std_z[n::k] * unit
+        res.duration_ci_ms = iv.quantile * iv.std_z[n + 1::k] * unit
+        if problem.fit_v0:
+            res.touchdown_m_s = z[n + 2::k] * V0_UNIT
+            res.touchdown_ci_m_s = iv.quantile * iv.std_z[n + 2::k] * V0_UNIT
+    if problem.com_terms:
+        res.com_m_s2 = problem.com_amplitudes(z)
+        res.com_ci_m_s2 = iv.quantile * problem.com_amplitudes(iv.std_z)
+        res.com_bounds_m_s2 = [problem.com_bounds(s) for s in problem.stances]
+        res.com_T_s = problem.stances_T(z)
+    res.starts = [{"start": {c.name: c.value(zi) for c, zi in zip(coords, x.start[:n])},
+                   "optimum": {c.name: c.value(zi) for c, zi in zip(coords, x.x[:n])},
+                   "cost": float(x.cost), "iterations": int(x.njev), "status": int(x.status)}
+                  for x in results]
+    res.z = np.array(z, dtype=float)
+    res.warnings = warnings_for(res)
+    res.dense = problem.dense_force(z)
+    res.smoothing = smoothing_json(problem, z)
+    return res
+
+
+def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
+    ss_tot = float(np.sum((measured - measured.mean()) ** 2))
+    return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
+
+
+def poorly_determined(res: Result) -> list[str]:
+    """Warnings for parameters that the data do not pin down (:func:`footsim.fitting.results.warnings_for`)."""
+    return warnings_for(res)
+
+
+def smoothing_json(problem: Problem, z: np.ndarray) -> dict:
+    """The smoothing the fit used and, at the optimum, its measured effect on the simulated force."""
+    out = {"contact_mode": problem.mode, "smoothed": problem.smooth}
+    if problem.smooth:
+        out.update({
+            "smooth_max": "max(x, 0) -> (x + sqrt(x^2 + eps^2)) / 2",
+            **problem.lib.manifest.smooth_maxima,
+            "versus": f"the sharp {problem.sharp_mode} mode at the optimum, model grid over the fitted windows",
+            **problem.smoothing_difference(z)})
+    return out
+
+
+def synthetic_recording(*args, **kwargs):
+    """:func:`footsim.fitting.synthetic.synthetic_recording` (kept here for the callers of before)."""
+    from footsim.fitting.synthetic import synthetic_recording as make
+    return make(*args, **kwargs)

@@ -1,0 +1,227 @@
+"""Identify a foot from recording files: what runners/identify.py and ``footsim.identify`` share.
+
+    job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
+    job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6)}, com=2)   # the CoM extension
+    done = identify_files.fit(job)              # the fit (seconds)
+    done.report                                  # the dict identified.json holds
+    identify_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
+
+:func:`prepare` reads the recordings (footsim.recordings.readers), checks the options, the fitted names and
+their search ranges, estimates each body mass and builds the stances (footsim.fitting.fit_inputs); a bad
+file or option is an InputError before the fit starts. ``com`` K > 0 adds the centre-of-mass
+extension (footsim.fitting.com: K harmonics of the body's vertical acceleration per stance); 0, the
+paper's model, is the default. :func:`fit` runs
+:func:`footsim.fitting.identification.identify` and assembles the report (docs/identification.md).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from footsim.errors import InputError
+from footsim.fitting import com as com_mod
+from footsim.fitting import coordinates
+from footsim.recordings import readers
+
+FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
+
+
+@dataclass(frozen=True)
+class FileOptions:
+    """The per-recording options of identify.py (columns as names or 0-based indices; C3D: platforms)."""
+
+    mass: float | None = None     # body mass [kg]; None: estimated from whole strides
+    side: str | None = None       # prosthetic side, left or right (None: right / the first plate)
+    stance: str = "all"           # a 1-based stance number or "all"
+    time_col: str | None = None
+    force_col: str | None = None
+    contra_col: str | None = None
+
+    def checked(self) -> "FileOptions":
+        """These options with the stance as text, refused where impossible."""
+        if self.mass is not None and not math.isfinite(self.mass):
+            raise InputError(f"--mass {self.mass}: not a finite number")
+        if self.side is not None and self.side not in readers.SIDES:
+            raise InputError(f"--side {self.side!r}: invalid choice: {self.side!r} (left or right)")
+        stance = str(self.stance)
+        if stance != "all" and not (stance.isdigit() and int(stance) >= 1):
+            raise InputError(f"--stance {stance!r}: give a stance number (1, 2, ...) or 'all'")
+        return FileOptions(self.mass, self.side, stance, self.time_col, self.force_col, self.contra_col)
+
+
+@dataclass
+class Job:
+    """Everything the fit needs, checked."""
+
+    values: dict[str, float]
+    names: list[str]
+    bounds: dict[str, tuple[float, float, bool]]
+    bound_overrides: dict[str, tuple[float, float]]
+    stances: list
+    files: list[dict]             # per recording: what identified.json says before the fit
+    end_fraction: float
+    intervals: str
+    preset: str
+    com_harmonics: int = 0
+
+
+@dataclass
+class Identified:
+    """The fit (footsim.fitting.results.Result) and identified.json's dict."""
+
+    result: object
+    report: dict = field(default_factory=dict)
+
+
+def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = FIT_DEFAULT,
+            bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
+            intervals: str = "auto", com: int | str = 0) -> Job:
+    """Read and check the recordings and options (module docstring)."""
+    if not files:
+        raise InputError("give at least one recording")
+    com_harmonics = com_mod.check_harmonics(com)
+    if intervals not in ("auto", "profile", "wald"):
+        raise InputError(f"--intervals {intervals!r}: choose auto, profile or wald")
+    opts = {str(f): o.checked() for f, o in files.items()}
+    overrides = coordinates.parse_bounds([f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in (bounds or {}).items()])
+    ranges = coordinates.with_overrides(overrides)
+    recs = {f: readers.read_recording(f, o.time_col, o.force_col, o.contra_col, o.side) for f, o in opts.items()}
+    from footsim.fitting import (
+        fit_inputs,  # the files first: a bad one is refused early
+    )
+    from footsim.model import params as params_mod
+    values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
+              else params_mod.load(Path(params) if params else None))
+    names = list(fit)
+    coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
+    end = fit_inputs.END_FRACTION if end_fraction is None else end_fraction
+    reports, stances = [], []
+    for f, rec in recs.items():
+        mass, mass_source = fit_inputs.body_mass(rec, opts[f].mass, values["g"])
+        fit_inputs.effective_mass_max(mass, values, f)
+        found, skipped = fit_inputs.build(rec, values, mass, opts[f].stance, len(names), end)
+        stances += found
+        reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
+    values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
+    preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
+    return Job(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
+
+
+def fit(job: Job, lib=None) -> Identified:
+    """Fit the job's stances; the report is identified.json's dict (finite numbers or null)."""
+    from footsim.fitting import identification
+    from footsim.fitting.results import json_safe
+    from footsim.model.library import load
+    result = identification.identify(job.stances, job.values, job.names, lib or load(), bounds=job.bounds,
+                                     intervals=job.intervals, com_harmonics=job.com_harmonics)
+    return Identified(result, json_safe(_report(job, result)))
+
+
+def write(out: Path, done: Identified) -> list[Path]:
+    """identified.json, fit.csv and fit.png into ``out``, all or nothing."""
+    from footsim.model.output import staged
+    names = ("identified.json", "fit.csv", "fit.png")
+    with staged(Path(out)) as tmp:
+        (tmp / names[0]).write_text(json.dumps(done.report, indent=2, allow_nan=False) + "\n")
+        _write_csv(tmp / names[1], done.result)
+        _plot(tmp / names[2], done.result)
+    return [Path(out) / n for n in names]
+
+
+def _file_report(rec, o: FileOptions, mass: float, mass_source: str, stances, skipped) -> dict:
+    """What identified.json says about one recording before the fit."""
+    contra = rec.contra is not None
+    return {
+        "recording": rec.path, "force_column": rec.force_label, "contra_column": rec.contra_label,
+        "side": o.side or "right (default)", "body_mass_kg": mass, "body_mass_source": mass_source,
+        "stances": [s.number for s in stances], "skipped_stances": skipped,
+        "effective_mass_from": ("contralateral force" if contra else "walking template")
+        + (" (completed from the walking template where the other plate missed the foot)"
+           if any(s.completion for s in stances) else ""),
+        "effective_mass": ("M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w = clip(1 - contra / "
+                           "(body mass g), 0, 1), completed from the walking template where the other plate reads "
+                           "nothing although walking puts the other foot on the ground" if contra else
+                           "M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w: walking template "
+                           "scaled to the stance"),
+    }
+
+
+def _report(job: Job, result) -> dict:
+    """identified.json."""
+    files, names, bounds = job.files, job.names, job.bounds
+    fits = {f["recording"]: f for f in result.per_file()}
+    recordings = [dict(f, r_squared=fits[f["recording"]]["r_squared"], rmse_N=fits[f["recording"]]["rmse_N"],
+                       samples=fits[f["recording"]]["samples"]) for f in files]
+    single = {k: files[0][k] for k in ("recording", "force_column", "contra_column", "side", "body_mass_kg",
+                                       "body_mass_source", "effective_mass")} if len(files) == 1 else {}
+    ident = result.to_json()
+    ident.pop("recordings", None)
+    return {
+        **single,
+        "recordings": recordings,
+        "preset": job.preset,
+        "search_ranges": {n: {"bounds": list(bounds[n][:2]), "space": "log" if bounds[n][2] else "linear",
+                              "source": "--bounds" if n in job.bound_overrides else "default"}
+                          for n in names},
+        "leg_angle": "theta1 linear from theta1_start at heel strike to theta1_end at toe-off",
+        "touchdown": ("each stance starts at its heel strike with foot and body at its own fitted touchdown "
+                      "velocity v0 (touchdown_velocity_m_s)" if "v0" not in names else
+                      "every stance starts with the fitted v0"),
+        "sampling": "each sample is compared with the mean of the model force over the sample's interval "
+                    "(the RK4 grid's piecewise-linear force integrated)",
+        "fit_window": f"from the heel strike (less the shift bound) to {job.end_fraction:g} of the stance",
+        "com_extension": ({"harmonics": job.com_harmonics, "shape": com_mod.SHAPE,
+                           "effective_share": com_mod.DEFINITION,
+                           "amplitudes": "fitted per stance (stances_used: com_acceleration)"}
+                          if job.com_harmonics else "off (the paper's model)"),
+        **ident,
+        "fixed_parameters": {k: v for k, v in job.values.items() if k not in names and math.isfinite(v)},
+    }
+
+
+def _write_csv(path: Path, result) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time_s", "measured_N", "simulated_N", "residual_N", "stance", "recording"])
+        for s, sl in zip(result.stances, result.slices()):
+            for k, (sim, meas) in enumerate(zip(result.simulated[sl], result.measured[sl])):
+                w.writerow([f"{s.heel_strike_s + s.tau[k]:.6f}", f"{meas:.4f}", f"{sim:.4f}",
+                            f"{sim - meas:.4f}", s.number, s.source])
+
+
+def _plot(path: Path, result) -> None:
+    """One panel pair (force, residual) per recording, its stances overlaid."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = result.files()
+    fig = plt.figure(figsize=(9, 5.2 * len(files) + 1.0))
+    grid = fig.add_gridspec(3 * len(files) - 1, 1, height_ratios=([3, 1.3, 0.5] * len(files))[:-1], hspace=0.3)
+    per = {f["recording"]: f for f in result.per_file()}
+    for row, name in enumerate(files):
+        top = fig.add_subplot(grid[3 * row])
+        bottom = fig.add_subplot(grid[3 * row + 1], sharex=top)
+        members = [k for k, s in enumerate(result.stances) if s.source == name]
+        for j, k in enumerate(members):
+            s, sl = result.stances[k], result.slices()[k]
+            color = f"C{j % 10}"
+            t_dense, f_dense = result.dense[k]
+            top.plot(s.tau, result.measured[sl], ".", ms=2.5, color="0.5", alpha=0.6)
+            top.plot(t_dense - s.heel_strike_s, f_dense, "-", lw=1.0, color=color, label=f"stance {s.number}")
+            bottom.plot(s.tau, result.simulated[sl] - result.measured[sl], ".", ms=2, color=color)
+        top.plot([], [], ".", color="0.5", label="measured")
+        q = per[name]
+        top.set_title(f"{Path(name).name}: R$^2$ = {q['r_squared']:.3f}, RMSE = {q['rmse_N']:.1f} N, "
+                      f"{len(members)} stance{'s' * (len(members) != 1)}", fontsize=10)
+        top.set_ylabel("vertical GRF [N]")
+        top.legend(loc="upper right", fontsize=8)
+        bottom.axhline(0.0, color="k", lw=0.6)
+        bottom.set_ylabel("residual [N]")
+        bottom.set_xlabel("time after heel strike [s]")
+    fig.suptitle(f"R$^2$ = {result.r_squared:.3f} over {len(files)} recording{'s' * (len(files) != 1)}",
+                 fontsize=10)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)

@@ -1,0 +1,349 @@
+"""What an identification reports: the :class:`Result` behind identified.json, fit.csv, fit.png
+and the console table, and the warnings about what the data do not pin down.
+
+    result.table()            # the console table, per file and per stance
+    result.to_json()          # the identification's part of identified.json
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from footsim.fitting import com as com_mod
+from footsim.fitting.fit_inputs import Stance
+from footsim.fitting.intervals import Interval, Intervals
+
+CORRELATION_WARN = 0.95
+CORRELATION_INFLATION_WARN = 4.0
+WIDE_FACTOR = 10.0
+"""A log-space parameter whose interval spans more than this factor is poorly determined."""
+
+
+@dataclass
+class Result:
+    """Everything identified.json, fit.csv and the console table report."""
+
+    names: list[str]
+    units: list[str]
+    log: list[bool]
+    value: np.ndarray
+    ci: list[Interval]                # 95 %, independent residuals
+    ci_correlated: list[Interval]     # 95 %, allowing for the residuals' correlation
+    start: np.ndarray
+    bounds: list[tuple[float, float]]
+    covariance: np.ndarray     # of z: ln(theta) for log coordinates, theta / scale otherwise
+    correlation: np.ndarray
+    std_z: np.ndarray
+    rmse_N: float
+    r_squared: float
+    samples: int
+    stances: list[Stance]
+    simulated: np.ndarray      # model force at the samples [N] (means over the sample intervals)
+    measured: np.ndarray
+    iterations: int
+    evaluations: int
+    converged: bool
+    message: str
+    wall_s: float
+    intervals: Intervals
+    starts: list[dict] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    values: dict[str, float] = field(default_factory=dict)
+    at_bound: dict[str, str] = field(default_factory=dict)   # name -> "lower" / "upper"
+    shift_ms: np.ndarray | None = None     # fitted heel-strike shift of each stance [ms]
+    shift_ci_ms: np.ndarray | None = None  # half width of its 95 % interval [ms]
+    duration_change_ms: np.ndarray | None = None   # fitted change of each stance's duration [ms]
+    duration_ci_ms: np.ndarray | None = None
+    touchdown_m_s: np.ndarray | None = None     # fitted touchdown velocity v0 of each stance [m/s]
+    touchdown_ci_m_s: np.ndarray | None = None  # half width of its 95 % interval [m/s]
+    com_m_s2: np.ndarray | None = None      # (stances, 2 K) centre-of-mass amplitudes [m/s^2] (footsim.fitting.com)
+    com_ci_m_s2: np.ndarray | None = None   # half widths of their 95 % intervals [m/s^2]
+    com_bounds_m_s2: list = field(default_factory=list)   # per stance: (lower, upper) arrays [m/s^2]
+    com_T_s: np.ndarray | None = None       # the fitted stance durations the harmonics span [s]
+    dense: list = field(default_factory=list)      # per stance: model time grid [s] and force [N]
+    smoothing: dict = field(default_factory=dict)  # the contact mode fitted and its difference to the sharp one
+    z: np.ndarray | None = None                    # the optimum in the problem's coordinates
+
+    # --- the numbers the tests and the benchmark read -------------------------------------
+
+    @property
+    def ci_low(self) -> np.ndarray:
+        return np.array([c.low if c.determined else np.nan for c in self.ci])
+
+    @property
+    def ci_high(self) -> np.ndarray:
+        return np.array([c.high if c.determined else np.nan for c in self.ci])
+
+    @property
+    def reduced_chi_square(self) -> float:
+        return self.intervals.reduced_chi_square
+
+    @property
+    def autocorrelation(self) -> float:
+        return self.intervals.lag1
+
+    @property
+    def ci_inflation(self) -> float:
+        """The variance inflation of AR(1) residuals, (1 + rho) / (1 - rho) (1: not significant)."""
+        return self.intervals.correlation_time
+
+    # --- per file and per stance ------------------------------------------------------------
+
+    def slices(self) -> list[slice]:
+        """The samples of each stance in ``simulated`` and ``measured``."""
+        out, offset = [], 0
+        for s in self.stances:
+            out.append(slice(offset, offset + s.tau.size))
+            offset += s.tau.size
+        return out
+
+    def files(self) -> list[str]:
+        """The recordings, in the order of their first stance."""
+        return list(dict.fromkeys(s.source for s in self.stances))
+
+    def _fit_of(self, mask: np.ndarray) -> dict:
+        meas, sim = self.measured[mask], self.simulated[mask]
+        return {"samples": int(mask.sum()), "rmse_N": float(np.sqrt(np.mean((sim - meas) ** 2))),
+                "r_squared": _r2(meas, sim)}
+
+    def per_file(self) -> list[dict]:
+        """Fit quality of each recording."""
+        out = []
+        for f in self.files():
+            mask = np.zeros(self.measured.size, dtype=bool)
+            numbers = []
+            for s, sl in zip(self.stances, self.slices()):
+                if s.source == f:
+                    mask[sl] = True
+                    numbers.append(s.number)
+            out.append({"recording": f, "stances": numbers, **self._fit_of(mask)})
+        return out
+
+    def table(self) -> str:
+        """The short console table: parameters, then the fit per file and per stance."""
+        lines = [f"{'parameter':<12} {'value':>11}  {'95 % CI':<26} {'95 % CI, correlated resid.':<28} unit"]
+        for k, name in enumerate(self.names):
+            flag = {"lower": " (at lower bound)", "upper": " (at upper bound)"}.get(self.at_bound.get(name), "")
+            lines.append(f"{name:<12} {self.value[k]:>11.4g}  {_interval(self.ci[k]):<26} "
+                         f"{_interval(self.ci_correlated[k]):<28} {self.units[k]}{flag}")
+        status = "converged" if self.converged else f"NOT converged ({self.message})"
+        n_st = len(self.stances)
+        lines.append(f"RMSE {self.rmse_N:.3g} N, R^2 {self.r_squared:.4f}, {self.samples} samples in "
+                     f"{n_st} stance{'s' * (n_st != 1)}, {self.iterations} iterations, {status}, "
+                     f"{self.wall_s:.2f} s")
+        if self.com_m_s2 is not None:
+            for k, s in enumerate(self.stances):
+                c = self._com_json(k)
+                terms = ", ".join(f"{n} {a:+.3g} {com_mod.UNIT}" + (f" (at {b} bound)" if b else "")
+                                  for n, a, b in zip(c["names"], c["amplitudes_m_s2"], c["at_bound"]))
+                lines.append(f"  {s.label}: CoM acceleration {terms}; excursion "
+                             f"{100 * c['excursion_peak_to_peak_m']:.2f} cm peak to peak, highest at "
+                             f"{c['highest_after_start_s']:.3f} s")
+        many = len(self.files()) > 1
+        if many or n_st > 1:
+            for f in self.per_file():
+                if many:
+                    lines.append(f"  {f['recording']}: R^2 {f['r_squared']:.4f}, RMSE {f['rmse_N']:.3g} N")
+                for s, sl in zip(self.stances, self.slices()):
+                    if s.source == f["recording"]:
+                        m = np.zeros(self.measured.size, dtype=bool)
+                        m[sl] = True
+                        q = self._fit_of(m)
+                        lines.append(f"  {'  ' if many else ''}stance {s.number}: R^2 {q['r_squared']:.4f}, "
+                                     f"RMSE {q['rmse_N']:.3g} N, {q['samples']} samples")
+        return "\n".join(lines)
+
+    def _stance_json(self, k: int) -> dict:
+        s = self.stances[k]
+        mask = np.zeros(self.measured.size, dtype=bool)
+        mask[self.slices()[k]] = True
+        out = {"recording": s.source, "number": s.number, "heel_strike_s": s.heel_strike_s,
+               "duration_s": s.duration_s, "noise_sigma_N": s.sigma, "sample_interval_s": s.sample_interval_s,
+               "body_mass_kg": s.body_mass_kg, "effective_mass_from": s.mass_source,
+               "effective_mass_completed": list(s.completion), "assumptions": list(s.assumptions),
+               **self._fit_of(mask)}
+        if self.shift_ms is not None:
+            sh, dT = float(self.shift_ms[k]), float(self.duration_change_ms[k])
+            out["heel_strike_shift_ms"] = sh
+            out["heel_strike_shift_ci95_ms"] = _around(sh, float(self.shift_ci_ms[k]))
+            out["duration_change_ms"] = dT
+            out["duration_change_ci95_ms"] = _around(dT, float(self.duration_ci_ms[k]))
+            out["fitted_heel_strike_s"] = s.heel_strike_s + sh / 1e3
+            out["fitted_duration_s"] = s.duration_s + dT / 1e3
+        if self.touchdown_m_s is not None:
+            v0, h = float(self.touchdown_m_s[k]), float(self.touchdown_ci_m_s[k])
+            out["touchdown_velocity_m_s"] = v0
+            out["touchdown_velocity_ci95_m_s"] = _around(v0, h, 0.0)
+        if self.com_m_s2 is not None:
+            out["com_acceleration"] = self._com_json(k)
+        return out
+
+    def com_at_bound(self, k: int) -> list[str | None]:
+        """Per amplitude of stance k: "lower", "upper" or None."""
+        lo, hi = self.com_bounds_m_s2[k]
+        tol = 1e-6 * np.maximum(hi - lo, 1.0)
+        return [("lower" if a - l < t else "upper" if h - a < t else None)
+                for a, l, h, t in zip(self.com_m_s2[k], lo, hi, tol)]
+
+    def _com_json(self, k: int) -> dict:
+        """The centre-of-mass extension of stance k: amplitudes, intervals, bounds, the excursion."""
+        amps, T = [float(a) for a in self.com_m_s2[k]], float(self.com_T_s[k])
+        lo, hi = self.com_bounds_m_s2[k]
+        return {"shape": com_mod.SHAPE, "effective_share": com_mod.DEFINITION, "T_s": T,
+                "names": com_mod.names(len(amps)), "amplitudes_m_s2": amps,
+                "amplitudes_ci95_m_s2": [_around(a, float(h)) for a, h in zip(amps, self.com_ci_m_s2[k])],
+                "bounds_m_s2": [[float(a), float(b)] for a, b in zip(lo, hi)],
+                "at_bound": self.com_at_bound(k),
+                "excursion_peak_to_peak_m": com_mod.excursion_m(amps, T),
+                "highest_after_start_s": com_mod.highest_s(amps, T)}
+
+    def to_json(self) -> dict:
+        iv = self.intervals
+        params = {}
+        for k, name in enumerate(self.names):
+            params[name] = {
+                "value": float(self.value[k]), "unit": self.units[k],
+                "determined": self.ci[k].determined,
+                "ci95": self.ci[k].json(), "ci95_method": self.ci[k].method, "ci95_note": self.ci[k].note,
+                "ci95_correlated_residuals": self.ci_correlated[k].json(),
+                "ci95_correlated_residuals_method": self.ci_correlated[k].method,
+                "ci95_correlated_residuals_note": self.ci_correlated[k].note,
+                "variance_inflation_correlated_residuals": (float(iv.inflation[k]) if iv.inflation is not None
+                                                            and np.isfinite(iv.inflation[k]) else None),
+                "at_bound": self.at_bound.get(name),
+                "space": "log" if self.log[k] else "linear",
+                "std_z": float(self.std_z[k]) if np.isfinite(self.std_z[k]) else None,
+                "start": float(self.start[k]),
+                "bounds": [float(b) for b in self.bounds[k]],
+            }
+        coords = [f"ln({n})" if lg else n for n, lg in zip(self.names, self.log)]
+        return {
+            "parameters": params,
+            "fitted_coordinates": coords,
+            "covariance": _finite(self.covariance),
+            "correlation": _finite(self.correlation),
+            "rmse_N": self.rmse_N, "r_squared": self.r_squared,
+            "samples_used": self.samples,
+            "recordings": self.per_file(),
+            "stances_used": [self._stance_json(k) for k in range(len(self.stances))],
+            "iterations": self.iterations, "function_evaluations": self.evaluations,
+            "converged": self.converged, "optimizer_message": self.message,
+            "wall_time_s": self.wall_s,
+            "reduced_chi_square": iv.reduced_chi_square,
+            "residual_autocorrelation_lag1": iv.lag1,
+            "residual_variance_inflation_ar1": iv.correlation_time,
+            "effective_samples": iv.effective_samples,
+            "profiled_parameters": iv.profiled,
+            "contact_smoothing": self.smoothing,
+            "starts": self.starts,
+            "warnings": self.warnings,
+        }
+
+
+def _around(x: float, half: float, floor: float = -math.inf) -> list[float] | None:
+    """``[x - half, x + half]`` (not below ``floor``), or None when ``half`` is not finite (a
+    direction the data do not determine)."""
+    return [max(x - half, floor), x + half] if math.isfinite(half) else None
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no inf or nan)."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _interval(c: Interval) -> str:
+    if not c.determined:
+        return "not determined"
+    mark = "*" if c.note else ""
+    return f"[{c.low:.4g}, {c.high:.4g}]{mark}"
+
+
+def _finite(a: np.ndarray) -> list:
+    """A matrix for JSON: non-finite entries (undetermined directions) become null."""
+    return [[float(x) if np.isfinite(x) else None for x in row] for row in np.asarray(a)]
+
+
+def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
+    ss_tot = float(np.sum((measured - measured.mean()) ** 2))
+    return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
+
+
+def warnings_for(res: Result) -> list[str]:
+    """Warnings for parameters that the data do not pin down, and for what the inputs assumed."""
+    out = []
+    n = len(res.names)
+    for i in range(n):
+        for j in range(i + 1, n):
+            c = res.correlation[i, j]
+            if np.isfinite(c) and abs(c) > CORRELATION_WARN:
+                out.append(f"{res.names[i]} and {res.names[j]} are poorly determined: "
+                           f"correlation {c:+.3f} (above {CORRELATION_WARN})")
+    for k, name in enumerate(res.names):
+        c, unit = res.ci[k], res.units[k]
+        if not c.determined:
+            out.append(f"{name} is not determined by the data: {c.note}; no interval is reported")
+            continue
+        wide = (c.high / c.low > WIDE_FACTOR) if res.log[k] and c.low > 0 else (c.high - c.low > abs(res.value[k]))
+        if wide:
+            out.append(f"{name} is poorly determined: 95 % CI [{c.low:.4g}, {c.high:.4g}] {unit} "
+                       f"({c.method})")
+        if c.note:
+            out.append(f"{name}: {c.note}")
+        cc = res.ci_correlated[k]
+        if not cc.determined and cc.method != "none":
+            out.append(f"{name} is not determined once the correlation of the residuals is allowed for "
+                       "(ci95_correlated_residuals is null)")
+    for name, side in res.at_bound.items():
+        k = res.names.index(name)
+        out.append(f"{name} ended at the {side} bound of its physical range "
+                   f"[{res.bounds[k][0]:.4g}, {res.bounds[k][1]:.4g}] {res.units[k]}: the fit would go beyond it "
+                   "(widen it with --bounds if the range is wrong, else the model or the data are at fault)")
+    if res.shift_ms is not None:
+        for k, s in enumerate(res.stances):
+            up = s.duration_bound_s if s.duration_upper_s is None else s.duration_upper_s
+            for what, val, lo, hi in (("heel-strike shift", res.shift_ms[k], -s.shift_bound_s, s.shift_bound_s),
+                                      ("duration change", res.duration_change_ms[k], -s.duration_bound_s, up)):
+                tol = 1e-3 * max(hi * 1e3, 1.0)
+                if abs(val - lo * 1e3) < tol or abs(val - hi * 1e3) < tol:
+                    out.append(f"{s.label}: the {what} ended at its bound ({val:+.2f} ms)")
+    if res.com_m_s2 is not None:
+        for k, s in enumerate(res.stances):
+            lo, hi = res.com_bounds_m_s2[k]
+            for j, side in enumerate(res.com_at_bound(k)):
+                if side:
+                    out.append(f"{s.label}: the CoM acceleration amplitude {com_mod.names(j + 1)[j]} ended at its "
+                               f"{side} bound "
+                               f"({res.com_m_s2[k][j]:+.3g} {com_mod.UNIT}, range [{lo[j]:.3g}, {hi[j]:.3g}]: "
+                               f"{100 * com_mod.MAX_EXCURSION_M:.0f} cm of excursion or "
+                               f"{com_mod.MAX_ACCELERATION_G:g} g per amplitude)")
+    for s in res.stances:
+        for c in s.completion:
+            t0, t1 = c["span_s"]
+            out.append(f"{s.label}: effective mass completed from the walking template over {t0:.3f}-{t1:.3f} s "
+                       f"({c['where']}, {c['fitted_samples']} fitted samples): {c['reason']}")
+        for a in s.assumptions:
+            out.append(f"{s.label}: {a}")
+    iv = res.intervals
+    if iv.correlation_time > CORRELATION_INFLATION_WARN:
+        none = all(c.method == "none" for c in res.ci_correlated)
+        out.append(f"the residuals are strongly correlated (lag-1 autocorrelation {iv.lag1:.3f}: the {res.samples} "
+                   f"samples count as {iv.effective_samples:.3g} independent ones): the model does not describe this "
+                   "force within its noise; ci95 assumes independent residuals, ci95_correlated_residuals allows "
+                   "for AR(1) residuals" + (f" and is null for every parameter ({iv.effective_samples:.3g} effective "
+                                            f"samples for {res.covariance.shape[0]} parameters and the nuisances)"
+                                            if none else ""))
+    if not res.converged:
+        out.append(f"the optimizer did not converge: {res.message}")
+    return out

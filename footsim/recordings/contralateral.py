@@ -1,0 +1,153 @@
+"""The other foot's force as the fit uses it: the gait, and the weight share where the other plate
+missed the foot.
+
+    g = contralateral.gait(rec.time, rec.force, rec.contra, body_weight_N)   # Gait("walking", why)
+    share, completion, where = contralateral.complete(tau, share, contra, T, g, body_weight_N)
+
+Walking has no flight phase: while this foot loads or unloads, the other one is on the ground.
+If the other plate reads nothing at this foot's heel strike or toe-off, the other foot was off the
+plates, ``w = 1 - F_contra / BW`` says 1 (full body mass) where the other foot carried most of
+it, and the share is completed there from the walking template (docs/identification.md,
+"Effective mass").
+Running (flight phases: both plates read nothing between the stances) is never completed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from footsim.model import inputs as inputs_mod
+from footsim.recordings import stances as stances_mod
+
+ZERO_FRACTION = 0.02
+ZERO_MIN_N = 10.0
+"""A plate 'reads nothing' below max(2 % of body weight, 10 N)."""
+LOADED_FRACTION = 0.10
+DOUBLE_SUPPORT_S = 0.03
+"""Double support: both plates above 10 % of body weight for 30 ms."""
+FLIGHT_S = (0.02, 0.30)
+"""Flight: both plates read nothing for 20-300 ms between a stance on one and a stance on the other
+(walking past the plates gives longer gaps: a whole swing)."""
+WALK_MIN_STANCE_S = 0.45
+WALK_MAX_PEAK_BW = 1.5
+"""Without double support or flight on the plates: walking stances last 0.5-0.9 s and peak at
+1.0-1.3 body weights, running ones 0.15-0.35 s at 2-3."""
+TEMPLATE_FULL = 0.99
+"""The template's single support: weight share at or above this."""
+EDGE_S = 0.01
+"""[s] the other plate is judged over the first and the last 10 ms of this foot's stance."""
+
+
+@dataclass(frozen=True)
+class Gait:
+    """Walking, running or unknown, and the evidence."""
+
+    kind: str
+    reason: str
+
+
+def zero_level(weight_N: float) -> float:
+    """The force [N] below which a plate reads nothing."""
+    return max(ZERO_FRACTION * weight_N, ZERO_MIN_N)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(np.int8), [0]))))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
+
+
+def gait(time: np.ndarray, force: np.ndarray, contra: np.ndarray, weight_N: float) -> Gait:
+    """Walking when both plates carry load at once somewhere, running when both read nothing
+    between a stance on one and a stance on the other; else from this foot's stances."""
+    time, force, contra = (np.asarray(a, dtype=float) for a in (time, force, contra))
+    zero, loaded = zero_level(weight_N), LOADED_FRACTION * weight_N
+    double = [(a, b) for a, b in _runs((force > loaded) & (contra > loaded))
+              if time[b - 1] - time[a] >= DOUBLE_SUPPORT_S]
+    flights = []
+    for a, b in _runs((force <= zero) & (contra <= zero)):
+        if a == 0 or b == len(time) or not FLIGHT_S[0] <= time[b - 1] - time[a] <= FLIGHT_S[1]:
+            continue
+        before = (force[a - 1] > zero, contra[a - 1] > zero)
+        after = (force[b] > zero, contra[b] > zero)
+        if before in ((True, False), (False, True)) and after == before[::-1]:
+            flights.append((a, b))
+    if double and not flights:
+        a, b = double[0]
+        return Gait("walking", f"double support (both plates above {loaded:.0f} N) for "
+                               f"{1e3 * (time[b - 1] - time[a]):.0f} ms at {time[a]:.3f} s")
+    if flights and not double:
+        a, b = flights[0]
+        return Gait("running", f"flight phase (both plates below {zero:.0f} N between a stance on one and "
+                               f"one on the other) for {1e3 * (time[b - 1] - time[a]):.0f} ms at {time[a]:.3f} s")
+    if flights and double:
+        return Gait("unknown", "the plates show double support and flight phases")
+    return _gait_from_stances(time, force, weight_N)
+
+
+def _gait_from_stances(time: np.ndarray, force: np.ndarray, weight_N: float) -> Gait:
+    """This foot's complete stances: long and below 1.5 body weights is walking."""
+    runs = [(a, b) for a, b, c0, c1 in stances_mod.stance_runs(time, force) if not (c0 or c1)]
+    if not runs:
+        return Gait("unknown", "no double support or flight on the plates and no complete stance")
+    duration = float(np.median([time[b] - time[a] for a, b in runs]))
+    peak = float(np.percentile(force, 99)) / weight_N
+    kind = "walking" if duration >= WALK_MIN_STANCE_S and peak <= WALK_MAX_PEAK_BW else "running"
+    return Gait(kind, f"no double support or flight on the plates; this foot's stances ({duration:.2f} s, "
+                      f"peak {peak:.2f} body weights) are {kind}'s")
+
+
+def complete(tau: np.ndarray, share: np.ndarray, contra: np.ndarray, T: float, g: Gait,
+             weight_N: float, covers_end: bool = True) -> tuple[np.ndarray, list[dict], np.ndarray]:
+    """The weight share at the times ``tau`` after heel strike with the spans completed where the
+    other plate read nothing although walking put the other foot on the ground, a description of
+    each completed span, and where they are (the fit rescales the template there with the
+    stance's fitted duration). ``covers_end``: the recording reaches this foot's toe-off."""
+    share = np.array(share, dtype=float)
+    mask = np.zeros(share.size, dtype=bool)
+    if g is None or g.kind != "walking":
+        return share, [], mask
+    zero = zero_level(weight_N)
+    s_t, w_t = inputs_mod.walk_weight_share()
+    template = np.interp(tau / T, s_t, w_t)
+    missing = np.asarray(contra, dtype=float) <= zero
+    spans = []
+    start = (tau >= 0) & (tau <= EDGE_S)
+    if start.any() and np.median(contra[start]) <= zero:
+        full = np.flatnonzero((s_t >= 0) & (w_t >= TEMPLATE_FULL))
+        end_s = float(s_t[full[0]]) * T if full.size else T / 2
+        last = _contiguous(missing, int(np.flatnonzero(start)[0]), +1)
+        span = (tau <= min(end_s, float(tau[last]))) & missing
+        spans.append(("start", span, f"the other plate reads below {zero:.0f} N at this foot's heel strike"))
+    end = (tau >= T - EDGE_S) & (tau <= T)
+    if covers_end and end.any() and np.median(contra[end]) <= zero:
+        full = np.flatnonzero(w_t >= TEMPLATE_FULL)
+        begin_s = float(s_t[full[-1]]) * T if full.size else T / 2
+        first = _contiguous(missing, int(np.flatnonzero(end)[-1]), -1)
+        span = (tau >= max(begin_s, float(tau[first]))) & missing
+        spans.append(("end", span, f"the other plate reads below {zero:.0f} N at this foot's toe-off"))
+    out = []
+    for where, span, why in spans:
+        if not span.any():
+            continue
+        share[span] = template[span]
+        mask |= span
+        t_in = tau[span]
+        out.append({
+            "where": f"{where} of the stance",
+            "span_after_heel_strike_s": [float(t_in.min()), float(t_in.max())],
+            "reason": f"{why} although walking has no flight phase ({g.reason}): the other foot was on the "
+                      "ground off the plates",
+            "method": "weight share of the walking template (footsim.model.inputs.walk) scaled to the stance "
+                      f"duration; the span ends where the template's single support (w >= {TEMPLATE_FULL}) "
+                      "begins, so that it meets the measured share (1) there",
+        })
+    return share, out, mask
+
+
+def _contiguous(mask: np.ndarray, i: int, step: int) -> int:
+    """The last index from ``i`` in direction ``step`` over which ``mask`` stays true."""
+    j = i
+    while 0 <= j + step < mask.size and mask[j + step]:
+        j += step
+    return j

@@ -1,0 +1,1 @@
+"""Design studies: parameter surveys with sensitivity indices, and sole optimisation."""
