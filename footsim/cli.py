@@ -36,7 +36,7 @@ def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
 
 def _expected(exc: BaseException) -> bool:
     """Bad input, a diverged run, or a stale build (whose class is looked up only if the library
-    was loaded: importing it pulls in SymPy, too slow for a runner that refuses a file first)."""
+    was loaded: a runner that refuses a file first need not load it)."""
     if isinstance(exc, (InputError, DivergenceError)):
         return True
     library = sys.modules.get("footsim.model.library")
@@ -44,16 +44,26 @@ def _expected(exc: BaseException) -> bool:
 
 
 def run(main: Callable[[], int], out_dir: Path | None = None) -> None:
-    """Call ``main``; turn the expected failures into one line and exit 2, removing ``out_dir``
-    if ``main`` created it and failed (no partial output is left behind)."""
+    """Call ``main``; turn the expected failures into one line and exit 2, and Ctrl-C into one line
+    and exit 130, removing ``out_dir`` if ``main`` created it and failed (no partial output is left
+    behind)."""
     existed = out_dir is not None and out_dir.exists()
     try:
         code = main()
+    except KeyboardInterrupt:
+        _remove_new(out_dir, existed)
+        print("\ninterrupted", file=sys.stderr)
+        sys.exit(130)
     except Exception as exc:
         if not _expected(exc):
             raise
-        if out_dir is not None and not existed and out_dir.exists():
-            shutil.rmtree(out_dir)
+        _remove_new(out_dir, existed)
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
     sys.exit(code)
+
+
+def _remove_new(out_dir: Path | None, existed: bool) -> None:
+    """Remove ``out_dir`` if it did not exist before the run."""
+    if out_dir is not None and not existed and out_dir.exists():
+        shutil.rmtree(out_dir)

@@ -127,3 +127,19 @@ def test_malformed_preset(tmp_path, text, fragment):
     res = run("--params", str(bad))
     assert res.returncode == 2 and fragment in res.stderr and str(bad) in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_ctrl_c_is_one_line_status_130_and_no_partial_output(tmp_path, capsys):
+    """cli.run turns Ctrl-C into one line and exit status 130, and removes the folder the run made."""
+    from footsim import cli
+    out = tmp_path / "out"
+
+    def interrupted() -> int:
+        out.mkdir()
+        (out / "half.csv").write_text("time_s\n")
+        raise KeyboardInterrupt
+
+    with pytest.raises(SystemExit) as exit_:
+        cli.run(interrupted, out)
+    assert exit_.value.code == 130 and not out.exists()
+    assert capsys.readouterr().err.strip() == "interrupted"
