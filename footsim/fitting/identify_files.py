@@ -194,11 +194,11 @@ def _write_csv(path: Path, result) -> None:
 
 def _plot(path: Path, result) -> None:
     """One panel pair (force, residual) per recording, its stances overlaid."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
     files = result.files()
-    fig = plt.figure(figsize=(9, 5.2 * len(files) + 1.0))
+    fig = Figure(figsize=(9, 5.2 * len(files) + 1.0))
+    FigureCanvasAgg(fig)
     grid = fig.add_gridspec(3 * len(files) - 1, 1, height_ratios=([3, 1.3, 0.5] * len(files))[:-1], hspace=0.3)
     per = {f["recording"]: f for f in result.per_file()}
     for row, name in enumerate(files):
@@ -214,14 +214,14 @@ def _plot(path: Path, result) -> None:
             bottom.plot(s.tau, result.simulated[sl] - result.measured[sl], ".", ms=2, color=color)
         top.plot([], [], ".", color="0.5", label="measured")
         q = per[name]
-        top.set_title(f"{Path(name).name}: R$^2$ = {q['r_squared']:.3f}, RMSE = {q['rmse_N']:.1f} N, "
+        top.set_title(f"{Path(name).name}: R² = {q['r_squared']:.3f}, RMSE = {q['rmse_N']:.1f} N, "
                       f"{len(members)} stance{'s' * (len(members) != 1)}", fontsize=10)
         top.set_ylabel("vertical GRF [N]")
         top.legend(loc="upper right", fontsize=8)
         bottom.axhline(0.0, color="k", lw=0.6)
-        bottom.set_ylabel("residual [N]")
+        bottom.set_ylabel("model - measured [N]")
         bottom.set_xlabel("time after heel strike [s]")
-    fig.suptitle(f"R$^2$ = {result.r_squared:.3f} over {len(files)} recording{'s' * (len(files) != 1)}",
+    fig.suptitle(f"R² = {result.r_squared:.3f} over {len(files)} recording{'s' * (len(files) != 1)}",
                  fontsize=10)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    fig.subplots_adjust(left=0.09, right=0.98)
+    fig.savefig(path, dpi=110)

@@ -22,7 +22,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize, special
 
 LINEAR_TOLERANCE = 0.2
 """The Wald interval stands when the chi-square rise at its ends is within 20 % of the threshold."""
@@ -128,13 +128,13 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
     s2 = float(r @ r) / dof
     full = covariance(Jw, s2)
     std = np.sqrt(np.abs(np.diag(full)))
-    q = float(stats.t.ppf(0.975, dof))
+    q = float(special.stdtrit(dof, 0.975))   # Student's t quantile (scipy.stats.t.ppf's own)
     sizes = [s.tau.size for s in problem.stances]
     rho1 = lag1(r, sizes)
     significant = rho1 > 2.0 / math.sqrt(m)
     tau = (1 + rho1) / (1 - rho1) if significant and rho1 < 1 else (math.inf if significant else 1.0)
     n_eff = m / tau
-    q_c = float(stats.t.ppf(0.975, max(n_eff - nz, 1.0)))
+    q_c = float(special.stdtrit(max(n_eff - nz, 1.0), 0.975))
     inflation = ar1_inflation(Jw, sizes, rho1, full, s2) if significant and n_eff > nz + 1 else np.ones(nz)
     prof = _Profile(problem, z, full, s2)
     correlated = tau > 1.0 and n_eff > nz + 1
