@@ -283,3 +283,18 @@ def test_undetermined_numbers_are_null_in_json() -> None:
     out = results.json_safe({"a": [1.0, -math.inf], "b": np.float64(np.nan), "c": (np.int64(2), np.bool_(True))})
     assert out == {"a": [1.0, None], "b": None, "c": [2, True]}
     json.dumps(out, allow_nan=False)
+
+
+def test_the_robust_start_finds_the_optimum_for_every_scan_seed():
+    """This cost has a second basin (low K_theta, cost 902 against 540): the best-ranked scan
+    points of 2 of 8 Sobol seeds lie in it and agreed there when the first two starts were both
+    taken from the scan; the preset as the second start makes the fit independent of the seed."""
+    rec, _ = recording(1100, 1, 1)   # the benchmark's recording (runners/benchmark_identify.py)
+    values = start_values()
+    stances, _ = fit_inputs.build(rec, values, mass(), "all", len(NAMES))
+    problem = identification.Problem(stances, values, NAMES, load())
+    costs = [min(s["cost"] for s in identification.identify(
+                 stances, values, NAMES, load(), intervals="wald",
+                 starts=identification.scan_starts(problem, seed=seed)).starts)
+             for seed in range(8)]
+    assert max(costs) - min(costs) < 1e-6 * min(costs), costs

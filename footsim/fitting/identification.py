@@ -6,7 +6,7 @@
 
 Weighted nonlinear least squares with shared parameters over all stances (:mod:`footsim.fitting.problem`),
 each stance with its own heel-strike shift and duration change; a robust start (the preset and
-a Latin-hypercube scan ranked with the fast runner, the best :data:`STARTS` refined with SciPy's ``trf``
+a Sobol scan ranked with the fast runner, the best :data:`STARTS` refined with SciPy's ``trf``
 and the exact Jacobian, two at a time on two threads); 95 % intervals by
 :mod:`footsim.fitting.intervals`; the report by :mod:`footsim.fitting.results`. The measurements behind the
 choices (optimizer, window, smoothing) are in docs/identification.md.
@@ -19,6 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from scipy import optimize
+from scipy.stats import qmc
 
 from footsim.errors import InputError
 from footsim.fitting import intervals as intervals_mod
@@ -40,35 +41,28 @@ XTOL = 1e-6
 OPTIMIZER = "scipy.optimize.least_squares(method='trf') with the exact Jacobian of footsim_run_sens"
 
 
-def latin_hypercube(points: int, dims: int, seed: int) -> np.ndarray:
-    """(points, dims) in [0, 1): each dimension's ``points`` strata hit once, in random order, at a
-    random place in the stratum (McKay et al. 1979)."""
-    rng = np.random.default_rng(seed)
-    strata = rng.permuted(np.tile(np.arange(points), (dims, 1)), axis=1).T
-    return (strata + rng.random((points, dims))) / points
-
-
 def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = STARTS,
                 seed: int = 0, threads: int = 2) -> list[np.ndarray]:
-    """The best distinct starts (parameters' coordinates only) among the preset and a Latin hypercube
-    of ``theta_ref / 20 .. theta_ref x 20`` within the bounds (the costs on ``threads`` threads:
-    the compiled runs release the GIL)."""
+    """Distinct starts (parameters' coordinates only): the lowest cost of a Sobol scan of
+    ``theta_ref / 20 .. theta_ref x 20`` within the bounds, the preset, then the next lowest (the
+    costs on ``threads`` threads: the compiled runs release the GIL). The first two run together;
+    the preset among them makes their agreement evidence, not two starts of one basin."""
     lo, hi = (b[: problem.n_params] for b in problem.z_bounds())
     n = problem.n_params
     box_lo = np.array([max(l, -SCAN_DECADE) if c.log else l for l, c in zip(lo, problem.coords)])
     box_hi = np.array([min(h, SCAN_DECADE) if c.log else h for h, c in zip(hi, problem.coords)])
     cands = [np.clip(np.zeros(n), lo, hi)]
     if points > 0:
-        cands += list(box_lo + latin_hypercube(points, n, seed) * (box_hi - box_lo))
+        sob = qmc.Sobol(n, scramble=True, seed=seed).random(points)
+        cands += list(box_lo + sob * (box_hi - box_lo))
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         costs = list(pool.map(lambda z: problem.copy().fast_cost(problem.start(z)), cands))
-    chosen: list[np.ndarray] = []
     width = np.maximum(box_hi - box_lo, 1e-12)
-    for i in np.argsort(costs):
-        if all(np.max(np.abs(cands[i] - c) / width) > 0.15 for c in chosen):
+    order = [int(i) for i in np.argsort(costs)]
+    chosen: list[np.ndarray] = []
+    for i in [order[0], 0, *order[1:]]:   # cands[0] is the preset
+        if len(chosen) < starts and all(np.max(np.abs(cands[i] - c) / width) > 0.15 for c in chosen):
             chosen.append(cands[i])
-        if len(chosen) == starts:
-            break
     return chosen
 
 
