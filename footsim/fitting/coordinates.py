@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from footsim import cli
 from footsim.errors import InputError
 
 BOUNDS: dict[str, tuple[float, float, bool]] = {
@@ -99,14 +100,7 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
         if not sep or not colon or not name:
             raise InputError(f"--bounds {item!r}: give NAME=LO:HI, e.g. K_T=5e4:1e6")
         _check_name(name, "--bounds")
-        try:
-            lo, hi = float(lo_s), float(hi_s)
-        except ValueError:
-            raise InputError(f"--bounds {item!r}: LO and HI must be numbers") from None
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise InputError(f"--bounds {item!r}: LO and HI must be finite")
-        if lo >= hi:
-            raise InputError(f"--bounds {item!r}: LO must be below HI")
+        lo, hi = cli.number_range("--bounds", item, lo_s, hi_s)
         if BOUNDS[name][2] and lo <= 0:
             raise InputError(f"--bounds {item!r}: {name} is fitted in log space, LO must be positive")
         if name in out:

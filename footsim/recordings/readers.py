@@ -133,9 +133,9 @@ def _parse_table(path: str, lines: list[str]) -> _Table:
     if not rows:
         raise InputError(f"{path}, line {start}: nothing after 'endheader'")
     separator = _sniff_separator(path, rows)
-    cells = [(number, _split(text, separator)) for number, text in rows]
+    cells = [(number, split(text, separator)) for number, text in rows]
     first_line, first = cells[0]
-    has_header = start > 0 or not any(_is_number(cell) for cell in first)
+    has_header = start > 0 or not any(is_number(cell) for cell in first)
     if has_header:
         names, header_line, data = first, first_line, cells[1:]
     else:
@@ -168,7 +168,7 @@ def _sniff_separator(path: str, rows: list[tuple[int, str]]) -> str:
     """The one separator that splits the first rows consistently; refuse if there is none or several."""
     sample = [text for _, text in rows[:SNIFF_ROWS]]
     present = [sep for sep in SEPARATORS if sep in sample[0]]
-    consistent = [sep for sep in present if len({len(_split(text, sep)) for text in sample}) == 1]
+    consistent = [sep for sep in present if len({len(split(text, sep)) for text in sample}) == 1]
     candidates = consistent or present
     if len(candidates) == 1:
         return candidates[0]
@@ -179,12 +179,12 @@ def _sniff_separator(path: str, rows: list[tuple[int, str]]) -> str:
     raise InputError(f"{path}, line {line}: ambiguous column separator ({names} both fit)")
 
 
-def _split(text: str, separator: str) -> list[str]:
+def split(text: str, separator: str) -> list[str]:
     """Cells of one line, unquoted and stripped."""
     return [cell.strip() for cell in next(csv.reader([text], delimiter=separator))]
 
 
-def _is_number(cell: str) -> bool:
+def is_number(cell: str) -> bool:
     """True if the cell parses as a float (including nan and inf)."""
     try:
         float(cell)

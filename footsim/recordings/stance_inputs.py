@@ -14,7 +14,6 @@ mass - m_p, T the stance's duration. Bad input raises InputError naming the file
 """
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -98,13 +97,13 @@ def _header(path: str | Path) -> list[str]:
             first = fh.readline()
     except (OSError, UnicodeDecodeError):
         return []
-    return _cells(first, _separator(first))
+    return readers.split(first, _separator(first))
 
 
 def _has_header(path: str | Path) -> bool:
     """The first line names columns (a headerless CSV is a recording)."""
     cells = _header(path)
-    return bool(cells) and not any(_is_number(c) for c in cells)
+    return bool(cells) and not any(readers.is_number(c) for c in cells)
 
 
 def read_table(path: str | Path, values: dict[str, float]) -> StanceInputs:
@@ -120,7 +119,7 @@ def read_table(path: str | Path, values: dict[str, float]) -> StanceInputs:
     if not lines:
         raise InputError(f"{name}: the file is empty")
     sep = _separator(lines[0][1])
-    header = _cells(lines[0][1], sep)
+    header = readers.split(lines[0][1], sep)
     if TIME not in header:
         raise InputError(f"{name}, line {lines[0][0]}: missing column {TIME} (columns: {', '.join(header)})")
     if SHARE in header and MASS in header:
@@ -133,7 +132,7 @@ def read_table(path: str | Path, values: dict[str, float]) -> StanceInputs:
         raise InputError(f"{name}: {len(rows)} data row{'s' * (len(rows) != 1)}, a stance needs at least 2")
     table = {c: np.empty(len(rows)) for c in used}
     for k, (number, line) in enumerate(rows):
-        cells = _cells(line, sep)
+        cells = readers.split(line, sep)
         if len(cells) != len(header):
             raise InputError(f"{name}, line {number}: {len(cells)} fields, expected {len(header)} as in the header")
         for c in used:
@@ -242,18 +241,6 @@ def from_recording(rec: readers.Recording, values: dict[str, float], options: Re
 
 def _separator(line: str) -> str:
     return next((sep for sep in (",", ";", "\t") if sep in line), ",")
-
-
-def _cells(line: str, sep: str) -> list[str]:
-    return [c.strip() for c in next(csv.reader([line], delimiter=sep), [])]
-
-
-def _is_number(cell: str) -> bool:
-    try:
-        float(cell)
-    except ValueError:
-        return False
-    return True
 
 
 def _number(cell: str, where: str) -> float:

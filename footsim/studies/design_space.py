@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footsim import cli
 from footsim.errors import InputError
 from footsim.fitting import coordinates
 from footsim.model.params import check
@@ -183,12 +184,4 @@ def _parse_range(item: str, rng: str) -> tuple[float, float]:
     lo_s, colon, hi_s = rng.partition(":")
     if not colon:
         raise InputError(f"--vary {item!r}: give NAME or NAME=LO:HI, e.g. E=1e6:2e7")
-    try:
-        lo, hi = float(lo_s), float(hi_s)
-    except ValueError:
-        raise InputError(f"--vary {item!r}: LO and HI must be numbers") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise InputError(f"--vary {item!r}: LO and HI must be finite")
-    if lo >= hi:
-        raise InputError(f"--vary {item!r}: LO must be below HI")
-    return lo, hi
+    return cli.number_range("--vary", item, lo_s, hi_s)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footsim import cli
 from footsim.errors import InputError
 
 METHODS = ("sobol", "lhs", "grid", "saltelli")
@@ -57,15 +58,8 @@ def parse_vary(items: list[str]) -> list[Vary]:
         name, parts = name.strip(), rng.split(":")
         if not sep or not name or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip() != "log"):
             raise InputError(f"--vary {item!r}: give NAME=LO:HI or NAME=LO:HI:log, e.g. K_T=1e5:5e5")
-        try:
-            lo, hi = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise InputError(f"--vary {item!r}: LO and HI must be numbers") from None
+        lo, hi = cli.number_range("--vary", item, parts[0], parts[1])
         log = len(parts) == 3
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise InputError(f"--vary {item!r}: LO and HI must be finite")
-        if lo >= hi:
-            raise InputError(f"--vary {item!r}: LO must be below HI")
         if log and lo <= 0:
             raise InputError(f"--vary {item!r}: a log range needs LO > 0")
         if any(v.name == name for v in out):
