@@ -5,7 +5,7 @@
  * S[i] = (steps, dt, v0, table, theta_lo, theta_hi): the stance runs `steps` RK4 steps of dt from
  * x0 = (0, 0, v0, v0) under the inputs of table `table` of TB, rows (time [s], w, theta1 [rad])
  * of nt points each, interpolated at the stage times exactly as numpy.interp does (the same
- * operations in the same order: a stance equals footsim.simulation.simulate_stance bit for bit);
+ * operations in the same order: a stance equals footsim.model.simulation.simulate_stance bit for bit);
  * [theta_lo, theta_hi] is the foot-angle range on the sole [rad]. Per sample it writes NM numbers
  * (enum below): the extremes over the steps before the first bad one, the number of steps whose
  * state stayed finite and within bound, and the first step with a non-finite output or
@@ -68,7 +68,7 @@ static double interp(inputs *in, const double *f, double x) {
   return r;
 }
 
-/* (w, theta1) at t, t + dt/2, t + dt of step k, t = k dt (footsim.inputs.Inputs.stages). */
+/* (w, theta1) at t, t + dt/2, t + dt of step k, t = k dt (footsim.model.inputs.Inputs.stages). */
 static void stages_at(inputs *in, long k, double *st) {
   const double dt = in->s[S_DT], t = (double)k * dt, times[3] = {t, t + dt / 2, t + dt};
   for (int h = 0; h < 3; ++h) {

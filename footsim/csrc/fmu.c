@@ -1,6 +1,6 @@
-/* FMI 2.0 Co-Simulation around the generated RK4 step: the C of footsim.fmu (built by footsim/fmu.py).
+/* FMI 2.0 Co-Simulation around the generated RK4 step: the C of footsim.fmu (built by footsim/embed/fmu.py).
  *
- * Compiled with generated/footsim_model.c and footsim_fmu.h, which footsim/fmu.py writes from
+ * Compiled with generated/footsim_model.c and footsim_fmu.h, which footsim/embed/fmu.py writes from
  * generated/manifest.json and the preset: value references, names, start values, ranges. Every
  * variable lives in v[vr]; v[0 .. FMU_NP - 1] are the model's parameters, in the order of p.
  *
@@ -25,40 +25,17 @@
 
 #include "fmi2Functions.h"
 #include "footsim_fmu.h"
-#include "footsim_model.h"
+#include "steppers.h"
 
-#define NX FOOTSIM_STEP_TANGENT_NNZ_X
-#define NC_MAX 4
 #define STEP_TOLERANCE 1e-6 /* of dt: how far a communication step or point may be off the dt grid */
 
 typedef char ny_matches_the_step[(FMU_NY == FOOTSIM_STEP_TANGENT_NNZ_Y) ? 1 : -1];
 
-typedef void (*prepare_fn)(const double *p, const double *dt, double *d);
-typedef void (*step_fn)(const double *x, const double *carry, const double *stages, const double *d,
-                        double *x_next, double *carry_next, double *y);
-typedef void (*seed_fn)(const double *x, const double *p, const double *stages, const double *dt, double *carry);
-typedef void (*geometry_fn)(const double *theta, const double *p, double *x_c, double *y_c, double *R,
-                            double *active, double *e, double *ankle_height, double *delta_q2);
-
-typedef struct {
-  prepare_fn prepare;
-  step_fn step;
-  seed_fn seed;
-  geometry_fn geometry;
-} stepper;
-
-/* [rolling][contact]: exact or incremental rolling; tangent point with the patch junction, spheres,
- * tangent point with the sharp junction (modes 0, 1, 3 and 4, 5, 7 of run.c) */
-static const stepper STEPPERS[2][3] = {
-    {{footsim_step_tangent_prepare, footsim_step_tangent_fast, footsim_seed_tangent, footsim_geometry_tangent},
-     {footsim_step_spheres_prepare, footsim_step_spheres_fast, footsim_seed_spheres, footsim_geometry_spheres},
-     {footsim_step_sharp_prepare, footsim_step_sharp_fast, footsim_seed_sharp, footsim_geometry_sharp}},
-    {{footsim_step_incremental_tangent_prepare, footsim_step_incremental_tangent_fast, footsim_seed_tangent,
-      footsim_geometry_tangent},
-     {footsim_step_incremental_spheres_prepare, footsim_step_incremental_spheres_fast, footsim_seed_spheres,
-      footsim_geometry_spheres},
-     {footsim_step_incremental_sharp_prepare, footsim_step_incremental_sharp_fast, footsim_seed_sharp,
-      footsim_geometry_sharp}}};
+/* The contact mode of run.c (steppers.h): tangent point with the patch junction, spheres, or the
+ * tangent point with the sharp junction (0, 1, 3), plus 4 with the incremental rolling. */
+static const stepper *stepper_for(double rolling, double n_spheres, double junction) {
+  return stepper_of(4 * (int)rolling + (n_spheres > 0 ? 1 : (junction > 0.5 ? 3 : 0)));
+}
 
 typedef enum { INSTANTIATED, INITIALIZING, STEPPING, TERMINATED, FAILED } phase;
 
@@ -101,7 +78,7 @@ static int out_of_range(int vr, double value) {
   return value < lo || value > hi || ((open & 1) && value == lo) || ((open & 2) && value == hi);
 }
 
-/* The ranges of the settable variables (footsim.params checks the sole and M_min < M_max as well). */
+/* The ranges of the settable variables (footsim.model.params checks the sole and M_min < M_max as well). */
 static fmi2Status check(model *m) {
   for (int vr = 0; vr < FMU_NV; ++vr) {
     if (FMU_VAR[vr].kind == FMU_CALCULATED || FMU_VAR[vr].kind == FMU_OUTPUT || !out_of_range(vr, m->v[vr])) continue;
@@ -127,7 +104,7 @@ static void stages_at(const model *m, double offset, double *stages) {
 static void begin(model *m) {
   double xc, yc, R, active, e, height, dq2, stages[6];
   const double v0 = m->v[FMU_V0], *dt = &m->v[FMU_DT];
-  m->st = &STEPPERS[(int)m->v[FMU_ROLLING]][m->v[FMU_N_SPHERES] > 0 ? 1 : (m->v[FMU_JUNCTION] > 0.5 ? 2 : 0)];
+  m->st = stepper_for(m->v[FMU_ROLLING], m->v[FMU_N_SPHERES], m->v[FMU_JUNCTION]);
   memcpy(m->p, m->v, sizeof m->p);
   if (m->p[FMU_V_IMPACT] == 0.0) m->p[FMU_V_IMPACT] = v0;
   m->p[FMU_H_REF] = 0.0;

@@ -36,6 +36,8 @@ from footsim.model import artifacts, params
 WRAPPER = artifacts.CSRC / "fmu.c"
 NUMERICS = artifacts.CSRC / "numerics.h"
 """The sin and cos that the generated C calls."""
+STEPPERS = artifacts.CSRC / "steppers.h"
+"""The contact modes' step functions, shared with run.c."""
 HEADER = "footsim_fmu.h"
 SOURCES = ("fmu.c", f"{artifacts.C_NAME}.c")
 """The C files of sources/ that are compiled (the headers beside them are included)."""
@@ -100,7 +102,7 @@ def build(out: Path = DEFAULT_OUT, preset: Path | None = None, generated: Path =
     def describe(guid: str) -> str:
         return fmu_description.model_description(variables, guid, values["T"], values["dt"], SOURCES)
 
-    c_files = [generated / f"{artifacts.C_NAME}{s}" for s in (".c", ".h")] + [NUMERICS, WRAPPER]
+    c_files = [generated / f"{artifacts.C_NAME}{s}" for s in (".c", ".h")] + [NUMERICS, STEPPERS, WRAPPER]
     guid = _guid(describe("").encode(), *(f.read_bytes() for f in c_files))
     obj = model_object(generated, build_dir)
     with tempfile.TemporaryDirectory(prefix="footsim-fmu-") as tmp:
