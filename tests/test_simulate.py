@@ -101,6 +101,9 @@ def test_output_files(tmp_path):
     (["--set", "law=springy"], "law"),
     (["--set", "E=abc"], "E"),
     (["--set", "dt=0.005"], "diverged"),
+    (["--set", "dt=1e-12"], "--set dt: T / dt = 0.75 s / 1e-12 s asks for 7.5e+11 RK4 steps, at most"),
+    (["--set", "T=1e7"], "--set T: T / dt = 1e+07 s / 0.0001 s asks for 1e+11 RK4 steps, at most"),
+    (["--set", "arc2_R=0.001"], "--set arc2_R: sole: arcs 1 and 2 do not meet"),
 ])
 def test_bad_input_is_one_line_and_status_2(tmp_path, args, names):
     out = tmp_path / "out"
@@ -109,6 +112,14 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, args, names):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and names in lines[0] and "Traceback" not in res.stderr
     assert not out.exists()
+
+
+def test_an_absurd_result_is_a_warning(tmp_path):
+    """M_max = 1e30 kg: the run completes, and the displacements outside their plausible ranges are
+    named on stderr."""
+    res = run("--case", "walk", "--set", "M_max=1e30", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0
+    assert "warning: case walk: body_displacement_peak_mm" in res.stderr and "plausible" in res.stderr
 
 
 def test_divergence_names_the_time(tmp_path):
