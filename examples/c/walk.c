@@ -1,7 +1,7 @@
 /* Runs a stance from C with the compiled footsim library and prints its peak contact force.
  *
  *   .venv/bin/python examples/c/write_stance.py build/walk_stance.txt       # the walk's p, x0 and stage inputs
- *   LIB=$(.venv/bin/python -c "from footsim import artifacts; print(artifacts.compile_library())")
+ *   LIB=$(.venv/bin/python -c "from footsim.model import artifacts; print(artifacts.compile_library())")
  *   gcc -O2 -std=c99 -Igenerated examples/c/walk.c "$LIB" -Wl,-rpath,"$(dirname "$LIB")" -lm -o build/walk
  *   build/walk build/walk_stance.txt
  *
