@@ -64,11 +64,11 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
 
 
 def identify(recordings: str | Path | list, params: str | Path | dict | None = None, *,
-             fit: str | list[str] = ("E", "K_T", "K_theta", "zeta"), mass: Any = None, side: Any = None,
+             fit: str | list[str] | None = None, mass: Any = None, side: Any = None,
              stance: Any = "all", time_col: Any = None, force_col: Any = None, contra_col: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
              intervals: str = "auto", com: int = 0, out: str | Path | None = None) -> dict:
-    """Fit ``fit`` (names, or "E,K_T") to one recording or several (fitted jointly) and return
+    """Fit ``fit`` (names, or "E,K_T"; default E, K_T, K_theta, zeta) to one recording or several (fitted jointly) and return
     the dict identified.json holds; with ``out`` also write identified.json, fit.csv and fit.png
     there. The per-recording options (``mass`` [kg], ``side``, ``stance``, the columns) take one
     value for all recordings or a dict {path: value}; ``bounds`` replaces search ranges
@@ -82,6 +82,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     default = identify_files.FileOptions()
     files = {f: identify_files.FileOptions(**{k: _for_file(v, f, getattr(default, k)) for k, v in per.items()})
              for f in paths}
+    fit = identify_files.coordinates.FIT_DEFAULT if fit is None else fit
     names = [n.strip() for n in fit.split(",")] if isinstance(fit, str) else list(fit)
     job = identify_files.prepare(files, params, names, bounds, end_fraction, intervals, com)
     done = identify_files.fit(job)

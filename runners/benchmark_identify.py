@@ -39,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim.fitting import fit_inputs, identification  # noqa: E402
+from footsim.fitting import fit_inputs, identification, synthetic  # noqa: E402
 from footsim.model import params, simulation
 from footsim.model.library import load  # noqa: E402
 from footsim.recordings.readers import Recording  # noqa: E402
@@ -60,7 +60,7 @@ class _Budget(Exception):
 def _setup(lib):
     values = params.load()
     truth = dict(values, **{n: values[n] * f for n, f in FACTORS.items()})
-    rec, strikes = identification.synthetic_recording(truth, SAMPLES, NOISE, SEED, lib=lib)
+    rec, strikes = synthetic.synthetic_recording(truth, SAMPLES, NOISE, SEED, lib=lib)
     mass = truth["M_max"] + truth["m_p"]
     return values, truth, rec, strikes[0], mass
 

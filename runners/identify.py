@@ -35,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
+from footsim.fitting import coordinates  # noqa: E402
 from footsim.fitting.identify_files import FileOptions  # noqa: E402
 
 DEFAULT_OUT = "out/identify"
@@ -59,7 +60,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--contra-col", action="append", default=[], metavar="[FILE=]C",
                    help="vertical force column of the other side" + each)
     p.add_argument("--params", help="preset TOML (default: the paper's)")
-    p.add_argument("--fit", default="E,K_T,K_theta,zeta", help="comma-separated parameters to fit")
+    p.add_argument("--fit", default=",".join(coordinates.FIT_DEFAULT), help="comma-separated parameters to fit")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
                    help="search range of a fitted parameter, SI units (repeatable; defaults in "
                         "footsim/fitting/coordinates.py)")

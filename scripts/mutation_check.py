@@ -62,7 +62,7 @@ MUTATIONS = (
     Mutation("cold_newton", "cold Newton steps 3 -> 2 (derive/codegen.py)", "derive/codegen.py",
              "NEWTON_STEPS = 3", "NEWTON_STEPS = 2"),
     Mutation("intervals_wide", "95 % intervals twice too wide (footsim/fitting/intervals.py)", "footsim/fitting/intervals.py",
-             "q = float(stats.t.ppf(0.975, dof))", "q = 2.0 * float(stats.t.ppf(0.975, dof))", FIT),
+             "q = float(special.stdtrit(dof, 0.975))", "q = 2.0 * float(special.stdtrit(dof, 0.975))", FIT),
     Mutation("smooth_k", "contact stiffness x1.05 in the smooth mode only (derive/contact.py)", "derive/contact.py",
              "return contact_force(d, root, ddelta, K, visc, c.smooth)",
              "return contact_force(d, root, ddelta, K * (1.05 if c.smooth else 1), visc, c.smooth)"),

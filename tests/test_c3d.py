@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import identification
+from footsim.fitting.synthetic import synthetic_recording
 from footsim.model import params
 from footsim.model.library import load
 from footsim.recordings.readers import Recording, read_recording
@@ -33,7 +33,7 @@ def synthetic() -> tuple[Recording, float]:
     """One stance and the other foot's force at 1000 Hz (T = 0.75 s, 750 samples), and the body mass."""
     v = params.load()
     truth = dict(v, K_T=v["K_T"] * 0.7, zeta=v["zeta"] * 0.6)
-    rec, _ = identification.synthetic_recording(truth, 750, 0.01, 5, 1, contra=True, lib=load())
+    rec, _ = synthetic_recording(truth, 750, 0.01, 5, 1, contra=True, lib=load())
     assert np.allclose(np.diff(rec.time), 1.0 / RATE)
     return rec, truth["M_max"] + truth["m_p"]
 

@@ -15,7 +15,7 @@ import pytest
 
 import footsim
 from footsim.errors import InputError
-from footsim.fitting import com, fit_inputs, identification
+from footsim.fitting import com, fit_inputs, identification, synthetic
 from footsim.model import params
 from footsim.model.library import load
 
@@ -35,7 +35,7 @@ def mass() -> float:
 
 @cache
 def recording():
-    rec, _ = identification.synthetic_recording(truth(), 600, 0.01, 3, 1, lib=load(), com=TRUE_COM)
+    rec, _ = synthetic.synthetic_recording(truth(), 600, 0.01, 3, 1, lib=load(), com=TRUE_COM)
     return rec
 
 

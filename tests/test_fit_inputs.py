@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import fit_inputs, identification
+from footsim.fitting import fit_inputs, identification, synthetic
 from footsim.model import params
 from footsim.model.inputs import walk_weight_share
 from footsim.model.library import load
@@ -42,7 +42,7 @@ def walking(seed: int = 5) -> tuple[Recording, float]:
 
     The other plate is noiseless: its noise enters the model as an input (errors in variables),
     which the intervals do not allow for (docs/identification.md)."""
-    rec, strikes = identification.synthetic_recording(truth(), 1100, 0.005, seed, contra=True, lib=load(),
+    rec, strikes = synthetic.synthetic_recording(truth(), 1100, 0.005, seed, contra=True, lib=load(),
                                                       contra_noise=0.0)
     return rec, strikes[0]
 

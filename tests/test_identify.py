@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import fit_inputs, identification
+from footsim.fitting import coordinates, fit_inputs, identification, synthetic
 from footsim.model import params
 from footsim.model.library import load
 from footsim.recordings.readers import Recording
@@ -47,7 +47,7 @@ def start_values(factor: float = 1.0) -> dict[str, float]:
 
 @cache
 def recording(samples: int, stances: int, seed: int) -> tuple[Recording, tuple[float, ...]]:
-    rec, strikes = identification.synthetic_recording(truth(), samples, 0.01, seed, stances, lib=load())
+    rec, strikes = synthetic.synthetic_recording(truth(), samples, 0.01, seed, stances, lib=load())
     return rec, tuple(strikes)
 
 
@@ -185,7 +185,7 @@ def test_the_fit_does_not_invent_a_heel_strike_transient() -> None:
     fitted touchdown velocity comes down and the fitted force has no transient in the first
     20 ms that the data do not show."""
     smooth = dict(truth(), v0=0.01, E=2e7)
-    rec, _ = identification.synthetic_recording(smooth, 1500, 0.01, 4, lib=load())
+    rec, _ = synthetic.synthetic_recording(smooth, 1500, 0.01, 4, lib=load())
     stances, _ = fit_inputs.build(rec, start_values(), mass(), "all", len(NAMES))
     start = np.array([np.log(smooth[n] / preset()[n]) for n in NAMES])
     result = identification.identify(stances, start_values(), NAMES, load(), starts=[start], threads=1)
@@ -217,7 +217,7 @@ def test_stances_heel_strikes_and_noise() -> None:
 def test_weight_share_from_the_contralateral_force() -> None:
     """The synthetic other foot carries (1 - w) of the body weight, w of the template."""
     from footsim.model.inputs import walk
-    rec, _ = identification.synthetic_recording(truth(), 1100, 0.005, 5, 1, contra=True, lib=load())
+    rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.005, 5, 1, contra=True, lib=load())
     stances, _ = fit_inputs.build(rec, start_values(), mass(), "all")
     s = stances[0]
     assert s.mass_source == "contralateral force"
@@ -237,7 +237,7 @@ def test_body_mass_given_or_estimated() -> None:
     inside = rec.force > 0
     impulse = float(np.trapezoid(np.where(inside, rec.force, 0.0), rec.time))
     stride = 2.0 * impulse / (body * truth()["g"])
-    rec, _ = identification.synthetic_recording(truth(), 1100, 0.01, 7, 3, swing=stride - truth()["T"], lib=load())
+    rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, swing=stride - truth()["T"], lib=load())
     assert fit_inputs.body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
     with pytest.raises(InputError, match="--mass 3: a body mass"):
         fit_inputs.body_mass(rec, 3.0, 9.81)
@@ -246,7 +246,7 @@ def test_body_mass_given_or_estimated() -> None:
     assert estimate == pytest.approx(body, rel=0.02)
     # the synthetic other foot carries (1 - w) BW while this foot's force also holds the prosthesis,
     # m_p g: the sum exceeds BW by up to m_p / (M_max + m_p) = 3.6 % (measured +2.8 %)
-    both, _ = identification.synthetic_recording(truth(), 1100, 0.01, 7, 3, contra=True, lib=load())
+    both, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, contra=True, lib=load())
     assert fit_inputs.body_mass(both, None, 9.81)[0] == pytest.approx(body, rel=0.04)
     single = Recording("one.csv", rec.time[:1500], rec.force[:1500], None, "force", None)
     with pytest.raises(InputError, match="give the body mass with --mass KG"):
@@ -258,7 +258,7 @@ def test_body_mass_given_or_estimated() -> None:
 ])
 def test_unfittable_names(name: str, message: str) -> None:
     with pytest.raises(InputError, match=message):
-        identification.coordinates([name], dict(preset(), v_impact=0.1), load())
+        coordinates.coordinates([name], dict(preset(), v_impact=0.1), load())
 
 
 def test_an_undetermined_parameter_has_no_interval() -> None:

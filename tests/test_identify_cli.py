@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from footsim.fitting import identification
+from footsim.fitting.synthetic import synthetic_recording
 from footsim.model import params
 from footsim.model.library import load
 
@@ -32,7 +32,7 @@ def cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProce
 def synthetic(contra: bool = True, stances: int = 1):
     v = params.load()
     truth = dict(v, E=v["E"] * 0.5, K_T=v["K_T"] * 0.7, K_theta=v["K_theta"] * 1.3, zeta=v["zeta"] * 0.6)
-    rec, _ = identification.synthetic_recording(truth, 1100, 0.01, 11, stances, contra=contra, lib=load())
+    rec, _ = synthetic_recording(truth, 1100, 0.01, 11, stances, contra=contra, lib=load())
     return rec, truth["M_max"] + truth["m_p"]
 
 
@@ -41,7 +41,7 @@ def synthetic_zeta(seed: int = 12):
     """The preset with zeta x0.6 (one parameter to fit: cheap), with the other foot's force."""
     v = params.load()
     truth = dict(v, zeta=v["zeta"] * 0.6)
-    rec, _ = identification.synthetic_recording(truth, 1100, 0.01, seed, 1, contra=True, lib=load())
+    rec, _ = synthetic_recording(truth, 1100, 0.01, seed, 1, contra=True, lib=load())
     return rec, truth["M_max"] + truth["m_p"], truth["zeta"]
 
 

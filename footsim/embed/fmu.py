@@ -55,13 +55,13 @@ def fmi_headers() -> Path:
     return folder
 
 
-def _gcc(args: list[str]) -> None:
+def _gcc(args: list[str], source: Path) -> None:
     try:
         subprocess.run(["gcc", *args], check=True)
     except FileNotFoundError:
         raise InputError("gcc not found: the FMU's binary is compiled with gcc") from None
     except subprocess.CalledProcessError as exc:
-        raise InputError(f"gcc failed (exit status {exc.returncode}) on {args[-3]}") from None
+        raise InputError(f"gcc failed (exit status {exc.returncode}) on {source}") from None
 
 
 def model_object(generated: Path, build_dir: Path) -> Path:
@@ -75,8 +75,8 @@ def model_object(generated: Path, build_dir: Path) -> Path:
         print(f"fmu: compiling {target.name} (once, about 15 s)", file=sys.stderr)
         tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
         try:
-            _gcc([*CFLAGS, "-c", f"-I{generated}", f"-I{artifacts.CSRC}", "-o", str(tmp),
-                  str(generated / f"{artifacts.C_NAME}.c")])
+            source = generated / f"{artifacts.C_NAME}.c"
+            _gcc([*CFLAGS, "-c", f"-I{generated}", f"-I{artifacts.CSRC}", "-o", str(tmp), str(source)], source)
             tmp.replace(target)
         finally:
             tmp.unlink(missing_ok=True)
@@ -115,7 +115,7 @@ def build(out: Path = DEFAULT_OUT, preset: Path | None = None, generated: Path =
         (sources / HEADER).write_text(fmu_description.c_header(variables, guid))
         (root / "modelDescription.xml").write_text(describe(guid), encoding="utf-8")
         _gcc([*CFLAGS, "-shared", f"-I{sources}", f"-I{headers}", str(sources / "fmu.c"), str(obj),
-              "-o", str(binary), "-lm"])
+              "-o", str(binary), "-lm"], sources / "fmu.c")
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(f".{out.name}.{os.getpid()}.tmp")
         try:

@@ -15,6 +15,9 @@ from dataclasses import dataclass
 from footsim import cli
 from footsim.errors import InputError
 
+FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
+"""What is fitted unless told otherwise: the sole, the pylon, the ankle and the damping."""
+
 BOUNDS: dict[str, tuple[float, float, bool]] = {
     # name: (lower, upper, log space), SI units. The ranges of the stiffnesses and the damping are what
     # a prosthetic foot can plausibly have, each with a factor of 2-3 of margin beyond the measured values:

@@ -23,13 +23,12 @@ from scipy.stats import qmc
 
 from footsim.errors import InputError
 from footsim.fitting import intervals as intervals_mod
-from footsim.fitting.coordinates import BOUNDS, NOT_FITTABLE, Coordinate, coordinates  # noqa: F401 (re-exported)
+from footsim.fitting.coordinates import FIT_DEFAULT
 from footsim.fitting.fit_inputs import Stance
-from footsim.fitting.problem import FORCE, NUISANCE_UNIT_S, V0_UNIT, Problem  # noqa: F401 (re-exported)
-from footsim.fitting.results import CORRELATION_WARN, Result, warnings_for  # noqa: F401 (re-exported)
+from footsim.fitting.problem import NUISANCE_UNIT_S, V0_UNIT, Problem
+from footsim.fitting.results import Result, warnings_for
 from footsim.model.library import Library
 
-FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
 SCAN_POINTS = 32
 SCAN_DECADE = math.log(20.0)
 STARTS = 3
@@ -38,7 +37,6 @@ FTOL = 1e-6
 """Relative change of the cost that ends a start; 1e-6 of a cost of m/2 is far below one unit of
 chi-square, the scale on which optima differ statistically."""
 XTOL = 1e-6
-OPTIMIZER = "scipy.optimize.least_squares(method='trf') with the exact Jacobian of footsim_run_sens"
 
 
 def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = STARTS,
@@ -186,11 +184,6 @@ def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
     return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
-def poorly_determined(res: Result) -> list[str]:
-    """Warnings for parameters that the data do not pin down (:func:`footsim.fitting.results.warnings_for`)."""
-    return warnings_for(res)
-
-
 def smoothing_json(problem: Problem, z: np.ndarray) -> dict:
     """The smoothing the fit used and, at the optimum, its measured effect on the simulated force."""
     out = {"contact_mode": problem.mode, "smoothed": problem.smooth}
@@ -201,9 +194,3 @@ def smoothing_json(problem: Problem, z: np.ndarray) -> dict:
             "versus": f"the sharp {problem.sharp_mode} mode at the optimum, model grid over the fitted windows",
             **problem.smoothing_difference(z)})
     return out
-
-
-def synthetic_recording(*args, **kwargs):
-    """:func:`footsim.fitting.synthetic.synthetic_recording` (kept here for the callers of before)."""
-    from footsim.fitting.synthetic import synthetic_recording as make
-    return make(*args, **kwargs)

@@ -26,8 +26,6 @@ from footsim.fitting import com as com_mod
 from footsim.fitting import coordinates
 from footsim.recordings import readers
 
-FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
-
 
 @dataclass(frozen=True)
 class FileOptions:
@@ -76,7 +74,7 @@ class Identified:
     report: dict = field(default_factory=dict)
 
 
-def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = FIT_DEFAULT,
+def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
             intervals: str = "auto", com: int | str = 0) -> Job:
     """Read and check the recordings and options (module docstring)."""
@@ -141,8 +139,8 @@ def _file_report(rec, o: FileOptions, mass: float, mass_source: str, stances, sk
         "effective_mass_from": ("contralateral force" if contra else "walking template")
         + (" (completed from the walking template where the other plate missed the foot)"
            if any(s.completion for s in stances) else ""),
-        "effective_mass": ("M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w = clip(1 - contra / "
-                           "(body mass g), 0, 1), completed from the walking template where the other plate reads "
+        "effective_mass": ("M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w = max(1 - contra / "
+                           "(body mass g), 0), completed from the walking template where the other plate reads "
                            "nothing although walking puts the other foot on the ground" if contra else
                            "M(t) = max(M_max w(t), M_min), M_max = body mass - m_p; w: walking template "
                            "scaled to the stance"),

@@ -445,7 +445,7 @@ class Problem:
             return np.zeros(0)
         v = self.stance_values(s, self.values)
         t, w = s.weight_share(s.duration_s, unclipped=True)
-        weight = (v["M_max"] + v["m_p"]) * v["g"]
+        weight = simulation.body_weight(v)
         return com_mod.static_amplitudes(s.tau, s.force, np.interp(s.tau, t, w), s.duration_s, weight, v["g"],
                                          self.com_terms)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from footsim.fitting.fit_inputs import Stance
 from footsim.fitting.problem import Problem
+from footsim.model import simulation
 from footsim.model.library import Library, load
 from footsim.recordings.readers import Recording
 
@@ -53,7 +54,7 @@ def synthetic_recording(truth: dict[str, float], samples: int = 1000, noise: flo
     t = np.arange(int((stances * (T + swing) + swing) / step)) * step
     force = np.zeros_like(t)
     other = np.full_like(t, np.nan)
-    weight = (truth["M_max"] + truth["m_p"]) * truth["g"]
+    weight = simulation.body_weight(truth)
     strikes = []
     template = walk(T, truth["theta1_start"], truth["theta1_end"])
     for k in range(stances):

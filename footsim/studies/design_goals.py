@@ -26,9 +26,9 @@ import math
 from dataclasses import dataclass
 
 from footsim.errors import InputError
+from footsim.model.simulation import CASES
 from footsim.studies.design_space import sole_length
 
-CASES = ("walk", "impact", "run")
 DESIGN_CASE = "walk"
 """Constrained in every design and always simulated: the gait the foot is made for."""
 
