@@ -156,9 +156,11 @@ def _zero_crossing(t: np.ndarray, f: np.ndarray, a: int, b: int) -> float:
     return float(np.clip(tz, t[lo], t[hi]))
 
 
-def _edges(time: np.ndarray, force: np.ndarray, i0: int, i1: int, lo: int, hi: int) -> _Edges | str:
+def _edges(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1: int, lo: int, hi: int
+           ) -> _Edges | str:
     """Heel strike and toe-off of the stance [i0, i1) between the previous stance's end ``lo`` and
-    the next one's start ``hi``, or why the stance cannot be used.
+    the next one's start ``hi``, or why the stance cannot be used (``median``: the force's
+    :func:`running_median`).
 
     Outwards from the stance, the onset is the first sample above the level ``L`` after a quiet
     stretch of :data:`ONSET_QUIET_S` (the swing), judged on a running median; the extrapolation to
@@ -166,7 +168,7 @@ def _edges(time: np.ndarray, force: np.ndarray, i0: int, i1: int, lo: int, hi: i
     cropped (docs/identification.md, "Cropped recordings")."""
     peak = float(np.max(force[i0:i1]))
     level = max(ONSET_FRACTION * peak, ONSET_MIN_N)
-    quiet = running_median(time, force) <= level
+    quiet = median <= level
     step = float(np.median(np.diff(time)))
     width = max(2, int(round(ONSET_QUIET_S / step)))
     n = len(force)
@@ -313,12 +315,12 @@ def effective_mass_max(mass_kg: float, values: dict[str, float], source: str) ->
     return m_max
 
 
-def _merged(time: np.ndarray, force: np.ndarray, runs: list) -> list:
+def _merged(time: np.ndarray, force: np.ndarray, median: np.ndarray, runs: list) -> list:
     """Stance runs joined where the force between them never goes quiet (a stance whose force
-    hovers about the detection threshold, e.g. after an impact transient or before toe-off)."""
+    hovers about the detection threshold, e.g. after an impact transient or before toe-off);
+    ``median``: the force's :func:`running_median`."""
     if not runs:
         return runs
-    median = running_median(time, force)
     width = max(2, int(round(ONSET_QUIET_S / float(np.median(np.diff(time))))))
     out = [list(runs[0])]
     for i0, i1, cut0, cut1 in runs[1:]:
@@ -336,12 +338,13 @@ def _merged(time: np.ndarray, force: np.ndarray, runs: list) -> list:
 def _candidates(rec: Recording, source: str) -> tuple[list[tuple[int, int, _Edges | str]], list[dict]]:
     """The recording's stances in order with their edges (or why not usable), and the fragments
     cut off in mid-stance by its start or end, which get no number."""
-    runs = _merged(rec.time, rec.force, stances_mod.stance_runs(rec.time, rec.force))
+    median = running_median(rec.time, rec.force)
+    runs = _merged(rec.time, rec.force, median, stances_mod.stance_runs(rec.time, rec.force))
     out, fragments = [], []
     for k, (i0, i1, cut0, cut1) in enumerate(runs):
         lo = runs[k - 1][1] if k > 0 else 0
         hi = runs[k + 1][0] if k + 1 < len(runs) else len(rec.force)
-        edges = _edges(rec.time, rec.force, i0, i1, lo, hi)
+        edges = _edges(rec.time, rec.force, median, i0, i1, lo, hi)
         if (cut0 or cut1) and isinstance(edges, str):
             fragments.append({"stance": None, "time_s": [float(rec.time[i0]), float(rec.time[i1 - 1])],
                               "reason": edges})

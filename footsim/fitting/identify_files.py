@@ -87,9 +87,8 @@ def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = No
     overrides = coordinates.parse_bounds([f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in (bounds or {}).items()])
     ranges = coordinates.with_overrides(overrides)
     recs = {f: readers.read_recording(f, o.time_col, o.force_col, o.contra_col, o.side) for f, o in opts.items()}
-    from footsim.fitting import (
-        fit_inputs,  # the files first: a bad one is refused early
-    )
+    # the files first: a bad one is refused before the fitting modules load
+    from footsim.fitting import fit_inputs
     from footsim.model import params as params_mod
     values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
               else params_mod.load(Path(params) if params else None))

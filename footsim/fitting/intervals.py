@@ -122,7 +122,8 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
     at the bounds)."""
     if mode not in ("auto", "profile", "wald"):
         raise ValueError(f"interval mode {mode!r}: auto, profile or wald")
-    r, Jw = problem.residuals(z), problem.jacobian(z)
+    Jw = problem.jacobian(z)   # first: the residuals then come from the same run (cached)
+    r = problem.residuals(z)
     m, nz, n = r.size, z.size, problem.n_params
     dof = max(m - nz, 1)
     s2 = float(r @ r) / dof
@@ -136,7 +137,7 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
     n_eff = m / tau
     q_c = float(special.stdtrit(max(n_eff - nz, 1.0), 0.975))
     inflation = ar1_inflation(Jw, sizes, rho1, full, s2) if significant and n_eff > nz + 1 else np.ones(nz)
-    prof = _Profile(problem, z, full, s2)
+    prof = _Profile(problem, z, full, s2, float(r @ r))
     correlated = tau > 1.0 and n_eff > nz + 1
     thresholds = [{"white": q * q, **({"correlated": q_c * q_c * float(inflation[i])} if correlated else {})}
                   for i in range(n)]

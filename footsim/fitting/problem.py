@@ -330,7 +330,7 @@ class Problem:
 
     def force(self, z: np.ndarray) -> np.ndarray:
         """The simulated force at the samples, from the runner the fit uses."""
-        return self.simulate(z, sens=self.has_sens)[0]
+        return self.simulate(z, sens=False)[0]
 
     def dense_force(self, z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per stance: the model's time grid (absolute time of the recording [s]) and its force."""
@@ -342,7 +342,7 @@ class Problem:
         out = []
         for k, s in enumerate(self.stances):
             v = self._with_v0(v_all, float(v0s[k]))
-            model, _, F, _ = self._stance_force(k, v, shifts[k], dTs[k], self.has_sens, coms[k])
+            model, _, F, _ = self._stance_force(k, v, shifts[k], dTs[k], False, coms[k])
             t = s.heel_strike_s + shifts[k] + np.arange(model.n) * self.dt
             keep = t <= s.heel_strike_s + float(np.max(s.tau))
             out.append((t[keep], F[keep]))
@@ -388,9 +388,8 @@ class Problem:
         if self._cache is None or self._cache[0] != key or (jacobian and self._cache[2] is None):
             with np.errstate(over="ignore", invalid="ignore"):
                 f, J = self.simulate(np.asarray(z, dtype=float), sens=jacobian)
-                r = (f - self.measured) * self.weights
                 Jw = None if J is None else np.nan_to_num(J * self.weights[:, None], nan=0.0, posinf=0.0, neginf=0.0)
-            self._cache = (key, np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6), Jw)
+                self._cache = (key, self._scaled(f), Jw)
         return self._cache[1], self._cache[2]
 
     def residuals(self, z: np.ndarray) -> np.ndarray:
@@ -402,8 +401,11 @@ class Problem:
     def fast_residuals(self, z: np.ndarray) -> np.ndarray:
         """The scaled residuals from the runner without sensitivities."""
         with np.errstate(over="ignore", invalid="ignore"):
-            f, _ = self.simulate(np.asarray(z, dtype=float), sens=False)
-            r = (f - self.measured) * self.weights
+            return self._scaled(self.simulate(np.asarray(z, dtype=float), sens=False)[0])
+
+    def _scaled(self, f: np.ndarray) -> np.ndarray:
+        """(f - measured) / sigma, a diverged run's NaN and inf as large finite residuals."""
+        r = (f - self.measured) * self.weights
         return np.nan_to_num(r, nan=1e6, posinf=1e6, neginf=-1e6)
 
     def fast_cost(self, z: np.ndarray) -> float:
