@@ -93,20 +93,8 @@ def _summary(name: str, v: dict[str, float], m: np.ndarray) -> dict:
     of simulation.simulate_stance's DivergenceError)."""
     peak, t2_min, t2_max, q3, q1, residual, left, done, bad = m
     n = simulation.steps(v)
-    row = {
-        "peak_contact_force_N": float(peak),
-        "impact_factor_pct": 100.0 * float(peak) / simulation.body_weight(v),
-        "theta2_min_deg": math.degrees(t2_min),
-        "theta2_max_deg": math.degrees(t2_max),
-        "body_displacement_peak_mm": 1e3 * float(q3),
-        "foot_displacement_peak_mm": 1e3 * float(q1),
-        "eq6_residual_max_Nm": float(residual),
-        "contact_left_sole": bool(left),
-    }
+    row = simulation.summary(peak, t2_min, t2_max, q3, q1, residual, left, v)
     if done < n or bad >= 0:
-        step = int(min(done, bad if bad >= 0 else n))
-        what = f"case {name}" if name in simulation.CASES else name
-        message = (f"{what}: the simulation diverged at step {step + 1} "
-                   f"(t = {step * v['dt']:.6g} s, dt = {v['dt']:g} s): reduce dt")
+        message = simulation.divergence(name, int(min(done, bad if bad >= 0 else n)), v["dt"])
         return {**dict.fromkeys(row, math.nan), "status": "diverged", "message": message}
     return {**row, "status": "ok", "message": ""}

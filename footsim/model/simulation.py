@@ -135,14 +135,17 @@ def simulate_stance(name: str, values: dict[str, float], inp: inputs_mod.Inputs,
     theta2 = Y[:, lib.manifest.outputs.index("theta2_rad")]
     wrong = ~np.all(np.isfinite(Y), axis=1) | (np.abs(theta2) > THETA2_BOUND)
     if done < n or wrong.any():
-        bad = min(done, int(np.argmax(wrong)) if wrong.any() else n)
-        what = f"case {name}" if name in CASES else name
-        raise DivergenceError(f"{what}: the simulation diverged at step {bad + 1} "
-                              f"(t = {bad * dt:.6g} s, dt = {dt:g} s): reduce dt")
+        raise DivergenceError(divergence(name, min(done, int(np.argmax(wrong)) if wrong.any() else n), dt))
     channels = dict(zip(lib.manifest.outputs, Y.T))
     result = Result(name, np.arange(n) * dt, channels, v)
     result.summary = summarize(result)
     return result
+
+
+def divergence(name: str, step: int, dt: float) -> str:
+    """Where the stance ``name`` diverged: step ``step`` (0-based) of ``dt``."""
+    what = f"case {name}" if name in CASES else name
+    return f"{what}: the simulation diverged at step {step + 1} (t = {step * dt:.6g} s, dt = {dt:g} s): reduce dt"
 
 
 def warnings(r: Result) -> list[str]:
@@ -176,16 +179,25 @@ def body_weight(values: dict[str, float]) -> float:
 def summarize(r: Result) -> dict[str, float]:
     """The numbers the paper reports for a stance."""
     c = r.channels
-    peak = float(np.max(c["contact_force_N"]))
     lo, hi = foot_angle_range(r.values)
     theta = c["theta1_rad"] + c["theta2_rad"]
+    return summary(np.max(c["contact_force_N"]), np.min(c["theta2_rad"]), np.max(c["theta2_rad"]),
+                   np.max(c["q3_m"]), np.max(c["q1_m"]), np.max(np.abs(c["eq6_residual_Nm"])),
+                   np.any((theta < lo) | (theta > hi)), r.values)
+
+
+def summary(peak: float, theta2_min: float, theta2_max: float, q3_max: float, q1_max: float,
+            residual_max: float, left_sole: bool, values: dict[str, float]) -> dict[str, float]:
+    """summary.json from a stance's extremes (SI: N, rad, m, N m), as :func:`summarize` and the
+    batch runner's reductions give them."""
+    peak = float(peak)
     return {
         "peak_contact_force_N": peak,
-        "impact_factor_pct": 100.0 * peak / body_weight(r.values),
-        "theta2_min_deg": math.degrees(float(np.min(c["theta2_rad"]))),
-        "theta2_max_deg": math.degrees(float(np.max(c["theta2_rad"]))),
-        "body_displacement_peak_mm": 1e3 * float(np.max(c["q3_m"])),
-        "foot_displacement_peak_mm": 1e3 * float(np.max(c["q1_m"])),
-        "eq6_residual_max_Nm": float(np.max(np.abs(c["eq6_residual_Nm"]))),
-        "contact_left_sole": bool(np.any((theta < lo) | (theta > hi))),
+        "impact_factor_pct": 100.0 * peak / body_weight(values),
+        "theta2_min_deg": math.degrees(float(theta2_min)),
+        "theta2_max_deg": math.degrees(float(theta2_max)),
+        "body_displacement_peak_mm": 1e3 * float(q3_max),
+        "foot_displacement_peak_mm": 1e3 * float(q1_max),
+        "eq6_residual_max_Nm": float(residual_max),
+        "contact_left_sole": bool(left_sole),
     }
