@@ -83,9 +83,8 @@ def main() -> int:
             raise InputError("simulate.py: give --case or --inputs, not both")
         return stance(args, values)
     from footsim.recordings.stance_inputs import RecordingOptions
-    given = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col).given()
-    if given:
-        raise InputError(f"simulate.py: {', '.join(given)} apply to --inputs FILE (a force-plate recording)")
+    RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
+                     args.contra_col).refuse_without_inputs("simulate.py")
     case = args.case or "walk"
     cases = simulation.CASES if case == "all" else (case,)
     results = {c: simulation.simulate(c, values) for c in cases}

@@ -120,7 +120,7 @@ class Stance:
             inp = inputs_mod.walk(T, theta1_start, theta1_end)
         else:
             t, w = self.weight_share(T, shift)
-            inp = inputs_mod.Inputs(t, w, theta1_start + (theta1_end - theta1_start) * t / T)
+            inp = inputs_mod.Inputs(t, w, inputs_mod.linear_theta1(t, T, theta1_start, theta1_end))
         if com is None or not np.any(com):
             return inp
         t, w = self.weight_share(T, shift, unclipped=True)

@@ -58,10 +58,16 @@ def walk_weight_share() -> tuple[np.ndarray, np.ndarray]:
     return s, w
 
 
+def linear_theta1(t: np.ndarray, T: float, start: float, end: float) -> np.ndarray:
+    """theta1 [rad] at the times ``t`` [s], falling at a constant rate from ``start`` at heel strike
+    to ``end`` at toe-off ``T`` (the shank as an inverted pendulum)."""
+    return start + (end - start) * t / T
+
+
 def linear_leg_angle(T: float, start: float, end: float, n: int = 101) -> tuple[np.ndarray, np.ndarray]:
-    """theta1 falling at a constant rate from heel strike to toe-off (the shank as an inverted pendulum)."""
+    """:func:`linear_theta1` on ``n`` points from heel strike to toe-off."""
     t = np.linspace(0.0, T, n)
-    return t, start + (end - start) * t / T
+    return t, linear_theta1(t, T, start, end)
 
 
 def _frozen(inp: Inputs) -> Inputs:

@@ -31,8 +31,6 @@ class Manifest:
     """What generated/manifest.json says about the model."""
 
     parameters: tuple[str, ...]
-    units: dict[str, str]
-    descriptions: dict[str, str]
     sensitivity_parameters: tuple[str, ...]
     outputs: tuple[str, ...]
     state: tuple[str, ...]
@@ -40,21 +38,16 @@ class Manifest:
     rolling: tuple[str, ...]
     sensitivity_modes: tuple[str, ...]
     incremental_modes: tuple[str, ...]
-    choices: dict[str, tuple[str, ...]]
-    n_arcs: int
     smooth_maxima: dict[str, float]
     functions: dict[str, dict]
 
     @classmethod
     def read(cls, generated: Path) -> "Manifest":
         data = artifacts.manifest(generated)
-        params = data["parameters"]
         return cls(
-            tuple(q["name"] for q in params), {q["name"]: q["unit"] for q in params},
-            {q["name"]: q["description"] for q in params}, tuple(data["sensitivity_parameters"]),
+            tuple(q["name"] for q in data["parameters"]), tuple(data["sensitivity_parameters"]),
             tuple(data["outputs"]), tuple(data["state"]), tuple(data["modes"]), tuple(data["rolling"]),
-            tuple(data["sensitivity_modes"]), tuple(data["incremental_modes"]),
-            {k: tuple(v) for k, v in data["choices"].items()}, int(data["n_arcs"]), data["smooth_maxima"],
+            tuple(data["sensitivity_modes"]), tuple(data["incremental_modes"]), data["smooth_maxima"],
             data["functions"])
 
 

@@ -5,6 +5,7 @@ with units in ``generated/manifest.json``) and the stance settings of :data:`STA
 """
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from pathlib import Path
@@ -46,7 +47,9 @@ CHOICES: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in _MANIFEST["choice
 """Parameters given by name in a preset or --set; stored as the index of the name."""
 
 
+@functools.cache
 def units() -> dict[str, str]:
+    """Every parameter's unit, the model's and the stance settings' (one dict, to be read only)."""
     out = {q["name"]: q["unit"] for q in MODEL_PARAMETERS}
     out.update({k: v[0] for k, v in STANCE.items()})
     return out

@@ -22,7 +22,7 @@ import numpy as np
 
 from footsim.errors import InputError
 from footsim.fitting import fit_inputs
-from footsim.model.inputs import Inputs, check_stages
+from footsim.model.inputs import Inputs, check_stages, linear_theta1
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
 from footsim.recordings import readers
@@ -49,6 +49,11 @@ class RecordingOptions:
     def given(self) -> list[str]:
         """The options set, as command-line flags."""
         return [f"--{k.replace('_', '-')}" for k, v in vars(self).items() if v is not None]
+
+    def refuse_without_inputs(self, prog: str) -> None:
+        """The runner ``prog`` simulates a case: recording options are an InputError."""
+        if self.given():
+            raise InputError(f"{prog}: {', '.join(self.given())} apply to --inputs FILE (a force-plate recording)")
 
 
 @dataclass(frozen=True)
@@ -207,7 +212,7 @@ def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, valu
                          f"more than {MAX_STEPS:.0e}")
     t = time - time[0]
     if theta1 is None:
-        theta1 = values["theta1_start"] + (values["theta1_end"] - values["theta1_start"]) * t / T
+        theta1 = linear_theta1(t, T, values["theta1_start"], values["theta1_end"])
     checked = Inputs(t, share, theta1)
     check_stages(checked.stages(dt, steps(dict(values, T=T))), dt, source)
     return checked, T

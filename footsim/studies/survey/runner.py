@@ -76,8 +76,7 @@ def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_
     options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
-    if options.given():
-        raise InputError(f"survey.py: {', '.join(options.given())} apply to --inputs FILE (a force-plate recording)")
+    options.refuse_without_inputs("survey.py")
     return stance_mod.of_case(args.case or "walk"), values
 
 
