@@ -68,7 +68,7 @@ def literal(v: float) -> str:
 class Scalar:
     """C doubles; comparisons are ints."""
 
-    real, boolean, suffix = "double", "int", ""
+    real, boolean = "double", "int"
 
     def name(self, function: str) -> str:
         return function
@@ -105,7 +105,7 @@ class Scalar:
 class Lanes(Scalar):
     """GCC vectors (fs_vd of FS_LANES doubles, fs_vl masks), with footsim/csrc/lanes.h."""
 
-    real, boolean, suffix = "fs_vd", "fs_vl", "_lanes"
+    real, boolean = "fs_vd", "fs_vl"
 
     def name(self, function: str) -> str:
         return f"FS_LANES_NAME({function})"   # NAME_lanes4, NAME_lanes8: the width it is compiled for
@@ -244,7 +244,7 @@ class Printer:
     def _ref(self, k: int, fl: Scalar, as_real: bool = True, in_call: bool = False) -> str:
         v = self.values[k]
         if v.op == ca.OP_CONST:
-            return fl.arg(fl.literal(v.constant), in_call) if in_call else fl.literal(v.constant)
+            return fl.arg(fl.literal(v.constant), in_call)
         return fl.to_real(v.name) if (v.is_bool and as_real) else v.name
 
     def _cond(self, k: int, fl: Scalar) -> str:
@@ -289,29 +289,29 @@ class Printer:
                 continue
             ctype = fl.boolean if v.is_bool else fl.real
             code = loads[k] if loads and k in loads else self._code(k, fl)
-            if fl.suffix and not v.is_bool and v.deps and all(self.values[d].op == ca.OP_CONST for d in v.deps):
+            if not v.is_bool and v.deps and all(self.values[d].op == ca.OP_CONST for d in v.deps):
                 code = fl.arg(code, True)   # an operation on literals alone is a scalar: broadcast it
             lines.append(f"  const {ctype} {v.name} = {code};")
         return lines
 
     def _signature(self, name: str, inputs: list[int], extra_in: list[str], outputs: bool,
-                   extra_out: list[str], fl: Scalar, restrict: str = "restrict ", derived: str = "") -> str:
+                   extra_out: list[str], fl: Scalar, restrict: str = "restrict ") -> str:
         """``name(const double *in..., double *out...)`` (restrict pointers in definitions only:
         a top-level qualifier, so the header's prototypes without it match, in C++ too)."""
         f, r, t = self.f, restrict, fl.real
         args = [f"const {t} *{r}{f.name_in(i)}" for i in inputs]
-        args += [f"const {derived or t} *{r}{a}" for a in extra_in]
+        args += [f"const {t} *{r}{a}" for a in extra_in]
         if outputs:
             args += [f"{t} *{r}{f.name_out(i)}" for i in range(f.n_out())]
-        args += [f"{derived or t} *{r}{a}" for a in extra_out]
+        args += [f"{t} *{r}{a}" for a in extra_out]
         return f"{name}({', '.join(args)})"
 
     def _store(self, fl: Scalar) -> list[str]:
         return [f"  {self.f.name_out(o)}[{nz}] = {self._ref(v, fl, in_call=True)};" for o, nz, v in self.outputs]
 
-    def c(self, prefix: str = "") -> str:
+    def c(self) -> str:
         """The C definitions (plain; with invariants also ``_prepare`` and ``_fast``)."""
-        f, name, fl = self.f, prefix + self.f.name(), Scalar()
+        f, name, fl = self.f, self.f.name(), Scalar()
         everything = self._needed({v for _, _, v in self.outputs})
         parts = [f"/* {self.describe()} */"]
         plain = list(range(f.n_in()))
@@ -341,7 +341,7 @@ class Printer:
         head = f"void {self._signature(fl.name(name + '_fast'), var_in, ['d'], True, [], fl)} {{"
         return "\n".join([head, *self._body(fast, fl, loads), *self._store(fl), "}"])
 
-    def lanes(self, prefix: str = "") -> str:
+    def lanes(self) -> str:
         """``NAME_fast_lanesW``: the variant part on fs_vd vectors of W lanes (one stance per lane),
         the derived vector ``d`` of each lane transposed into fs_vd (d[j] holds entry j of every
         lane); W is FS_LANES where the source is compiled (footsim.model.artifacts compiles it for 4 and 8)."""
@@ -349,13 +349,13 @@ class Printer:
             raise ValueError(f"{self.f.name()}: lanes need the invariant inputs hoisted")
         everything = self._needed({v for _, _, v in self.outputs})
         var_in = [i for i in range(self.f.n_in()) if i not in self._invariant_inputs]
-        return f"/* {self.describe()}, on lanes */\n" + self._fast(prefix + self.f.name(), var_in, self.derived(),
+        return f"/* {self.describe()}, on lanes */\n" + self._fast(self.f.name(), var_in, self.derived(),
                                                                   everything, Lanes()) + "\n"
 
-    def batch(self, prefix: str = "") -> str:
+    def batch(self) -> str:
         """``NAME_batch(n, in, stride, out)``: NAME on n samples; input i of sample k at
         ``in[i] + k stride[i]`` (stride 0: shared), output o at ``out[o] + k nnz(o)``."""
-        f, name = self.f, prefix + self.f.name()
+        f, name = self.f, self.f.name()
         ins = ", ".join(f"in[{i}] + k * stride[{i}]" for i in range(f.n_in()))
         outs = ", ".join(f"out[{o}] + k * {f.nnz_out(o)}" for o in range(f.n_out()))
         return (f"void {name}_batch(long n, const double *const *in, const long *stride, double *const *out) {{\n"
@@ -367,9 +367,9 @@ class Printer:
         outs = ", ".join(f"{f.name_out(i)}[{f.nnz_out(i)}]" for i in range(f.n_out()))
         return f"{f.name()}: {ins} -> {outs}"
 
-    def declarations(self, prefix: str = "") -> str:
+    def declarations(self) -> str:
         """Prototypes for the header."""
-        f, name, fl = self.f, prefix + self.f.name(), Scalar()
+        f, name, fl = self.f, self.f.name(), Scalar()
         plain = list(range(f.n_in()))
         sizes = [f"#define {name.upper()}_NNZ_{f.name_in(i).upper()} {f.nnz_in(i)}" for i in plain]
         sizes += [f"#define {name.upper()}_NNZ_{f.name_out(i).upper()} {f.nnz_out(i)}" for i in range(f.n_out())]
@@ -383,35 +383,35 @@ class Printer:
             lines.append(f"void {self._signature(name + '_fast', var_in, ['d'], True, [], fl, '')};")
         return "\n".join(lines) + "\n"
 
-    def lanes_declaration(self, prefix: str = "") -> str:
-        f, name, lanes = self.f, prefix + self.f.name(), Lanes()
+    def lanes_declaration(self) -> str:
+        f, name, lanes = self.f, self.f.name(), Lanes()
         var_in = [i for i in range(f.n_in()) if i not in self._invariant_inputs]
         return f"void {self._signature(lanes.name(name + '_fast'), var_in, ['d'], True, [], lanes, '')};\n"
 
 
-def module(printers: list[Printer], name: str, prefix: str = "") -> tuple[str, str]:
+def module(printers: list[Printer], name: str) -> tuple[str, str]:
     """The C source and header of a set of printed functions."""
     guard = name.upper() + "_H"
     head = [f"/* {name}.h: generated by derive (make derive); do not edit. */", f"#ifndef {guard}",
             f"#define {guard}", "#ifdef __cplusplus", 'extern "C" {', "#endif"]
     nd = max([len(p.derived()) for p in printers] + [1])
     head.append(f"#define {name.upper()}_ND_MAX {nd}  /* the longest derived vector d */\n")
-    head += [p.declarations(prefix) for p in printers]
+    head += [p.declarations() for p in printers]
     head += ["#ifdef __cplusplus", "}", "#endif", f"#endif /* {guard} */", ""]
     body = [f"/* {name}.c: generated by derive (make derive); do not edit. */", "#include <math.h>",
             '#include "numerics.h"', f'#include "{name}.h"', ""]
     for p in printers:
-        body += [p.c(prefix), p.batch(prefix)]
+        body += [p.c(), p.batch()]
     return "\n".join(body), "\n".join(head)
 
 
-def lanes_module(printers: list[Printer], name: str, prefix: str = "") -> tuple[str, str]:
+def lanes_module(printers: list[Printer], name: str) -> tuple[str, str]:
     """The C source and header of the lanes versions of ``printers`` (compiled with lanes.h)."""
     guard = name.upper() + "_H"
     head = [f"/* {name}.h: generated by derive (make derive); do not edit. */", f"#ifndef {guard}",
             f"#define {guard}", '#include "lanes.h"', ""]
-    head += [p.lanes_declaration(prefix) for p in printers]
+    head += [p.lanes_declaration() for p in printers]
     head += [f"#endif /* {guard} */", ""]
     body = [f"/* {name}.c: generated by derive (make derive); do not edit. */", f'#include "{name}.h"', ""]
-    body += [p.lanes(prefix) for p in printers]
+    body += [p.lanes() for p in printers]
     return "\n".join(body), "\n".join(head)

@@ -106,13 +106,13 @@ class Solved(NamedTuple):
     cos: ca.SX
 
 
-def _taylor(x2: ca.SX, first: float, terms: int, power: int) -> ca.SX:
+def _taylor(x2: ca.SX, terms: int, power: int) -> ca.SX:
     """sum_k (-1)^k x^(2k + power) / (2k + power)!, k < terms, in Horner form over x2 = x^2
     (without the factor x^power)."""
     out = ca.SX(0)
     for k in reversed(range(terms)):
         out = (-1) ** k / math.factorial(2 * k + power) + x2 * out
-    return out * first
+    return out
 
 
 def rotate(sin: ca.SX, cos: ca.SX, delta: ca.SX, terms: int) -> tuple[ca.SX, ca.SX]:
@@ -121,7 +121,7 @@ def rotate(sin: ca.SX, cos: ca.SX, delta: ca.SX, terms: int) -> tuple[ca.SX, ca.
     step) and |delta| <= 1 with 10 (the remainder 1/21! = 2e-20): a few multiplications where
     sin and cos of the angle itself cost a library call each."""
     d2 = delta * delta
-    s, c = delta * _taylor(d2, 1.0, terms, 1), _taylor(d2, 1.0, terms + 1, 0)
+    s, c = delta * _taylor(d2, terms, 1), _taylor(d2, terms + 1, 0)
     return sin * c + cos * s, cos * c - sin * s
 
 
@@ -141,7 +141,7 @@ class Builder:
         # and the outputs take the arc from the foot angle, the model's own definition (model): the
         # same where the root lies on its arc; elsewhere the residual output says Eq. 6 is not met
         solver = dynamics.build(mode, rolling, sides=self.sided, trig=True)
-        model = dynamics.build(mode, rolling, trig=True)
+        model = dynamics.build(mode, rolling, trig=True) if self.sided else solver   # spheres: one and the same
         s, t2, dq2 = _symbols(), ca.SX.sym("theta2"), ca.SX.sym("dq2")
         sides = ca.SX.sym("heel_side", len(dynamics.HEEL_SIDE))
         sin, cos = ca.SX.sym("sin_theta"), ca.SX.sym("cos_theta")

@@ -66,8 +66,13 @@ def ankle_damper(M: sp.Expr) -> sp.Expr:
     """C_T of the ankle: the matrix of Eq. 5 (:func:`ankle_damping_matrix`) is C_T [[1, -1], [-1, 1]]
     for the ankle spring (k of rank one), a single damper C_T = 2 zeta sqrt(mu K_T) with
     mu = m_p M / (m_p + M) the reduced mass (:func:`_check_single_damper` proves it)."""
-    s = parameters.SYMBOLS
     _check_single_damper()
+    return _single_damper(M)
+
+
+def _single_damper(M: sp.Expr) -> sp.Expr:
+    """2 zeta sqrt(mu K_T), mu = m_p M / (m_p + M)."""
+    s = parameters.SYMBOLS
     return 2 * s["zeta"] * sp.sqrt(s["K_T"] * s["m_p"] * M / (s["m_p"] + M))
 
 
@@ -77,7 +82,7 @@ def _check_single_damper() -> None:
     s = parameters.SYMBOLS
     pos = {s[n]: sp.Symbol(n, positive=True) for n in ("zeta", "K_T", "m_p")}
     M = sp.Symbol("M", positive=True)
-    c = (2 * s["zeta"] * sp.sqrt(s["K_T"] * s["m_p"] * M / (s["m_p"] + M))).subs(pos)
+    c = _single_damper(M).subs(pos)
     if sp.simplify(ankle_damping_matrix(M).subs(pos) - c * sp.Matrix([[1, -1], [-1, 1]])) != sp.zeros(2, 2):
         raise AssertionError("Eq. 5: the ankle damping matrix is not a single damper")
 

@@ -29,8 +29,8 @@ enum { S_STEPS, S_DT, S_V0, S_TABLE, S_THETA_LO, S_THETA_HI, NS };
 enum { C_FORCE, C_THETA1, C_THETA2, C_Q3, C_Q1, C_RESIDUAL, NCH };
 
 typedef struct {
-  int mode, h_ref, threads;
-  long n, np, nt, ntab;
+  int mode, h_ref;
+  long n, np, nt;
   const double *P, *S, *TB;
   const int *ch;
   double bound, theta2_bound;
@@ -81,7 +81,6 @@ static long steps_of(const double *s) { return (long)s[S_STEPS]; }
 
 /* The sample's p with H_ref, its first stages and the initial state. */
 static void start(const job *jb, long i, const stepper *st, double *p, inputs *in, double *x0, double *st0) {
-  double xc, yc, R, active, e, height, dq2, theta;
   memcpy(p, jb->P + i * jb->np, (size_t)jb->np * sizeof(double));
   in->s = jb->S + i * NS;
   in->nt = jb->nt;
@@ -91,10 +90,7 @@ static void start(const job *jb, long i, const stepper *st, double *p, inputs *i
   in->j = 0;
   stages_at(in, 0, st0);
   in->j = 0;
-  theta = st0[1];
-  p[jb->h_ref] = 0.0;
-  st->geometry(&theta, p, &xc, &yc, &R, &active, &e, &height, &dq2);
-  p[jb->h_ref] = height;
+  set_ankle_height(st, st0[1], p, jb->h_ref);
   x0[0] = x0[1] = 0.0;
   x0[2] = x0[3] = in->s[S_V0];
 }
@@ -104,12 +100,6 @@ static void reset(double *m) {
   m[M_THETA2_MIN] = INFINITY;
   m[M_RESIDUAL_MAX] = m[M_LEFT_SOLE] = 0.0;
   m[M_DONE] = m[M_FIRST_BAD] = -1.0;
-}
-
-static int out_of_range(const double *x, double bound) {
-  for (int i = 0; i < NX; ++i)
-    if (!isfinite(x[i]) || fabs(x[i]) > bound) return 1;
-  return 0;
 }
 
 /* Step k's outputs y into the sample's numbers; 0 once the sample has gone wrong. */
@@ -151,7 +141,7 @@ static void one(const job *jb, long i) {
     if (k) stages_at(&in, k, stages);
     st->step(x[k % 2], carry[k % 2], stages, d, x[(k + 1) % 2], carry[(k + 1) % 2], y);
     if (ok) ok = reduce(jb, in.s, y, k, m);
-    if (out_of_range(x[(k + 1) % 2], jb->bound)) break;
+    if (diverged(x[(k + 1) % 2], jb->bound)) break;
   }
   m[M_DONE] = (double)k;
 }
@@ -280,7 +270,7 @@ int footsim_batch_lanes(void) { return FS_LANES; }
 int footsim_batch(int mode, long n, long np, const double *P, const double *S, long ntab, long nt,
                   const double *TB, int h_ref, const int *channels, double bound, double theta2_bound,
                   int threads, double *M) {
-  job jb = {mode, h_ref, threads, n, np, nt, ntab, P, S, TB, channels, bound, theta2_bound, M, 0,
+  job jb = {mode, h_ref, n, np, nt, P, S, TB, channels, bound, theta2_bound, M, 0,
             PTHREAD_MUTEX_INITIALIZER};
   pthread_t pool[64];
   int started = 0;

@@ -102,14 +102,12 @@ static void stages_at(const model *m, double offset, double *stages) {
 
 /* The start of the stance, from the current parameters and inputs (again while no step was taken). */
 static void begin(model *m) {
-  double xc, yc, R, active, e, height, dq2, stages[6];
+  double stages[6];
   const double v0 = m->v[FMU_V0], *dt = &m->v[FMU_DT];
   m->st = stepper_for(m->v[FMU_ROLLING], m->v[FMU_N_SPHERES], m->v[FMU_JUNCTION]);
   memcpy(m->p, m->v, sizeof m->p);
   if (m->p[FMU_V_IMPACT] == 0.0) m->p[FMU_V_IMPACT] = v0;
-  m->p[FMU_H_REF] = 0.0;
-  m->st->geometry(&m->v[FMU_W + 1], m->p, &xc, &yc, &R, &active, &e, &height, &dq2);
-  m->p[FMU_H_REF] = m->v[FMU_H_REF] = height;
+  m->v[FMU_H_REF] = set_ankle_height(m->st, m->v[FMU_W + 1], m->p, FMU_H_REF);
   m->x[0] = m->x[1] = 0.0;
   m->x[2] = m->x[3] = v0;
   memset(m->carry, 0, sizeof m->carry); /* Delta q2 of the incremental rolling starts at zero */
@@ -407,8 +405,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
   for (long j = 0; j < n; ++j) {
     stages_at(m, j * dt, stages);
     m->st->step(m->x, m->carry, stages, m->d, x_next, carry_next, y);
-    for (int i = 0; i < NX; ++i)
-      if (!isfinite(x_next[i]) || fabs(x_next[i]) > FMU_STATE_BOUND) status = fmi2Error;
+    if (diverged(x_next, FMU_STATE_BOUND)) status = fmi2Error;
     if (!isfinite(y[FMU_Y_THETA2]) || fabs(y[FMU_Y_THETA2]) > FMU_THETA2_BOUND) status = fmi2Error;
     if (status != fmi2OK) {
       say(m, fmi2Error, "fmi2DoStep: the simulation diverged at t = %.9g s (dt = %g s): reduce dt", now(m), dt);

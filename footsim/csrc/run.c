@@ -15,12 +15,6 @@
 
 #include "steppers.h"
 
-static int out_of_range(const double *x, double bound) {
-  for (int i = 0; i < NX; ++i)
-    if (!isfinite(x[i]) || fabs(x[i]) > bound) return 1;
-  return 0;
-}
-
 long footsim_run(int mode, long n, const double *x0, const double *p, const double *stages, double dt,
                  double bound, double *X, double *Y) {
   double carry[2][NC_MAX] = {{0.0}}, d[FOOTSIM_MODEL_ND_MAX];
@@ -32,7 +26,7 @@ long footsim_run(int mode, long n, const double *x0, const double *p, const doub
   memcpy(X, x0, NX * sizeof(double));
   for (k = 0; k < n; ++k) {
     st->step(X + k * NX, carry[k % 2], stages + k * NU, d, X + (k + 1) * NX, carry[(k + 1) % 2], Y + k * NY);
-    if (out_of_range(X + (k + 1) * NX, bound)) break;
+    if (diverged(X + (k + 1) * NX, bound)) break;
   }
   return k;
 }

@@ -21,12 +21,6 @@ typedef void (*dir_prepare_fn)(const double *p, const double *dp, const double *
 typedef void (*dir_lanes_fn)(const fs_vd *x, const fs_vd *carry, const fs_vd *dz, const fs_vd *stages,
                              const fs_vd *d, fs_vd *x_next, fs_vd *carry_next, fs_vd *dz_next, fs_vd *y, fs_vd *dy);
 
-static int out_of_range(const double *x, double bound) {
-  for (int i = 0; i < NX; ++i)
-    if (!isfinite(x[i]) || fabs(x[i]) > bound) return 1;
-  return 0;
-}
-
 long footsim_run_sens(int mode, long n, const double *x0, const double *p, const double *stages, double dt,
                       double bound, long ndir, const double *DP, double *X, double *Y, double *dY) {
   const stepper *st = stepper_of(mode);
@@ -68,7 +62,7 @@ long footsim_run_sens(int mode, long n, const double *x0, const double *p, const
       for (int j = 0; j < NY; ++j) Y[k * NY + j] = Yv[j][0];
       for (long l = 0; l < lanes; ++l)
         for (int j = 0; j < NY; ++j) dY[(k * ndir + j0 + l) * NY + j] = dYv[j][l];
-      if (out_of_range(X + (k + 1) * NX, bound)) break;
+      if (diverged(X + (k + 1) * NX, bound)) break;
     }
     done = k;
   }

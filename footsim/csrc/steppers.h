@@ -7,6 +7,8 @@
 #ifndef FOOTSIM_STEPPERS_H
 #define FOOTSIM_STEPPERS_H
 
+#include <math.h>
+
 #include "footsim_model.h"
 
 typedef void (*prepare_fn)(const double *p, const double *dt, double *d);
@@ -46,6 +48,22 @@ static const stepper STEPPERS[N_MODES] = {
     {0, 0, 0, 0, 0, 0},
     {footsim_step_incremental_sharp_prepare, footsim_step_incremental_sharp_fast, footsim_seed_sharp,
      footsim_geometry_sharp, FOOTSIM_STEP_INCREMENTAL_SHARP_ND, FOOTSIM_STEP_INCREMENTAL_SHARP_NNZ_CARRY}};
+
+/* A state of NX values that left the bound (or is not finite): the run has diverged. */
+static inline int diverged(const double *x, double bound) {
+  for (int i = 0; i < NX; ++i)
+    if (!isfinite(x[i]) || fabs(x[i]) > bound) return 1;
+  return 0;
+}
+
+/* H_ref, the ankle height at the foot angle theta of heel strike: the geometry with p[h_ref] = 0;
+ * p[h_ref] is left holding it. */
+static inline double set_ankle_height(const stepper *st, double theta, double *p, int h_ref) {
+  double xc, yc, R, active, e, height, dq2;
+  p[h_ref] = 0.0;
+  st->geometry(&theta, p, &xc, &yc, &R, &active, &e, &height, &dq2);
+  return p[h_ref] = height;
+}
 
 static inline const stepper *stepper_of(int mode) {
   return (mode < 0 || mode >= N_MODES || !STEPPERS[mode].step) ? 0 : &STEPPERS[mode];
