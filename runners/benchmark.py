@@ -73,9 +73,8 @@ def problem(values: dict[str, float] | None = None, case: str = "walk", n: int |
     """The stance of ``case`` as simulation.simulate sets it up; ``n`` RK4 steps (default: all of T)."""
     lib = lib or load()
     v, inp = simulation.case_setup(case, values if values is not None else params.load())
-    p = simulation.parameter_vector(v, float(inp.theta1[0]), lib)
-    x0 = simulation.initial_state(v["v0"])
-    return Problem(case, v, inp, p, x0, v["dt"], n or simulation.steps(v), simulation.mode(v), lib)
+    steps, _, p, x0 = simulation.setup(v, inp, lib)
+    return Problem(case, v, inp, p, x0, v["dt"], n or steps, simulation.mode(v), lib)
 
 
 class Lambdified:
@@ -340,7 +339,7 @@ def section(name: str) -> tuple[dict, str] | None:
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses and pickling look the module up by name
     spec.loader.exec_module(module)
-    result = dict((getattr(module, "run", None) or module.measure)())
+    result = dict(module.run())
     text = module.table(result) if callable(getattr(module, "table", None)) else \
         "\n".join(f"{k:34s} {v}" for k, v in result.items())
     return result, text

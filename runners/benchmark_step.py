@@ -30,10 +30,7 @@ def _stance() -> np.ndarray:
     """The walk as bench_step.c reads it: n, p, x0, dt, carry0, stages."""
     lib = load()
     v, inp = simulation.case_setup("walk", params.load())
-    n = simulation.steps(v)
-    p = simulation.parameter_vector(v, float(inp.theta1[0]), lib)
-    stages = inp.stages(v["dt"], n)
-    x0 = simulation.initial_state(v["v0"])
+    n, stages, p, x0 = simulation.setup(v, inp, lib)
     carry = lib.evaluate("seed_tangent", x0, p, stages[0], v["dt"])[0].ravel()
     return np.concatenate([[n], p, x0, [v["dt"]], carry, stages.ravel()])
 

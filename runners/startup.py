@@ -1,7 +1,7 @@
 """Start-up time of the runtime: the whole process ``python runners/simulate.py --case walk``.
 
     python runners/startup.py [--repeats 5] [--root CHECKOUT]
-    measure() -> {"startup_simulate_walk_s": best of 5 [s], "startup_times_s": [...], ...}
+    run() -> {"startup_simulate_walk_s": best of 5 [s], "startup_times_s": [...], ...}
 
 The process is timed from the parent (interpreter start, imports, loading the compiled library,
 one walking stance of 7501 RK4 steps, the printed table), best of ``repeats``. ``root`` times
@@ -19,11 +19,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BEFORE_REWRITE_S = 0.80
-"""[s] measure(root=<a checkout of 0696e6a>), best of 5, on the 2-core development machine, run
-alternately with measure() of this checkout (0.16-0.18 s)."""
+"""[s] run(root=<a checkout of 0696e6a>), best of 5, on the 2-core development machine, run
+alternately with run() of this checkout (0.16-0.18 s)."""
 
 
-def measure(repeats: int = 5, root: Path = ROOT, python: str = sys.executable) -> dict:
+def run(repeats: int = 5, root: Path = ROOT, python: str = sys.executable) -> dict:
     """Best wall time [s] of ``repeats`` runs of ``simulate.py --case walk`` in ``root``."""
     command = [python, str(Path(root) / "runners" / "simulate.py"), "--case", "walk"]
     times = []
@@ -47,9 +47,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--root", type=Path, default=ROOT, help="the checkout to time (default: this one)")
     args = ap.parse_args()
-    m = measure(args.repeats, args.root)
-    print(f"start-up of simulate.py --case walk: {m['startup_simulate_walk_s']:.2f} s (best of {args.repeats}; "
-          f"before the runtime split, 0696e6a: {BEFORE_REWRITE_S:.2f} s)")
+    print(table(run(args.repeats, args.root)))
     return 0
 
 

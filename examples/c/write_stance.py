@@ -24,11 +24,9 @@ def stance_text(case: str) -> str:
     """The stance of ``case`` with the embedded preset, set up exactly as simulation.simulate does."""
     lib = load()
     v, inp = simulation.case_setup(case, params.load())
-    n, dt = simulation.steps(v), v["dt"]
-    stages = inp.stages(dt, n)
-    p = simulation.parameter_vector(v, float(stages[0, 1]), lib)
+    dt = v["dt"]
+    n, stages, p, x0 = simulation.setup(v, inp, lib)
     code = lib.code(simulation.mode(v), lib.manifest.rolling[int(v["rolling"])])
-    x0 = simulation.initial_state(v["v0"])
     numbers = lambda a: " ".join(f"{x:.17g}" for x in a)  # noqa: E731
     lines = ["footsim-stance 1", f"mode {code}", f"steps {n}", f"dt {dt:.17g}", f"bound {simulation.BOUND:.17g}",
              f"force_column {lib.manifest.outputs.index('contact_force_N')}", f"x0 {len(x0)} {numbers(x0)}",

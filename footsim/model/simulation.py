@@ -112,6 +112,15 @@ def initial_state(v0: float) -> np.ndarray:
     return np.array([0.0, 0.0, v0, v0])
 
 
+def setup(values: dict[str, float], inp: inputs_mod.Inputs, lib: Library
+          ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """A stance as the compiled runner takes it: its RK4 steps n, the stage inputs (n, 6), the
+    model's p (H_ref at the leg angle of heel strike) and x0."""
+    n = steps(values)
+    stages = inp.stages(values["dt"], n)
+    return n, stages, parameter_vector(values, float(stages[0, 1]), lib), initial_state(values["v0"])
+
+
 def simulate(case: str, values: dict[str, float], lib: Library | None = None) -> Result:
     """Simulate one of the paper's :data:`CASES` in one compiled call."""
     v, inp = case_setup(case, values)
@@ -126,11 +135,9 @@ def simulate_stance(name: str, values: dict[str, float], inp: inputs_mod.Inputs,
     lib = lib or load()
     v = dict(values)
     v.setdefault("v_impact", v["v0"])
-    n, dt = steps(v), v["dt"]
-    stages = inp.stages(dt, n)
+    dt = v["dt"]
+    n, stages, p, x0 = setup(v, inp, lib)
     inputs_mod.check_stages(stages, dt, name)
-    p = parameter_vector(v, float(stages[0, 1]), lib)   # H_ref at the leg angle of heel strike
-    x0 = initial_state(v["v0"])
     X, Y, done = lib.run(x0, p, stages, dt, BOUND, mode(v), lib.manifest.rolling[int(v["rolling"])])
     theta2 = Y[:, lib.manifest.outputs.index("theta2_rad")]
     wrong = ~np.all(np.isfinite(Y), axis=1) | (np.abs(theta2) > THETA2_BOUND)
