@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Callable
 
-from footsim.errors import DivergenceError, InputError
+from footsim.errors import DivergenceError, InputError, StaleBuildError
 
 
 class Parser(argparse.ArgumentParser):
@@ -51,12 +51,8 @@ def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
 
 
 def _expected(exc: BaseException) -> bool:
-    """Bad input, a diverged run, or a stale build (whose class is looked up only if the library
-    was loaded: a runner that refuses a file first need not load it)."""
-    if isinstance(exc, (InputError, DivergenceError)):
-        return True
-    library = sys.modules.get("footsim.model.library")
-    return library is not None and isinstance(exc, library.StaleBuildError)
+    """Bad input, a diverged run, or a stale build."""
+    return isinstance(exc, (InputError, DivergenceError, StaleBuildError))
 
 
 def run(main: Callable[[], int], out_dir: Path | None = None) -> None:

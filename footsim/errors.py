@@ -11,3 +11,7 @@ class InputError(Exception):
 
 class DivergenceError(Exception):
     """The integration left the physical range (NaN, infinity or metres of travel)."""
+
+
+class StaleBuildError(RuntimeError):
+    """generated/ does not match the derivation: run ``make derive``."""

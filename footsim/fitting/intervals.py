@@ -61,12 +61,10 @@ class Intervals:
     covariance_full: np.ndarray   # of all coordinates, s^2 (J^T J)^+ (inf where undetermined)
     std_z: np.ndarray             # of all coordinates
     reduced_chi_square: float
-    dof: int
-    quantile: float               # t_0.975(dof)
+    quantile: float               # t_0.975(m - n_z)
     lag1: float                   # lag-1 autocorrelation of the residuals (pooled over stances)
     correlation_time: float       # tau = (1 + rho) / (1 - rho) >= 1 (1: rho not significant)
     effective_samples: float      # m / tau
-    quantile_correlated: float    # t_0.975(max(n_eff - n_z, 1))
     profiled: list[str]
     inflation: np.ndarray | None = None   # per fitted parameter: AR(1) variance / independent-residual variance
 
@@ -166,8 +164,7 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
             out["correlated"].append(out["white"][-1] if tau == 1.0 else Interval(
                 None, None, "none", f"not determined allowing for the correlated residuals: they count as "
                                     f"{n_eff:.3g} independent samples for {nz} fitted coordinates"))
-    return Intervals(out["white"], out["correlated"], full, std, s2, dof, q, rho1, tau, n_eff, q_c, profiled,
-                     inflation[:n])
+    return Intervals(out["white"], out["correlated"], full, std, s2, q, rho1, tau, n_eff, profiled, inflation[:n])
 
 
 def _wald(coord, z: float, half: float, kind: str) -> Interval:

@@ -80,15 +80,6 @@ class Result:
     def reduced_chi_square(self) -> float:
         return self.intervals.reduced_chi_square
 
-    @property
-    def autocorrelation(self) -> float:
-        return self.intervals.lag1
-
-    @property
-    def ci_inflation(self) -> float:
-        """The variance inflation of AR(1) residuals, (1 + rho) / (1 - rho) (1: not significant)."""
-        return self.intervals.correlation_time
-
     # --- per file and per stance ------------------------------------------------------------
 
     def slices(self) -> list[slice]:

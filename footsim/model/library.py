@@ -17,13 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from footsim.errors import StaleBuildError  # noqa: F401 (re-exported: where Library raises it)
 from footsim.model import artifacts
 
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
-
-
-class StaleBuildError(RuntimeError):
-    """generated/ does not match the derivation: run ``make derive``."""
 
 
 @dataclass(frozen=True)

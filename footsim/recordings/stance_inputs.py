@@ -89,10 +89,10 @@ def load(path: str | Path, values: dict[str, float], options: RecordingOptions |
 
 def is_inputs_table(path: str | Path) -> bool:
     """True for a CSV whose first line names a column of :data:`TABLE_COLUMNS`."""
-    return bool(set(_header(path)) & set(TABLE_COLUMNS))
+    return bool(set(header(path)) & set(TABLE_COLUMNS))
 
 
-def _header(path: str | Path) -> list[str]:
+def header(path: str | Path) -> list[str]:
     """The cells of a text file's first line; none for .mot, .sto, .c3d or an unreadable file (the
     recording reader says what is wrong with it)."""
     if Path(path).suffix.lower() in (*readers.OPENSIM_SUFFIXES, readers.C3D_SUFFIX):
@@ -107,7 +107,7 @@ def _header(path: str | Path) -> list[str]:
 
 def _has_header(path: str | Path) -> bool:
     """The first line names columns (a headerless CSV is a recording)."""
-    cells = _header(path)
+    cells = header(path)
     return bool(cells) and not any(readers.is_number(c) for c in cells)
 
 

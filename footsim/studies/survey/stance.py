@@ -75,18 +75,10 @@ def of_file(path: Path, values: dict[str, float],
              **{n: "it acts on a case of the paper only" for n in CASE_ONLY}}
     if not table:
         fixed["M_max"] = "the recording's body mass gives it"
-    elif stance_inputs.MASS in _header(path):
+    elif stance_inputs.MASS in stance_inputs.header(path):
         fixed["M_max"] = f"the weight share is {stance_inputs.MASS} / M_max, tabulated once"
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
     return Stance(None, st.name, st.values["T"], st.inputs, fixed, digest), st.values
-
-
-def _header(path: Path) -> list[str]:
-    """The column names of an inputs table."""
-    with open(path, encoding="utf-8-sig", newline="") as fh:
-        first = fh.readline()
-    sep = next((s for s in (",", ";", "\t") if s in first), ",")
-    return [c.strip() for c in first.split(sep)]
 
 
 def check_variable(name: str, stance: Stance) -> None:
