@@ -46,19 +46,15 @@ def parser() -> argparse.ArgumentParser:
     p = cli.Parser(prog="identify.py", description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 2)[2],
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("data", nargs="+", help="CSV or OpenSim .mot/.sto files with time [s] and vertical GRF [N]")
-    each = " (repeatable; VALUE for every file or FILE=VALUE for one)"
-    p.add_argument("--mass", action="append", default=[], metavar="[FILE=]KG",
-                   help="body mass [kg]; without it estimated from whole strides" + each)
-    p.add_argument("--side", action="append", default=[], metavar="[FILE=]SIDE",
-                   help="prosthetic side, left or right (default: right / first plate)" + each)
-    p.add_argument("--stance", action="append", default=[], metavar="[FILE=]K",
-                   help="stance number (1-based) or 'all' (default)" + each)
-    p.add_argument("--time-col", action="append", default=[], metavar="[FILE=]C",
-                   help="time column (name or 0-based index)" + each)
-    p.add_argument("--force-col", action="append", default=[], metavar="[FILE=]C",
-                   help="vertical force column of the prosthetic side" + each)
-    p.add_argument("--contra-col", action="append", default=[], metavar="[FILE=]C",
-                   help="vertical force column of the other side" + each)
+    for flag, value, text in (
+            ("--mass", "KG", "body mass [kg]; without it estimated from whole strides"),
+            ("--side", "SIDE", "prosthetic side, left or right (default: right / first plate)"),
+            ("--stance", "K", "stance number (1-based) or 'all' (default)"),
+            ("--time-col", "C", "time column (name or 0-based index)"),
+            ("--force-col", "C", "vertical force column of the prosthetic side"),
+            ("--contra-col", "C", "vertical force column of the other side")):
+        p.add_argument(flag, action="append", default=[], metavar=f"[FILE=]{value}",
+                       help=f"{text} (repeatable; VALUE for every file or FILE=VALUE for one)")
     p.add_argument("--params", help="preset TOML (default: the paper's)")
     p.add_argument("--fit", default=",".join(coordinates.FIT_DEFAULT), help="comma-separated parameters to fit")
     p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
