@@ -8,7 +8,7 @@ foot identified from force-plate recordings.
     values = footsim.load_params("my_foot.toml", zeta=0.3)
 
 ``import footsim`` loads nothing else: each function imports what it needs when called (the
-pieces are footsim.model.simulation, footsim.recordings.stance_inputs, footsim.fitting.identify_files, ...).
+pieces are footsim.model.simulation, footsim.recordings.stance_file, footsim.fitting.from_files, ...).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from footsim.model.inputs import Inputs
+    from footsim.model.prescribed import Inputs
     from footsim.model.simulation import Result
 
 __all__ = ["simulate", "identify", "load_params"]
@@ -38,26 +38,26 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
 
     ``source``: a case (``"walk"``, ``"impact"``, ``"run"``), the path of an inputs table or of a
     force-plate recording (``stance``, ``mass``, ``side`` and the columns as in simulate.py
-    --inputs), or an :class:`~footsim.model.inputs.Inputs` table (w [-], theta1 [rad]; its span is the
+    --inputs), or an :class:`~footsim.model.prescribed.Inputs` table (w [-], theta1 [rad]; its span is the
     stance). ``params``: a preset's path or a complete parameter dict (:func:`load_params`);
     ``overrides``: parameters by name, checked like ``--set``. What simulate.py would warn about is
     a UserWarning. Bad input raises footsim.errors.InputError.
     """
     from footsim.errors import InputError
     from footsim.model import simulation
-    from footsim.model.inputs import Inputs
-    from footsim.recordings import stance_inputs
+    from footsim.model.prescribed import Inputs
+    from footsim.recordings import stance_file
     values = _values(params, overrides)
-    options = stance_inputs.RecordingOptions(stance, mass, side, time_col, force_col, contra_col)
+    options = stance_file.RecordingOptions(stance, mass, side, time_col, force_col, contra_col)
     if isinstance(source, Inputs) or (isinstance(source, str) and source in simulation.CASES):
         if options.given():
             raise InputError(f"{', '.join(o.lstrip('-').replace('-', '_') for o in options.given())}: "
                              "only for a force-plate recording")
         if isinstance(source, str):
             return _warned(simulation.simulate(source, values), ())
-        st = stance_inputs.from_inputs(source, values)
+        st = stance_file.from_inputs(source, values)
     elif Path(source).is_file():
-        st = stance_inputs.load(source, values, options)
+        st = stance_file.load(source, values, options)
     else:
         raise InputError(f"{source}: neither a case ({', '.join(simulation.CASES)}) nor a file")
     return _warned(simulation.simulate_stance(st.name, st.values, st.inputs), st.notes)
@@ -74,20 +74,20 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     value for all recordings or a dict {path: value}; ``bounds`` replaces search ranges
     ({name: (lo, hi)}, SI); ``com`` K > 0 fits the centre-of-mass extension (K harmonics of the
     body's vertical acceleration per stance, footsim.fitting.com; 0, the paper's model, by default). As
-    runners/identify.py, which shares the implementation (footsim.fitting.identify_files)."""
-    from footsim.fitting import identify_files
+    runners/identify.py, which shares the implementation (footsim.fitting.from_files)."""
+    from footsim.fitting import from_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
            "contra_col": contra_col}
-    default = identify_files.FileOptions()
-    files = {f: identify_files.FileOptions(**{k: _for_file(v, f, getattr(default, k)) for k, v in per.items()})
+    default = from_files.FileOptions()
+    files = {f: from_files.FileOptions(**{k: _for_file(v, f, getattr(default, k)) for k, v in per.items()})
              for f in paths}
-    fit = identify_files.coordinates.FIT_DEFAULT if fit is None else fit
+    fit = from_files.coordinates.FIT_DEFAULT if fit is None else fit
     names = [n.strip() for n in fit.split(",")] if isinstance(fit, str) else list(fit)
-    job = identify_files.prepare(files, params, names, bounds, end_fraction, intervals, com)
-    done = identify_files.fit(job)
+    job = from_files.prepare(files, params, names, bounds, end_fraction, intervals, com)
+    done = from_files.fit(job)
     if out is not None:
-        identify_files.write(Path(out), done)
+        from_files.write(Path(out), done)
     return done.report
 
 

@@ -36,7 +36,7 @@ from footsim.model import (
     params,
     simulation,
 )
-from footsim.model.inputs import Inputs  # noqa: E402
+from footsim.model.prescribed import Inputs  # noqa: E402
 from footsim.model.library import Library, load  # noqa: E402
 
 TOLERANCE = 0.005
@@ -54,7 +54,7 @@ TARGETS = {
 
 
 @dataclass
-class Problem:
+class BenchCase:
     """One stance: the parameters, inputs and initial state it runs with."""
 
     case: str
@@ -69,12 +69,12 @@ class Problem:
 
 
 def problem(values: dict[str, float] | None = None, case: str = "walk", n: int | None = None,
-            lib: Library | None = None) -> Problem:
+            lib: Library | None = None) -> BenchCase:
     """The stance of ``case`` as simulation.simulate sets it up; ``n`` RK4 steps (default: all of T)."""
     lib = lib or load()
     v, inp = simulation.case_setup(case, values if values is not None else params.load())
     steps, _, p, x0 = simulation.setup(v, inp, lib)
-    return Problem(case, v, inp, p, x0, v["dt"], n or steps, simulation.mode(v), lib)
+    return BenchCase(case, v, inp, p, x0, v["dt"], n or steps, simulation.mode(v), lib)
 
 
 class Lambdified:
@@ -121,7 +121,7 @@ class Lambdified:
         return np.broadcast_to(np.asarray(self.force_at(X, u, t2, p), dtype=float), t2.shape)
 
 
-def compiled(pr: Problem, repeats: int = 20) -> dict:
+def compiled(pr: BenchCase, repeats: int = 20) -> dict:
     """(a) ``lib.run`` over the stance, best of ``repeats`` calls after one warm-up."""
     stages = pr.inputs.stages(pr.dt, pr.n)
     args = (pr.x0, pr.p, stages, pr.dt, simulation.BOUND, pr.mode)
@@ -138,7 +138,7 @@ def compiled(pr: Problem, repeats: int = 20) -> dict:
             "peak_t_s": float(np.argmax(force) * pr.dt)}
 
 
-def numpy_rk4(pr: Problem, lam: Lambdified) -> dict:
+def numpy_rk4(pr: BenchCase, lam: Lambdified) -> dict:
     """(b) classical RK4 in a Python loop over the lambdified model, as the compiled step does it."""
     dt, n, p, inp = pr.dt, pr.n, pr.p, pr.inputs
     t0 = time.perf_counter()
@@ -174,7 +174,7 @@ def numpy_rk4(pr: Problem, lam: Lambdified) -> dict:
             "peak_t_s": float(np.argmax(force) * dt)}
 
 
-def scipy_ivp(pr: Problem, lam: Lambdified) -> dict:
+def scipy_ivp(pr: BenchCase, lam: Lambdified) -> dict:
     """(c) ``solve_ivp`` RK45 over the lambdified model on [0, (n - 1) dt], the span of the step starts."""
     from scipy.integrate import solve_ivp
 
@@ -205,7 +205,7 @@ def scipy_ivp(pr: Problem, lam: Lambdified) -> dict:
             "peak_on_grid_N": peaks["grid"][0]}
 
 
-def compare(pr: Problem, lam: Lambdified | None = None, repeats: int = 20) -> dict:
+def compare(pr: BenchCase, lam: Lambdified | None = None, repeats: int = 20) -> dict:
     """Run (a), (b), (c) on the stance; the peaks and their pairwise relative differences."""
     lam = lam or Lambdified(pr.mode)
     runs = {"compiled": compiled(pr, repeats), "numpy_rk4": numpy_rk4(pr, lam), "solve_ivp": scipy_ivp(pr, lam)}
@@ -256,7 +256,7 @@ def derive_noop(repeats: int = 3) -> dict:
     return {"derive_noop_s": min(times), "derive_noop_times_s": times}
 
 
-def summary(pr: Problem, cmp: dict, derive: dict) -> dict:
+def summary(pr: BenchCase, cmp: dict, derive: dict) -> dict:
     """The flat JSON of the benchmark."""
     r = cmp["runs"]
     a, b, c = r["compiled"], r["numpy_rk4"], r["solve_ivp"]

@@ -39,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from footsim.fitting import fit_inputs, identification, synthetic  # noqa: E402
+from footsim.fitting import stance_windows, identification, synthetic  # noqa: E402
 from footsim.model import params, simulation
 from footsim.model.library import load  # noqa: E402
 from footsim.recordings.readers import Recording  # noqa: E402
@@ -65,18 +65,18 @@ def _setup(lib):
     return values, truth, rec, strikes[0], mass
 
 
-def _known_stance(rec: Recording, hs: float, T: float) -> fit_inputs.Stance:
+def _known_stance(rec: Recording, hs: float, T: float) -> stance_windows.StanceWindow:
     """The stance with the true heel strike and duration (for the alternatives without nuisances)."""
-    inside = np.flatnonzero((rec.time >= hs) & (rec.time <= hs + fit_inputs.END_FRACTION * T))
+    inside = np.flatnonzero((rec.time >= hs) & (rec.time <= hs + stance_windows.END_FRACTION * T))
     force = np.array(rec.force[inside])
-    return fit_inputs.Stance(1, hs, T, inside, rec.time[inside] - hs, force, fit_inputs.noise_sigma(force),
+    return stance_windows.StanceWindow(1, hs, T, inside, rec.time[inside] - hs, force, stance_windows.noise_sigma(force),
                              None, None)
 
 
 def _compiled_fd(stance, values, lib) -> dict:
     """least_squares with 2-point differences over the compiled runner, 4 parameters, from the preset."""
     from scipy.optimize import least_squares
-    problem = identification.Problem([stance], values, list(NAMES), lib, nuisance=False)
+    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
     calls = [0]
 
     def fun(z):
@@ -96,7 +96,7 @@ def _compiled_fd(stance, values, lib) -> dict:
 def _trf_exact(stance, values, lib) -> dict:
     """One start from the preset: trf with the exact Jacobian (no nuisances, like the others)."""
     from scipy.optimize import least_squares
-    problem = identification.Problem([stance], values, list(NAMES), lib, nuisance=False)
+    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
     lo, hi = problem.z_bounds()
     t0 = time.perf_counter()
     res = least_squares(problem.residuals, np.zeros(len(NAMES)), jac=problem.jacobian, bounds=(lo, hi),
@@ -108,7 +108,7 @@ def _trf_exact(stance, values, lib) -> dict:
 def _ipopt(stance, values, lib, max_iter: int = 200) -> dict:
     """IPOPT (casadi.nlpsol) on 0.5 |r|^2 with the exact gradient J^T r and an L-BFGS Hessian."""
     import casadi as ca
-    problem = identification.Problem([stance], values, list(NAMES), lib, nuisance=False)
+    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
     n = len(NAMES)
 
     class Gradient(ca.Callback):
@@ -242,7 +242,7 @@ def _scipy_fd(stance, values, lib, needed: int, budget_s: float) -> dict:
     t_build = time.perf_counter()
     model = _SympyModel()
     build_s = time.perf_counter() - t_build
-    problem = identification.Problem([stance], values, list(NAMES), lib, nuisance=False)
+    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
     inputs = stance.inputs(stance.duration_s, values["theta1_start"], values["theta1_end"])
     T = float(np.max(stance.tau))
     done = {"sims": 0, "time": 0.0, "partial": 0.0}
@@ -286,7 +286,7 @@ def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
     fit_values = dict(values, M_max=mass - values["m_p"])
     identification.identify(*_warmup(rec, fit_values, mass), lib=lib)   # first calls (ctypes, threads)
     t0 = time.perf_counter()
-    stances, _ = fit_inputs.build(rec, fit_values, mass, "all", len(NAMES))
+    stances, _ = stance_windows.build(rec, fit_values, mass, "all", len(NAMES))
     result = identification.identify(stances, fit_values, list(NAMES), lib)
     identify_s = time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -342,7 +342,7 @@ def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
 
 
 def _warmup(rec, values, mass):
-    stances, _ = fit_inputs.build(rec, values, mass, "all", len(NAMES))
+    stances, _ = stance_windows.build(rec, values, mass, "all", len(NAMES))
     return stances, values, list(NAMES)
 
 

@@ -60,7 +60,7 @@ def main() -> int:
         design_figures,
     )
     before = design.simulate_all(base)
-    problem = design.Problem(space, objective, constraints)
+    problem = design.DesignProblem(space, objective, constraints)
     outcome = design.optimise(problem, args.maxiter, args.popsize, args.seed)
     command = shlex.join(["runners/design.py", *sys.argv[1:]])
     with output.staged(args.out) as tmp:

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
 from footsim.fitting import coordinates  # noqa: E402
-from footsim.fitting.identify_files import FileOptions  # noqa: E402
+from footsim.fitting.from_files import FileOptions  # noqa: E402
 
 DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
@@ -137,8 +137,8 @@ def run(argv: list[str]) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
-    from footsim.fitting import coordinates, identify_files
-    job = identify_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
+    from footsim.fitting import coordinates, from_files
+    job = from_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
                                  coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
                                  args.com)
     for f in job.files:
@@ -148,7 +148,7 @@ def run(argv: list[str]) -> int:
         print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
               f"from the {f['effective_mass_from']}"
               + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))
-    done = identify_files.fit(job)
+    done = from_files.fit(job)
     result = done.result
     print(result.table())
     sm = result.smoothing
@@ -157,7 +157,7 @@ def run(argv: list[str]) -> int:
               f"{sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of peak) of the sharp model")
     for warning in result.warnings:
         print(f"warning: {warning}")
-    written = identify_files.write(out, done)
+    written = from_files.write(out, done)
     print(f"wrote {', '.join(map(str, written))}")
     return 0
 

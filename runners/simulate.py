@@ -82,7 +82,7 @@ def main() -> int:
         if args.case is not None:
             raise InputError("simulate.py: give --case or --inputs, not both")
         return stance(args, values)
-    from footsim.recordings.stance_inputs import RecordingOptions
+    from footsim.recordings.stance_file import RecordingOptions
     RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
                      args.contra_col).refuse_without_inputs("simulate.py")
     case = args.case or "walk"
@@ -106,10 +106,10 @@ def main() -> int:
 
 def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     """--inputs FILE: one stance, its summary and outputs."""
-    from footsim.recordings import stance_inputs
-    options = stance_inputs.RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
+    from footsim.recordings import stance_file
+    options = stance_file.RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
                                              args.contra_col)
-    st = stance_inputs.load(args.inputs, values, options)
+    st = stance_file.load(args.inputs, values, options)
     r = simulation.simulate_stance(st.name, st.values, st.inputs)
     for line in (*st.notes, *simulation.warnings(r)):
         print(f"warning: {st.name}: {line}", file=sys.stderr)

@@ -31,22 +31,22 @@ FD_STEP = 1e-4
 """Forward-difference step in the search coordinates (log space for E, K_T, K_theta)."""
 
 
-def problem() -> design.Problem:
+def problem() -> design.DesignProblem:
     base = params.load()
     objective = {"walk": 1.0}
     constraints = design_goals.parse_constraints([], objective, design_space.sole_length(base))
-    return design.Problem(design_space.default_space(base), objective, constraints)
+    return design.DesignProblem(design_space.default_space(base), objective, constraints)
 
 
-def bounds(p: design.Problem) -> list[tuple[float, float]]:
+def bounds(p: design.DesignProblem) -> list[tuple[float, float]]:
     return [v.z_bounds() for v in p.space.variables]
 
 
-def penalised(p: design.Problem, Z: np.ndarray) -> np.ndarray:
+def penalised(p: design.DesignProblem, Z: np.ndarray) -> np.ndarray:
     return np.array([f + PENALTY * np.sum(np.maximum(g, 0)) for f, g in p.evaluate(Z)])
 
 
-def slsqp(p: design.Problem, z0: np.ndarray) -> np.ndarray:
+def slsqp(p: design.DesignProblem, z0: np.ndarray) -> np.ndarray:
     """SLSQP with the objective's and the margins' gradients by forward differences, one batch call each."""
     n = len(z0)
 
@@ -62,20 +62,20 @@ def slsqp(p: design.Problem, z0: np.ndarray) -> np.ndarray:
                     bounds=bounds(p), constraints=[cons], options={"maxiter": 100}).x
 
 
-def cobyla(p: design.Problem, z0: np.ndarray) -> np.ndarray:
+def cobyla(p: design.DesignProblem, z0: np.ndarray) -> np.ndarray:
     def one(z):
         return p.evaluate(np.atleast_2d(z))[0]
     return minimize(lambda z: one(z)[0], z0, method="COBYLA", bounds=bounds(p),
                     constraints=[{"type": "ineq", "fun": lambda z: -one(z)[1]}], options={"maxiter": 3000}).x
 
 
-def penalty_de(p: design.Problem, seed: int) -> np.ndarray:
+def penalty_de(p: design.DesignProblem, seed: int) -> np.ndarray:
     return differential_evolution(lambda X: penalised(p, np.atleast_2d(X.T)), bounds(p), x0=p.space.start(),
                                   maxiter=300, popsize=15, tol=design.TOL, rng=seed, polish=False,
                                   vectorized=True, updating="deferred").x
 
 
-def measure(label: str, method: Callable[[design.Problem], np.ndarray]) -> None:
+def measure(label: str, method: Callable[[design.DesignProblem], np.ndarray]) -> None:
     p = problem()
     start = time.perf_counter()
     z = method(p)

@@ -39,7 +39,7 @@ PINNED = ("test_preset_regression", "test_the_paper_all_preset_meets_all_seven_n
 """The tests that pin calibrated presets (the summaries, and the paper's bands that the calibration
 was fitted to): regression checks, not validation. The table says whether a mutation is caught
 without them too."""
-DATA = ("test_stances.py", "test_fit_inputs.py", "test_identify_cli.py", "test_c3d.py", "test_readers.py")
+DATA = ("test_stances.py", "test_stance_windows.py", "test_identify_cli.py", "test_c3d.py", "test_readers.py")
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import DivergenceError
-from footsim.model import batch, inputs, params, simulation
+from footsim.model import batch, params, prescribed, simulation
 from footsim.model.library import load
 
 CONFIGS = {
@@ -39,7 +39,7 @@ def samples(extra: dict, n: int, seed: int) -> list[dict[str, float]]:
     return out
 
 
-def simulated(case: str | None, v: dict[str, float], inp: inputs.Inputs | None = None) -> dict:
+def simulated(case: str | None, v: dict[str, float], inp: prescribed.Inputs | None = None) -> dict:
     """simulate's summary, or its DivergenceError as a row."""
     try:
         if case is None:
@@ -68,7 +68,7 @@ def test_rows_equal_simulate_bit_for_bit(config):
 
 def test_a_files_stance_equals_simulate_stance():
     t = np.linspace(0.0, 0.62, 40)
-    inp = inputs.Inputs(t, np.interp(t, [0, 0.12, 0.5, 0.62], [0, 1, 1, 0]), np.radians(20 - 65 * t))
+    inp = prescribed.Inputs(t, np.interp(t, [0, 0.12, 0.5, 0.62], [0, 1, 1, 0]), np.radians(20 - 65 * t))
     values = [dict(v, T=0.62) for v in samples({"dt": (2e-4, 2e-3)}, 16, seed=7)]
     rows = batch.summaries(None, values, inputs=inp, name="mine", threads=1)
     for r, v in zip(rows, values):

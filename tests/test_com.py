@@ -15,7 +15,7 @@ import pytest
 
 import footsim
 from footsim.errors import InputError
-from footsim.fitting import com, fit_inputs, identification, synthetic
+from footsim.fitting import com, stance_windows, identification, synthetic
 from footsim.model import params
 from footsim.model.library import load
 
@@ -66,9 +66,9 @@ def test_bad_number_of_harmonics(bad) -> None:
 
 def test_zero_amplitudes_are_the_papers_model() -> None:
     """With the extension on and its amplitudes zero the force is the default's, bit for bit."""
-    stances, _ = fit_inputs.build(recording(), truth(), mass(), "all", 2)
-    default = identification.Problem(stances, truth(), ["K_T", "zeta"], load())
-    extended = identification.Problem(stances, truth(), ["K_T", "zeta"], load(), com_harmonics=1)
+    stances, _ = stance_windows.build(recording(), truth(), mass(), "all", 2)
+    default = identification.FitProblem(stances, truth(), ["K_T", "zeta"], load())
+    extended = identification.FitProblem(stances, truth(), ["K_T", "zeta"], load(), com_harmonics=1)
     assert extended.n_z == default.n_z + 2
     z = extended.start(np.zeros(2))
     z[extended.com_index(0, 0):extended.com_index(0, 1) + 1] = 0.0

@@ -118,7 +118,7 @@ def test_problem_matches_simulate(preset):
     space = design_space.default_space(preset)
     objective = {"walk": 0.5, "run": 0.5}
     constraints = design_goals.parse_constraints([], objective, design_space.sole_length(preset))
-    problem = design.Problem(space, objective, constraints)
+    problem = design.DesignProblem(space, objective, constraints)
     z = space.start() + 0.05 * np.sign(np.arange(len(space.names)) % 2 - 0.5) * (space.start() != 0)
     (f, g), = problem.evaluate(np.atleast_2d(z))
     v = space.values(z)
@@ -134,7 +134,7 @@ def test_problem_matches_simulate(preset):
 def test_search_does_not_lose_the_preset(preset):
     space = design_space.default_space(preset)
     objective = {"walk": 1.0}
-    problem = design.Problem(space, objective, design_goals.parse_constraints([], objective,
+    problem = design.DesignProblem(space, objective, design_goals.parse_constraints([], objective,
                                                                              design_space.sole_length(preset)))
     outcome = design.optimise(problem, maxiter=2, popsize=3)
     (f0, g0), = problem.evaluate(np.atleast_2d(space.start()))

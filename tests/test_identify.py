@@ -1,4 +1,4 @@
-"""Tests of footsim.fitting.identification and footsim.fitting.fit_inputs: round trips on simulated recordings.
+"""Tests of footsim.fitting.identification and footsim.fitting.stance_windows: round trips on simulated recordings.
 
 Truth values are taken relative to the preset (which is being recalibrated): E x0.5, K_T x0.7,
 K_theta x1.3, zeta x0.6. The recordings are simulated with the sensitivity runner (the function
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import coordinates, fit_inputs, identification, synthetic
+from footsim.fitting import coordinates, stance_windows, identification, synthetic
 from footsim.model import params
 from footsim.model.library import load
 from footsim.recordings.readers import Recording
@@ -51,13 +51,13 @@ def recording(samples: int, stances: int, seed: int) -> tuple[Recording, tuple[f
     return rec, tuple(strikes)
 
 
-def identify(rec: Recording, values: dict[str, float], **kw) -> identification.Result:
-    stances, skipped = fit_inputs.build(rec, values, mass(), "all", len(NAMES))
+def identify(rec: Recording, values: dict[str, float], **kw) -> identification.FitResult:
+    stances, skipped = stance_windows.build(rec, values, mass(), "all", len(NAMES))
     assert not skipped
     return identification.identify(stances, values, NAMES, load(), **kw)
 
 
-def errors(result: identification.Result) -> dict[str, float]:
+def errors(result: identification.FitResult) -> dict[str, float]:
     return {n: result.value[k] / truth()[n] - 1.0 for k, n in enumerate(result.names)}
 
 
@@ -97,8 +97,8 @@ def test_exact_jacobian_matches_central_differences() -> None:
     """Every column: the exact sensitivities (m_p with M_max = body mass - m_p), the heel-strike
     shift's (exact too), and the differences for the duration and the touchdown velocity."""
     rec, _ = recording(1100, 1, 3)
-    stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", len(NAMES))
-    problem = identification.Problem(stances, truth(), NAMES + ["m_p"], load())
+    stances, _ = stance_windows.build(rec, start_values(), mass(), "1", len(NAMES))
+    problem = identification.FitProblem(stances, truth(), NAMES + ["m_p"], load())
     assert problem.n_z == 5 + 3
     z = problem.start(np.zeros(5))
     z[5], z[6] = 0.3, -0.2      # 0.3 ms later start, 0.2 ms shorter stance
@@ -124,9 +124,9 @@ def test_contact_opening_in_mid_stance_keeps_the_force() -> None:
     v = dict(preset(), E=3e7, zeta=0.3)
     tau = np.arange(0.0, 0.45, 1e-3)
     share_t, share = np.array([-0.01, 0.08, 0.2, 0.51]), np.array([0.0, 0.0, 1.0, 1.0])
-    s = fit_inputs.Stance(1, 0.0, 0.5, np.arange(tau.size), tau, np.zeros(tau.size), 1.0, share_t, share,
+    s = stance_windows.StanceWindow(1, 0.0, 0.5, np.arange(tau.size), tau, np.zeros(tau.size), 1.0, share_t, share,
                           0.005, 0.005, None, 1e-3)
-    problem = identification.Problem([s], v, NAMES, load())
+    problem = identification.FitProblem([s], v, NAMES, load())
     z = problem.start(np.zeros(len(NAMES)))
     z[-1] = 1.5                                     # touchdown at 0.15 m/s
     plain, _ = problem.simulate(z, sens=False)
@@ -150,8 +150,8 @@ def test_samples_are_the_model_averaged_over_their_interval() -> None:
     model's mean over its interval, so wherever the model's start falls the samples carry the
     transient's impulse, and they change continuously as the start moves."""
     rec, _ = recording(450, 1, 3)     # 600 Hz
-    stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", len(NAMES))
-    problem = identification.Problem(stances, dict(truth(), E=2e9), ["K_T"], load())   # the fit of the issue
+    stances, _ = stance_windows.build(rec, start_values(), mass(), "1", len(NAMES))
+    problem = identification.FitProblem(stances, dict(truth(), E=2e9), ["K_T"], load())   # the fit of the issue
     z = problem.start(np.zeros(1))
     s = stances[0]
     h = s.sample_interval_s
@@ -186,7 +186,7 @@ def test_the_fit_does_not_invent_a_heel_strike_transient() -> None:
     20 ms that the data do not show."""
     smooth = dict(truth(), v0=0.01, E=2e7)
     rec, _ = synthetic.synthetic_recording(smooth, 1500, 0.01, 4, lib=load())
-    stances, _ = fit_inputs.build(rec, start_values(), mass(), "all", len(NAMES))
+    stances, _ = stance_windows.build(rec, start_values(), mass(), "all", len(NAMES))
     start = np.array([np.log(smooth[n] / preset()[n]) for n in NAMES])
     result = identification.identify(stances, start_values(), NAMES, load(), starts=[start], threads=1)
     assert result.touchdown_m_s[0] < 0.05
@@ -199,7 +199,7 @@ def test_the_fit_does_not_invent_a_heel_strike_transient() -> None:
 
 def test_stances_heel_strikes_and_noise() -> None:
     rec, strikes = recording(1100, 3, 7)
-    stances, skipped = fit_inputs.build(rec, start_values(), mass(), "all")
+    stances, skipped = stance_windows.build(rec, start_values(), mass(), "all")
     assert [s.number for s in stances] == [1, 2, 3] and skipped == []
     step = float(np.median(np.diff(rec.time)))
     for s, hs in zip(stances, strikes):
@@ -208,17 +208,17 @@ def test_stances_heel_strikes_and_noise() -> None:
         assert s.mass_source == "walking template"
         noise = 0.01 * float(np.max(rec.force))
         assert 0.85 * noise < s.sigma < 1.3 * noise
-    one, _ = fit_inputs.build(rec, start_values(), mass(), "2")
+    one, _ = stance_windows.build(rec, start_values(), mass(), "2")
     assert [s.number for s in one] == [2]
     with pytest.raises(InputError, match="--stance 4: synthetic has 3 complete stances"):
-        fit_inputs.build(rec, start_values(), mass(), "4")
+        stance_windows.build(rec, start_values(), mass(), "4")
 
 
 def test_weight_share_from_the_contralateral_force() -> None:
     """The synthetic other foot carries (1 - w) of the body weight, w of the template."""
-    from footsim.model.inputs import walk
+    from footsim.model.prescribed import walk
     rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.005, 5, 1, contra=True, lib=load())
-    stances, _ = fit_inputs.build(rec, start_values(), mass(), "all")
+    stances, _ = stance_windows.build(rec, start_values(), mass(), "all")
     s = stances[0]
     assert s.mass_source == "contralateral force"
     th = preset()["theta1_start"], preset()["theta1_end"]
@@ -238,19 +238,19 @@ def test_body_mass_given_or_estimated() -> None:
     impulse = float(np.trapezoid(np.where(inside, rec.force, 0.0), rec.time))
     stride = 2.0 * impulse / (body * truth()["g"])
     rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, swing=stride - truth()["T"], lib=load())
-    assert fit_inputs.body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
+    assert stance_windows.body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
     with pytest.raises(InputError, match="--mass 3: a body mass"):
-        fit_inputs.body_mass(rec, 3.0, 9.81)
-    estimate, how = fit_inputs.body_mass(rec, None, 9.81)
+        stance_windows.body_mass(rec, 3.0, 9.81)
+    estimate, how = stance_windows.body_mass(rec, None, 9.81)
     assert how.startswith("estimated: ")
     assert estimate == pytest.approx(body, rel=0.02)
     # the synthetic other foot carries (1 - w) BW while this foot's force also holds the prosthesis,
     # m_p g: the sum exceeds BW by up to m_p / (M_max + m_p) = 3.6 % (measured +2.8 %)
     both, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, contra=True, lib=load())
-    assert fit_inputs.body_mass(both, None, 9.81)[0] == pytest.approx(body, rel=0.04)
+    assert stance_windows.body_mass(both, None, 9.81)[0] == pytest.approx(body, rel=0.04)
     single = Recording("one.csv", rec.time[:1500], rec.force[:1500], None, "force", None)
     with pytest.raises(InputError, match="give the body mass with --mass KG"):
-        fit_inputs.body_mass(single, None, 9.81)
+        stance_windows.body_mass(single, None, 9.81)
 
 
 @pytest.mark.parametrize("name, message", [
@@ -265,7 +265,7 @@ def test_an_undetermined_parameter_has_no_interval() -> None:
     """Fitting the sole modulus and Poisson's ratio together: only E / (1 - nu^2) is seen, so nu's
     profile stays flat across its whole range [0, 0.499]: no interval, a warning naming it."""
     rec, _ = recording(1100, 1, 3)
-    stances, _ = fit_inputs.build(rec, start_values(), mass(), "1", 2)
+    stances, _ = stance_windows.build(rec, start_values(), mass(), "1", 2)
     result = identification.identify(stances, start_values(), ["E", "nu"], load(), scan_points=4, n_starts=1)
     assert any("nu is not determined by the data" in w for w in result.warnings), result.warnings
     k = result.names.index("nu")
@@ -291,8 +291,8 @@ def test_the_robust_start_finds_the_optimum_for_every_scan_seed():
     taken from the scan; the preset as the second start makes the fit independent of the seed."""
     rec, _ = recording(1100, 1, 1)   # the benchmark's recording (runners/benchmark_identify.py)
     values = start_values()
-    stances, _ = fit_inputs.build(rec, values, mass(), "all", len(NAMES))
-    problem = identification.Problem(stances, values, NAMES, load())
+    stances, _ = stance_windows.build(rec, values, mass(), "all", len(NAMES))
+    problem = identification.FitProblem(stances, values, NAMES, load())
     costs = [min(s["cost"] for s in identification.identify(
                  stances, values, NAMES, load(), intervals="wald",
                  starts=identification.scan_starts(problem, seed=seed)).starts)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from footsim.fitting import fit_inputs, identification, intervals, synthetic
+from footsim.fitting import stance_windows, identification, intervals, synthetic
 from footsim.model import params
 from footsim.model.library import load
 
@@ -46,8 +46,8 @@ def mass() -> float:
 def draw(seed: int, ar1: float = 0.0):
     """One noise draw, fitted from the truth: (result, problem, optimum z)."""
     rec, _ = synthetic.synthetic_recording(truth(), SAMPLES, 0.01, 500 + seed, lib=load(), noise_ar1=ar1)
-    stances, _ = fit_inputs.build(rec, fit_values(), mass(), "all", len(NAMES))
-    problem = identification.Problem(stances, fit_values(), NAMES, load())
+    stances, _ = stance_windows.build(rec, fit_values(), mass(), "all", len(NAMES))
+    problem = identification.FitProblem(stances, fit_values(), NAMES, load())
     start = np.array([c.z(truth()[c.name]) for c in problem.coords])
     result = identification.identify(stances, fit_values(), NAMES, load(), starts=[start], threads=1)
     return result, problem, result.z

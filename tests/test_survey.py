@@ -16,7 +16,7 @@ import pytest
 
 from footsim.errors import DivergenceError, InputError
 from footsim.model import params, simulation
-from footsim.recordings import stance_inputs
+from footsim.recordings import stance_file
 from footsim.studies.survey import chunks, runner, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -221,9 +221,9 @@ def test_recording_rows_equal_simulate_stance(tmp_path):
     out = tmp_path / "s"
     assert survey(out, "--inputs", str(rec), "--stance", "1", "--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5",
                   "--samples", "8") == 0
-    options = stance_inputs.RecordingOptions(stance=1)
+    options = stance_file.RecordingOptions(stance=1)
     for r in read(out / "samples.csv")[:3]:
-        st = stance_inputs.load(rec, params.load(None, _sets(r, ("E", "K_T"))), options)
+        st = stance_file.load(rec, params.load(None, _sets(r, ("E", "K_T"))), options)
         assert_same_summary(r, simulation.simulate_stance(st.name, st.values, st.inputs).summary)
 
 
@@ -264,7 +264,7 @@ INPUTS = {
     "non-increasing time": ("time_s,weight_share\n0,0\n0.3,1\n0.3,0\n", "line 4: time_s = 0.3 s does not increase"),
     "share above 1": ("time_s,weight_share\n0,0\n0.3,1.2\n0.6,0\n", "weight share of 1.2, outside [0, 1]"),
 }
-"""The reader is footsim.recordings.stance_inputs (its own tests); here: the survey passes its errors on."""
+"""The reader is footsim.recordings.stance_file (its own tests); here: the survey passes its errors on."""
 
 
 def _one_line_error(out: Path, args: list[str], expected: str) -> None:

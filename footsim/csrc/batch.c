@@ -68,7 +68,7 @@ static double interp(inputs *in, const double *f, double x) {
   return r;
 }
 
-/* (w, theta1) at t, t + dt/2, t + dt of step k, t = k dt (footsim.model.inputs.Inputs.stages). */
+/* (w, theta1) at t, t + dt/2, t + dt of step k, t = k dt (footsim.model.prescribed.Inputs.stages). */
 static void stages_at(inputs *in, long k, double *st) {
   const double dt = in->s[S_DT], t = (double)k * dt, times[3] = {t, t + dt / 2, t + dt};
   for (int h = 0; h < 3; ++h) {

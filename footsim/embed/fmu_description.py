@@ -62,7 +62,7 @@ KINDS = ("FMU_REAL", "FMU_INTEGER", "FMU_CALCULATED", "FMU_INPUT", "FMU_OUTPUT")
 
 
 @dataclass(frozen=True)
-class Variable:
+class ScalarVariable:
     """One ScalarVariable; ``vr`` is its index in the wrapper's v."""
 
     name: str
@@ -98,20 +98,20 @@ def _range(name: str) -> dict:
     return {}
 
 
-def _parameter(name: str, vr: int, unit: str, description: str, start: float) -> Variable:
+def _parameter(name: str, vr: int, unit: str, description: str, start: float) -> ScalarVariable:
     choices = params.CHOICES.get(name, ())
     kind = "integer" if choices or name in INTEGERS else "real"
-    return Variable(name, vr, kind, unit, description, start, choices, **_range(name))
+    return ScalarVariable(name, vr, kind, unit, description, start, choices, **_range(name))
 
 
-def variables(values: dict[str, float]) -> list[Variable]:
+def variables(values: dict[str, float]) -> list[ScalarVariable]:
     """Every variable of the FMU, by value reference; start values from ``values`` (a preset)."""
     manifest = artifacts.manifest()
-    out: list[Variable] = []
+    out: list[ScalarVariable] = []
     for q in manifest["parameters"]:
         name, vr = q["name"], len(out)
         if name in params.DERIVED:
-            out.append(Variable(name, vr, "calculated", q["unit"], q["description"] + "; computed at the first "
+            out.append(ScalarVariable(name, vr, "calculated", q["unit"], q["description"] + "; computed at the first "
                                 "step from the sole and the input theta1", None))
         elif name == "v_impact":
             out.append(_parameter(name, vr, q["unit"], q["description"] + "; 0: v0 (the default)",
@@ -123,10 +123,10 @@ def variables(values: dict[str, float]) -> list[Variable]:
         out.append(_parameter(name, len(out), unit, description, values[name]))
     w0, theta0 = simulation.case_setup("walk", values)[1].at(0.0)
     for (name, unit, description), start in zip(INPUTS, (float(w0), float(theta0))):
-        out.append(Variable(name, len(out), "input", unit, description, start))
+        out.append(ScalarVariable(name, len(out), "input", unit, description, start))
     for name in manifest["outputs"]:
         unit = next((u for suffix, u in OUTPUT_UNITS if name.endswith(suffix)), "-")
-        out.append(Variable(name, len(out), "output", unit, OUTPUTS.get(name, ""), None))
+        out.append(ScalarVariable(name, len(out), "output", unit, OUTPUTS.get(name, ""), None))
     return out
 
 
@@ -134,7 +134,7 @@ def _number(x: float) -> str:
     return "INF" if x == math.inf else "-INF" if x == -math.inf else repr(float(x))
 
 
-def _scalar(v: Variable) -> str:
+def _scalar(v: ScalarVariable) -> str:
     causality = {"calculated": "calculatedParameter", "input": "input", "output": "output"}.get(v.kind, "parameter")
     variability = "discrete" if v.name in DISCRETE else "continuous" if v.kind in ("input", "output") else "fixed"
     head = (f'<ScalarVariable name={quoteattr(v.name)} valueReference="{v.vr}" causality="{causality}" '
@@ -163,7 +163,7 @@ def _unit(name: str, exponents: dict[str, int]) -> str:
     return f'    <Unit name="{name}"><BaseUnit{base}/></Unit>'
 
 
-def model_description(variables: list[Variable], guid: str, t_stop: float, dt: float,
+def model_description(variables: list[ScalarVariable], guid: str, t_stop: float, dt: float,
                       sources: tuple[str, ...]) -> str:
     """modelDescription.xml of FMI 2.0 Co-Simulation, model identifier ``footsim``."""
     units = sorted(dict(UNITS[v.unit] for v in variables if v.type == "Real").items())
@@ -209,7 +209,7 @@ def _c_number(x: float) -> str:
     return "INFINITY" if x == math.inf else "-INFINITY" if x == -math.inf else repr(float(x))
 
 
-def c_header(variables: list[Variable], guid: str) -> str:
+def c_header(variables: list[ScalarVariable], guid: str) -> str:
     """footsim_fmu.h: value references, names, start values and ranges for footsim/csrc/fmu.c."""
     vr = {v.name: v.vr for v in variables}
     outputs = [v.name for v in variables if v.kind == "output"]

@@ -1,6 +1,6 @@
 """Identify stiffness and damping of the foot from measured vertical ground reaction forces.
 
-    stances, _ = fit_inputs.build(recording, values, body_mass_kg)     # one or several recordings
+    stances, _ = stance_windows.build(recording, values, body_mass_kg)     # one or several recordings
     result = identification.identify(stances, values, ["E", "K_T", "K_theta", "zeta"])
     result.table(), result.to_json()
 
@@ -24,9 +24,9 @@ from scipy.stats import qmc
 from footsim.errors import InputError
 from footsim.fitting import intervals as intervals_mod
 from footsim.fitting.coordinates import FIT_DEFAULT
-from footsim.fitting.fit_inputs import Stance
-from footsim.fitting.problem import NUISANCE_UNIT_S, V0_UNIT, Problem
-from footsim.fitting.results import Result, warnings_for
+from footsim.fitting.stance_windows import StanceWindow
+from footsim.fitting.problem import NUISANCE_UNIT_S, V0_UNIT, FitProblem
+from footsim.fitting.results import FitResult, warnings_for
 from footsim.model.library import Library
 
 SCAN_POINTS = 32
@@ -39,7 +39,7 @@ chi-square, the scale on which optima differ statistically."""
 XTOL = 1e-6
 
 
-def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = STARTS,
+def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = STARTS,
                 seed: int = 0, threads: int = 2) -> list[np.ndarray]:
     """Distinct starts (parameters' coordinates only): the lowest cost of a Sobol scan of
     ``theta_ref / 20 .. theta_ref x 20`` within the bounds, the preset, then the next lowest (the
@@ -64,7 +64,7 @@ def scan_starts(problem: Problem, points: int = SCAN_POINTS, starts: int = START
     return chosen
 
 
-def _solve(problem: Problem, z0: np.ndarray) -> optimize.OptimizeResult:
+def _solve(problem: FitProblem, z0: np.ndarray) -> optimize.OptimizeResult:
     lo, hi = problem.z_bounds()
     z0 = np.clip(problem.start(z0) if z0.size == problem.n_params else z0, lo + 1e-10, hi - 1e-10)
     res = optimize.least_squares(problem.residuals, z0, jac=problem.jacobian, bounds=(lo, hi),
@@ -81,11 +81,11 @@ def _same(a: optimize.OptimizeResult, b: optimize.OptimizeResult, n: int, dof: i
     return abs(a.cost - b.cost) <= tol and np.max(np.abs(a.x[:n] - b.x[:n]), initial=0.0) < 0.05
 
 
-def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
+def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DEFAULT,
              lib: Library | None = None, starts: list[np.ndarray] | None = None,
              scan_points: int = SCAN_POINTS, n_starts: int = STARTS, threads: int = 2,
              nuisance: bool = True, bounds: dict[str, tuple[float, float, bool]] | None = None,
-             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0) -> Result:
+             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0) -> FitResult:
     """Fit ``names`` to the measured force of ``stances`` (module docstring).
 
     ``starts`` (the parameters' coordinates: ln(theta / preset) for log coordinates) replaces the
@@ -97,7 +97,7 @@ def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
     model, by default).
     """
     t0 = _time.perf_counter()
-    problem = Problem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact,
+    problem = FitProblem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact,
                       com_harmonics=com_harmonics)
     m = problem.measured.size
     if m <= problem.n_z:
@@ -119,7 +119,7 @@ def identify(stances: list[Stance], values: dict[str, float], names=FIT_DEFAULT,
     return out
 
 
-def _at_bound(problem: Problem, z: np.ndarray) -> dict[str, str]:
+def _at_bound(problem: FitProblem, z: np.ndarray) -> dict[str, str]:
     """The fitted parameters whose value ended at a bound of their range."""
     zl, zh = problem.z_bounds()
     out = {}
@@ -131,7 +131,7 @@ def _at_bound(problem: Problem, z: np.ndarray) -> dict[str, str]:
     return out
 
 
-def _summarize(problem: Problem, best, results, mode: str) -> Result:
+def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
     z = best.x
     iv = intervals_mod.compute(problem, z, mode)
     r = problem.residuals(z)
@@ -143,7 +143,7 @@ def _summarize(problem: Problem, best, results, mode: str) -> Result:
         corr = cov / np.outer(std, std)
     coords = problem.coords
     resid = f - problem.measured
-    res = Result(
+    res = FitResult(
         names=problem.names, units=[c.unit for c in coords], log=[c.log for c in coords],
         value=np.array([c.value(zi) for c, zi in zip(coords, z[:n])]),
         ci=iv.white, ci_correlated=iv.correlated,
@@ -184,7 +184,7 @@ def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
     return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
-def smoothing_json(problem: Problem, z: np.ndarray) -> dict:
+def smoothing_json(problem: FitProblem, z: np.ndarray) -> dict:
     """The smoothing the fit used and, at the optimum, its measured effect on the simulated force."""
     out = {"contact_mode": problem.mode, "smoothed": problem.smooth}
     if problem.smooth:

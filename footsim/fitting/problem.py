@@ -1,6 +1,6 @@
 """The weighted least-squares problem of the identification: residuals and Jacobian in ``z``.
 
-    problem = Problem(stances, values, ["E", "K_T"], lib)     # stances from footsim.fitting.fit_inputs
+    problem = FitProblem(stances, values, ["E", "K_T"], lib)     # stances from footsim.fitting.stance_windows
     r, J = problem.residuals(z), problem.jacobian(z)          # z: coordinates, then nuisances
 
 ``z`` holds the fitted parameters' coordinates (:mod:`footsim.fitting.coordinates`), then per stance the
@@ -22,7 +22,7 @@ import numpy as np
 
 from footsim.fitting import com as com_mod
 from footsim.fitting.coordinates import Coordinate, coordinates
-from footsim.fitting.fit_inputs import Stance
+from footsim.fitting.stance_windows import StanceWindow
 from footsim.model import params, simulation
 from footsim.model.library import Library, load
 
@@ -49,7 +49,7 @@ COM_FD = 1e-4
 class _StanceModel:
     """One stance's simulation at given values and duration: stages and parameter vector."""
 
-    stance: Stance
+    stance: StanceWindow
     n: int
     T: float
     stages: np.ndarray
@@ -69,10 +69,10 @@ class _Window:
     width: np.ndarray
 
 
-class Problem:
+class FitProblem:
     """The weighted least-squares problem of one or several stances (module docstring)."""
 
-    def __init__(self, stances: list[Stance], values: dict[str, float], names,
+    def __init__(self, stances: list[StanceWindow], values: dict[str, float], names,
                  lib: Library | None = None, nuisance: bool = True, smooth: bool = True,
                  bounds: dict[str, tuple[float, float, bool]] | None = None, exact: bool = True,
                  com_harmonics: int = 0) -> None:
@@ -119,16 +119,16 @@ class Problem:
 
     # --- the simulation ------------------------------------------------------------------
 
-    def _mass_given(self, s: Stance) -> bool:
+    def _mass_given(self, s: StanceWindow) -> bool:
         return s.body_mass_kg is not None and "M_max" not in self.names
 
-    def stance_values(self, s: Stance, v: dict[str, float]) -> dict[str, float]:
+    def stance_values(self, s: StanceWindow, v: dict[str, float]) -> dict[str, float]:
         """The values one stance runs with: its recording's body mass sets M_max (unless fitted)."""
         if not self._mass_given(s):
             return v
         return dict(v, M_max=s.body_mass_kg - v["m_p"])
 
-    def _model(self, s: Stance, v: dict[str, float], T: float, mode: str | None = None,
+    def _model(self, s: StanceWindow, v: dict[str, float], T: float, mode: str | None = None,
                shift: float = 0.0, com: np.ndarray | None = None) -> _StanceModel:
         v = self.stance_values(s, v)
         reach = float(np.max(s.tau)) + s.shift_bound_s + float(np.max(_sample_width(s)))
@@ -441,7 +441,7 @@ class Problem:
         arr = np.array(b)
         return arr[:, 0], arr[:, 1]
 
-    def _com_static(self, s: Stance) -> np.ndarray:
+    def _com_static(self, s: StanceWindow) -> np.ndarray:
         """A stance's centre-of-mass amplitudes of the quasi-static force (:func:`footsim.fitting.com.static_amplitudes`)."""
         if not self.com_terms:
             return np.zeros(0)
@@ -451,7 +451,7 @@ class Problem:
         return com_mod.static_amplitudes(s.tau, s.force, np.interp(s.tau, t, w), s.duration_s, weight, v["g"],
                                          self.com_terms)
 
-    def com_bounds(self, s: Stance) -> tuple[np.ndarray, np.ndarray]:
+    def com_bounds(self, s: StanceWindow) -> tuple[np.ndarray, np.ndarray]:
         """The ranges [m/s^2] of a stance's centre-of-mass amplitudes (:func:`footsim.fitting.com.bounds`)."""
         return com_mod.bounds(s.duration_s, self.com_terms, self.values["g"])
 
@@ -464,16 +464,16 @@ class Problem:
         rest[:, self._com_offset:] = self.com_start
         return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel()))
 
-    def copy(self) -> "Problem":
+    def copy(self) -> "FitProblem":
         """An independent problem (own cache and counters) for another thread."""
-        other = object.__new__(Problem)
+        other = object.__new__(FitProblem)
         other.__dict__.update(self.__dict__)
         other._cache = None
         other.evaluations = 0
         return other
 
 
-def _sample_width(s: Stance) -> np.ndarray:
+def _sample_width(s: StanceWindow) -> np.ndarray:
     """The interval each sample stands for [s]: the stance's sampling interval, else the median
     spacing of its samples."""
     step = s.sample_interval_s

@@ -1,4 +1,4 @@
-"""What an identification reports: the :class:`Result` behind identified.json, fit.csv, fit.png
+"""What an identification reports: the :class:`FitResult` behind identified.json, fit.csv, fit.png
 and the console table, and the warnings about what the data do not pin down.
 
     result.table()            # the console table, per file and per stance
@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footsim.fitting import com as com_mod
-from footsim.fitting.fit_inputs import Stance
+from footsim.fitting.stance_windows import StanceWindow
 from footsim.fitting.intervals import Interval, Intervals
 
 CORRELATION_WARN = 0.95
@@ -22,7 +22,7 @@ WIDE_FACTOR = 10.0
 
 
 @dataclass
-class Result:
+class FitResult:
     """Everything identified.json, fit.csv and the console table report."""
 
     names: list[str]
@@ -39,7 +39,7 @@ class Result:
     rmse_N: float
     r_squared: float
     samples: int
-    stances: list[Stance]
+    stances: list[StanceWindow]
     simulated: np.ndarray      # model force at the samples [N] (means over the sample intervals)
     measured: np.ndarray
     iterations: int
@@ -271,7 +271,7 @@ def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
     return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
-def warnings_for(res: Result) -> list[str]:
+def warnings_for(res: FitResult) -> list[str]:
     """Warnings for parameters that the data do not pin down, and for what the inputs assumed."""
     out = []
     n = len(res.names)

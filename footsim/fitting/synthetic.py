@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from footsim.fitting.fit_inputs import Stance
-from footsim.fitting.problem import Problem
+from footsim.fitting.stance_windows import StanceWindow
+from footsim.fitting.problem import FitProblem
 from footsim.model import simulation
 from footsim.model.library import Library, load
 from footsim.recordings.readers import Recording
@@ -46,7 +46,7 @@ def synthetic_recording(truth: dict[str, float], samples: int = 1000, noise: flo
     recording also has the other foot's force ``(1 - w) x body weight``, w of the template, with
     noise of ``contra_noise`` (default ``noise``) x body weight.
     """
-    from footsim.model.inputs import walk
+    from footsim.model.prescribed import walk
     lib = lib or load()
     rng = np.random.default_rng(seed)
     T = truth["T"]
@@ -62,9 +62,9 @@ def synthetic_recording(truth: dict[str, float], samples: int = 1000, noise: flo
         strikes.append(hs)
         inside = (t > hs - step / 2) & (t <= hs + T)   # every sample whose interval overlaps the stance
         tau = t[inside] - hs
-        st = Stance(k + 1, hs, T, np.flatnonzero(inside), tau, np.zeros(tau.size), 1.0, None, None,
+        st = StanceWindow(k + 1, hs, T, np.flatnonzero(inside), tau, np.zeros(tau.size), 1.0, None, None,
                     sample_interval_s=step)
-        problem = Problem([st], truth, ["E"], lib, nuisance=False, smooth=False, com_harmonics=len(com) // 2)
+        problem = FitProblem([st], truth, ["E"], lib, nuisance=False, smooth=False, com_harmonics=len(com) // 2)
         force[inside] = problem.force(np.concatenate(([0.0], com)))
         other[inside] = (1.0 - np.interp(tau, template.time, template.weight_share)) * weight
     force += ar1_noise(rng, force.size, noise * float(np.max(force)), noise_ar1)

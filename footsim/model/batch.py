@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from footsim.model import inputs as inputs_mod
+from footsim.model import prescribed
 from footsim.model import simulation
 from footsim.model.library import Library, load
 from footsim.model.sole import foot_angle_range
@@ -28,7 +28,7 @@ SETTINGS = ("steps", "dt", "v0", "table", "theta_lo", "theta_hi")
 
 
 def stance(case: str | None, values: dict[str, float],
-           inputs: inputs_mod.Inputs | None) -> tuple[dict[str, float], inputs_mod.Inputs]:
+           inputs: prescribed.Inputs | None) -> tuple[dict[str, float], prescribed.Inputs]:
     """The values and inputs a stance runs with: simulation.case_setup's for a case, else
     ``inputs`` (a file's, lasting ``values["T"]``) as simulation.simulate_stance takes them."""
     if case is not None:
@@ -38,7 +38,7 @@ def stance(case: str | None, values: dict[str, float],
     return v, inputs
 
 
-def _tables(prepared: list[tuple[dict, inputs_mod.Inputs]]) -> tuple[np.ndarray, list[int]]:
+def _tables(prepared: list[tuple[dict, prescribed.Inputs]]) -> tuple[np.ndarray, list[int]]:
     """The distinct input tables, (ntab, 3, nt), and each stance's index into them (the cases'
     inputs are cached, so stances of one T and leg angles share one object)."""
     by_object: dict[int, int] = {}
@@ -56,7 +56,7 @@ def _tables(prepared: list[tuple[dict, inputs_mod.Inputs]]) -> tuple[np.ndarray,
     return np.array(rows), index
 
 
-def summaries(case: str | None, values: list[dict[str, float]], inputs: inputs_mod.Inputs | None = None,
+def summaries(case: str | None, values: list[dict[str, float]], inputs: prescribed.Inputs | None = None,
               name: str | None = None, threads: int | None = None, lib: Library | None = None) -> list[dict]:
     """The summary of each stance (``values[i]`` its parameters) of ``case``, or (case None) of the
     stance ``inputs`` named ``name``, with ``status`` (ok or diverged) and ``message``; stances of

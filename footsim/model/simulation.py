@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footsim.errors import DivergenceError
-from footsim.model import inputs as inputs_mod
+from footsim.model import prescribed
 from footsim.model import params as params_mod
 from footsim.model.library import Library, load
 from footsim.model.params import DEFAULTS as params_defaults
@@ -59,17 +59,17 @@ class Result:
                 f"peak contact force {peak:.1f} N)")
 
 
-def case_setup(case: str, values: dict[str, float]) -> tuple[dict[str, float], inputs_mod.Inputs]:
+def case_setup(case: str, values: dict[str, float]) -> tuple[dict[str, float], prescribed.Inputs]:
     """Parameters and inputs of one case: walk, impact (v0 times the factor) or run (constant M)."""
     v = dict(values)
     th = (v["T"], v["theta1_start"], v["theta1_end"])
     if case == "walk":
-        inp = inputs_mod.walk(*th)
+        inp = prescribed.walk(*th)
     elif case == "impact":
         v["v0"] *= v["impact_velocity_factor"]
-        inp = inputs_mod.walk(*th)
+        inp = prescribed.walk(*th)
     elif case == "run":
-        inp = inputs_mod.constant_share(v["T"], v["M_run"] / v["M_max"], v["theta1_start"], v["theta1_end"])
+        inp = prescribed.constant_share(v["T"], v["M_run"] / v["M_max"], v["theta1_start"], v["theta1_end"])
     else:
         raise ValueError(f"unknown case {case!r}; cases: {', '.join(CASES)}")
     v.setdefault("v_impact", v["v0"])
@@ -112,7 +112,7 @@ def initial_state(v0: float) -> np.ndarray:
     return np.array([0.0, 0.0, v0, v0])
 
 
-def setup(values: dict[str, float], inp: inputs_mod.Inputs, lib: Library
+def setup(values: dict[str, float], inp: prescribed.Inputs, lib: Library
           ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """A stance as the compiled runner takes it: its RK4 steps n, the stage inputs (n, 6), the
     model's p (H_ref at the leg angle of heel strike) and x0."""
@@ -127,7 +127,7 @@ def simulate(case: str, values: dict[str, float], lib: Library | None = None) ->
     return simulate_stance(case, v, inp, lib)
 
 
-def simulate_stance(name: str, values: dict[str, float], inp: inputs_mod.Inputs,
+def simulate_stance(name: str, values: dict[str, float], inp: prescribed.Inputs,
                     lib: Library | None = None) -> Result:
     """Simulate a stance of duration ``values["T"]`` under the inputs ``inp`` (time from heel
     strike) in one compiled call; raise InputError for a leg angle that turns too fast for the
@@ -137,7 +137,7 @@ def simulate_stance(name: str, values: dict[str, float], inp: inputs_mod.Inputs,
     v.setdefault("v_impact", v["v0"])
     dt = v["dt"]
     n, stages, p, x0 = setup(v, inp, lib)
-    inputs_mod.check_stages(stages, dt, name)
+    prescribed.check_stages(stages, dt, name)
     X, Y, done = lib.run(x0, p, stages, dt, BOUND, mode(v), lib.manifest.rolling[int(v["rolling"])])
     theta2 = Y[:, lib.manifest.outputs.index("theta2_rad")]
     wrong = ~np.all(np.isfinite(Y), axis=1) | (np.abs(theta2) > THETA2_BOUND)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from footsim.model import inputs as inputs_mod
+from footsim.model import prescribed
 from footsim.recordings import stances as stances_mod
 
 ZERO_FRACTION = 0.02
@@ -108,7 +108,7 @@ def complete(tau: np.ndarray, share: np.ndarray, contra: np.ndarray, T: float, g
     if g is None or g.kind != "walking":
         return share, [], mask
     zero = zero_level(weight_N)
-    s_t, w_t = inputs_mod.walk_weight_share()
+    s_t, w_t = prescribed.walk_weight_share()
     template = np.interp(tau / T, s_t, w_t)
     missing = np.asarray(contra, dtype=float) <= zero
     spans = []
@@ -138,7 +138,7 @@ def complete(tau: np.ndarray, share: np.ndarray, contra: np.ndarray, T: float, g
             "span_after_heel_strike_s": [float(t_in.min()), float(t_in.max())],
             "reason": f"{why} although walking has no flight phase ({g.reason}): the other foot was on the "
                       "ground off the plates",
-            "method": "weight share of the walking template (footsim.model.inputs.walk) scaled to the stance "
+            "method": "weight share of the walking template (footsim.model.prescribed.walk) scaled to the stance "
                       f"duration; the span ends where the template's single support (w >= {TEMPLATE_FULL}) "
                       "begins, so that it meets the measured share (1) there",
         })

@@ -2,7 +2,7 @@
 
     space = design_space.default_space(preset)
     objective = {"walk": 1.0}
-    problem = design.Problem(space, objective, design_goals.parse_constraints([], objective, sole_length(preset)))
+    problem = design.DesignProblem(space, objective, design_goals.parse_constraints([], objective, sole_length(preset)))
     outcome = design.optimise(problem, maxiter=60, seed=1)     # outcome.values: the design's parameters
 
 A global search: SciPy's differential_evolution over the variables' boxes (log space for the
@@ -23,7 +23,7 @@ from scipy.optimize import NonlinearConstraint, differential_evolution
 from footsim.model import batch, params, simulation
 from footsim.model.simulation import Result
 from footsim.studies.design_goals import Constraint, cases_to_run
-from footsim.studies.design_space import Space, Variable, ankle_height, sole_length
+from footsim.studies.design_space import Space, DesignVariable, ankle_height, sole_length
 
 SLACK = 1e-9
 """[deg, mm, N m] The search keeps its constraints this far inside the bounds, so that simulate()'s
@@ -49,7 +49,7 @@ class Outcome:
     message: str
 
 
-class Problem:
+class DesignProblem:
     """The objective and the constraint margins of whole populations, by the batch runner."""
 
     def __init__(self, space: Space, objective: dict[str, float], constraints: list[Constraint],
@@ -100,7 +100,7 @@ class Problem:
         return np.array([g for _, g in self.evaluate(np.atleast_2d(X.T))]).T
 
 
-def optimise(problem: Problem, maxiter: int, popsize: int = 15, seed: int = 1, tol: float = TOL) -> Outcome:
+def optimise(problem: DesignProblem, maxiter: int, popsize: int = 15, seed: int = 1, tol: float = TOL) -> Outcome:
     """Differential evolution from the preset (a member of the first population)."""
     space = problem.space
     bounds = [v.z_bounds() for v in space.variables]
@@ -120,7 +120,7 @@ def simulate_all(values: dict[str, float]) -> dict[str, Result]:
     return {c: simulation.simulate(c, values) for c in simulation.CASES}
 
 
-def report(problem: Problem, outcome: Outcome, designs: dict[str, dict[str, float]],
+def report(problem: DesignProblem, outcome: Outcome, designs: dict[str, dict[str, float]],
            results: dict[str, dict[str, Result]], settings: dict) -> dict:
     """design.json: ``before`` and ``after`` as summary.json holds them, the objective, the design
     variables, the constraints (value and whether each holds), and what the search cost."""
@@ -146,7 +146,7 @@ def report(problem: Problem, outcome: Outcome, designs: dict[str, dict[str, floa
     }
 
 
-def _at_bound(v: Variable, value: float) -> bool:
+def _at_bound(v: DesignVariable, value: float) -> bool:
     lo, hi = v.z_bounds()
     return min(v.z(value) - lo, hi - v.z(value)) <= 1e-6 * (hi - lo)
 

@@ -78,7 +78,7 @@ NOT_DESIGN = {
 
 
 @dataclass(frozen=True)
-class Variable:
+class DesignVariable:
     """One design variable: its bounds [SI] and whether it is searched in log space."""
 
     name: str
@@ -104,7 +104,7 @@ class Space:
     """The design variables over a base preset."""
 
     base: dict[str, float]
-    variables: tuple[Variable, ...]
+    variables: tuple[DesignVariable, ...]
 
     @property
     def names(self) -> list[str]:
@@ -154,14 +154,14 @@ def parse_vary(items: list[str], base: dict[str, float]) -> Space:
     """``--vary NAME[=LO:HI]`` items (the default set when empty): one-line InputErrors for an
     unknown name, one that is no design variable, a malformed range, LO >= HI, a name twice, or a
     bound the model refuses (e.g. a negative stiffness)."""
-    variables: dict[str, Variable] = {}
+    variables: dict[str, DesignVariable] = {}
     for item in items or DEFAULT:
         name, sep, rng = (s.strip() for s in item.partition("="))
         _check_name(name, item)
         lo, hi = _parse_range(item, rng) if sep else BOUNDS[name]
         if name in variables:
             raise InputError(f"--vary {name}: given twice")
-        variables[name] = Variable(name, lo, hi, name in LOG)
+        variables[name] = DesignVariable(name, lo, hi, name in LOG)
         if name in LOG and lo <= 0:
             raise InputError(f"--vary {item!r}: {name} is searched in log space, LO must be positive")
         for bound in (lo, hi):

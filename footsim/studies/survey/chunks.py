@@ -5,7 +5,7 @@
     results = chunks.evaluate(jobs[0], threads=2)            # per sample: the summary keys, status, message
 
 The same :func:`evaluate` runs in this process and on Dask workers. A sample whose parameters
-params.check (or the stance, Stance.check) refuses is ``refused`` with the reason; ``diverged``
+params.check (or the stance, SurveyStance.check) refuses is ``refused`` with the reason; ``diverged``
 and ``ok`` come from the batch runner; an ``ok`` sample's message holds simulate.py's warnings (simulation.warnings).
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from footsim.errors import InputError
 from footsim.model import batch, params, simulation
 from footsim.studies.survey.sampling import Vary
-from footsim.studies.survey.stance import Stance
+from footsim.studies.survey.stance import SurveyStance
 
 METRICS = ("peak_contact_force_N", "impact_factor_pct", "theta2_min_deg", "theta2_max_deg",
            "body_displacement_peak_mm", "foot_displacement_peak_mm", "eq6_residual_max_Nm", "contact_left_sole")
@@ -30,12 +30,12 @@ MIN_CHUNK, MAX_CHUNK, ALIGN = 64, 4096, 64
 
 
 @dataclass(frozen=True)
-class Job:
+class Chunk:
     """One chunk: samples ``start`` to ``start + len(X)`` of the survey."""
 
     index: int
     start: int
-    stance: Stance
+    stance: SurveyStance
     base: dict[str, float]
     names: tuple[str, ...]
     X: np.ndarray          # (m, d) the varied parameters' values
@@ -51,14 +51,14 @@ def chunk_size(values: dict[str, float], varies: list[Vary]) -> int:
     return min(MAX_CHUNK, max(MIN_CHUNK, size))
 
 
-def split(stance: Stance, values: dict[str, float], varies: list[Vary], X: np.ndarray, size: int) -> list[Job]:
+def split(stance: SurveyStance, values: dict[str, float], varies: list[Vary], X: np.ndarray, size: int) -> list[Chunk]:
     """The survey's samples ``X`` (runs, d) in chunks of ``size``."""
     names = tuple(v.name for v in varies)
-    return [Job(k, start, stance, values, names, X[start:start + size])
+    return [Chunk(k, start, stance, values, names, X[start:start + size])
             for k, start in enumerate(range(0, len(X), size))]
 
 
-def evaluate(job: Job, threads: int | None = None) -> list[dict]:
+def evaluate(job: Chunk, threads: int | None = None) -> list[dict]:
     """Each sample's summary (:data:`METRICS`), ``status`` and ``message``, in order."""
     out: list[dict | None] = [None] * len(job.X)
     valid: list[tuple[int, dict[str, float]]] = []

@@ -18,7 +18,7 @@ import logging
 from typing import Iterable, Iterator
 
 from footsim.errors import InputError
-from footsim.studies.survey.chunks import Job, evaluate
+from footsim.studies.survey.chunks import Chunk, evaluate
 
 CONNECT_TIMEOUT = 3.0
 """[s] to reach a scheduler, and again for a first worker to be there."""
@@ -30,7 +30,7 @@ class Local:
     def __init__(self, threads: int | None = None):
         self.threads = threads
 
-    def run(self, jobs: Iterable[Job]) -> Iterator[tuple[Job, list[dict]]]:
+    def run(self, jobs: Iterable[Chunk]) -> Iterator[tuple[Chunk, list[dict]]]:
         for job in jobs:
             yield job, evaluate(job, self.threads)
 
@@ -78,7 +78,7 @@ class Dask:
                 raise InputError(f"{where}: worker {worker} runs {name}, this process {here}: install the same "
                                  "footsim there (its rows would differ)")
 
-    def run(self, jobs: Iterable[Job]) -> Iterator[tuple[Job, list[dict]]]:
+    def run(self, jobs: Iterable[Chunk]) -> Iterator[tuple[Chunk, list[dict]]]:
         from distributed import as_completed
         futures = {self.client.submit(evaluate, job, 1, pure=False): job for job in jobs}
         for future in as_completed(futures):

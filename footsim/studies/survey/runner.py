@@ -19,7 +19,7 @@ from pathlib import Path
 from footsim import cli
 from footsim.errors import InputError
 from footsim.model import params, simulation
-from footsim.recordings.stance_inputs import RecordingOptions
+from footsim.recordings.stance_file import RecordingOptions
 from footsim.studies.survey import chunks, cluster, report, sampling, store
 from footsim.studies.survey import stance as stance_mod
 
@@ -72,7 +72,7 @@ def _method(args: argparse.Namespace) -> str:
     return method
 
 
-def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_mod.Stance, dict[str, float]]:
+def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_mod.SurveyStance, dict[str, float]]:
     options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
@@ -80,7 +80,7 @@ def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_
     return stance_mod.of_case(args.case or "walk"), values
 
 
-def meta(args: argparse.Namespace, method: str, stance: stance_mod.Stance, values: dict[str, float],
+def meta(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStance, values: dict[str, float],
          varies: list[sampling.Vary], runs: int, size: int, points_sha256: str) -> dict:
     """survey.json: what decides the rows (a --resume must match all of it)."""
     return {
@@ -119,7 +119,7 @@ def main(argv: list[str]) -> int:
         executor.close()
 
 
-def _survey(args: argparse.Namespace, method: str, stance: stance_mod.Stance, values: dict[str, float],
+def _survey(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStance, values: dict[str, float],
             varies: list[sampling.Vary], executor: cluster.Local | cluster.Dask) -> int:
     """The checked survey: its points, folder, chunks and report."""
     runs = sampling.runs(method, args.samples, len(varies))
@@ -145,7 +145,7 @@ def _survey(args: argparse.Namespace, method: str, stance: stance_mod.Stance, va
     return _report(args.out, varies, method, args.seed)
 
 
-def _run(folder: store.Folder, executor: cluster.Local | cluster.Dask, jobs: list[chunks.Job],
+def _run(folder: store.Folder, executor: cluster.Local | cluster.Dask, jobs: list[chunks.Chunk],
          runs: int) -> tuple[int, int, float]:
     """The chunks not yet in the folder, each written as it finishes; a progress bar after 1 s.
     Returns the stances and chunks run and the seconds it took."""

@@ -4,7 +4,7 @@
     stance, values = stance_mod.of_file(Path("my_stance.csv"), values)    # values["T"]: the stance's
     stance_mod.check_variable("E", stance)                                # InputError if it cannot vary
 
-A file is read by footsim.recordings.stance_inputs, as simulate.py --inputs reads it: an inputs table (CSV:
+A file is read by footsim.recordings.stance_file, as simulate.py --inputs reads it: an inputs table (CSV:
 time_s, weight_share or effective_mass_kg, optionally theta1_deg) or a force-plate recording's
 stance (RecordingOptions). Its inputs are tabulated once for the whole survey, so what they were
 made from (the span, the leg angle, M_max where the share came from a mass) cannot vary.
@@ -19,8 +19,8 @@ import numpy as np
 
 from footsim.errors import InputError
 from footsim.model import params, simulation
-from footsim.model.inputs import MAX_STEP_ROTATION_RAD, Inputs, check_stages
-from footsim.recordings import stance_inputs
+from footsim.model.prescribed import MAX_STEP_ROTATION_RAD, Inputs, check_stages
+from footsim.recordings import stance_file
 
 DISCRETE = ("n_spheres", *params.CHOICES)
 """Parameters that are choices or whole numbers: set them with --set, not --vary."""
@@ -29,11 +29,11 @@ CASE_ONLY = {"M_run": "run", "impact_velocity_factor": "impact"}
 
 
 @dataclass(frozen=True)
-class Stance:
+class SurveyStance:
     """What footsim.model.batch.summaries needs besides the parameters, and what may not vary."""
 
     case: str | None                  # walk, impact, run; None: a file's stance
-    name: str                         # the case, or the file's stance (stance_inputs' name)
+    name: str                         # the case, or the file's stance (stance_file' name)
     T: float | None                   # a file's span [s]; None for a case (T is a parameter)
     inputs: Inputs | None = None      # a file's inputs
     fixed: dict[str, str] = field(default_factory=dict)   # name: why it cannot vary here
@@ -47,11 +47,11 @@ class Stance:
 
     def check(self, values: dict[str, float]) -> None:
         """What simulate.py refuses besides params.check: a file's stance shorter than
-        stance_inputs.MIN_SPAN_STEPS steps, a leg angle that turns too fast within an RK4 step
+        stance_file.MIN_SPAN_STEPS steps, a leg angle that turns too fast within an RK4 step
         (checked on the stages only where the rate allows it)."""
         dt = values["dt"]
-        if self.case is None and self.T < stance_inputs.MIN_SPAN_STEPS * dt:
-            raise InputError(f"{self.name}: the stance spans {self.T:g} s, less than {stance_inputs.MIN_SPAN_STEPS} "
+        if self.case is None and self.T < stance_file.MIN_SPAN_STEPS * dt:
+            raise InputError(f"{self.name}: the stance spans {self.T:g} s, less than {stance_file.MIN_SPAN_STEPS} "
                              f"RK4 steps (dt = {dt:g} s)")
         if self.leg_angle_rate(values) * dt <= MAX_STEP_ROTATION_RAD:
             return
@@ -59,29 +59,29 @@ class Stance:
         check_stages(inp.stages(dt, simulation.steps(values)), dt, self.name)
 
 
-def of_case(case: str) -> Stance:
+def of_case(case: str) -> SurveyStance:
     """A case of the paper (footsim.model.simulation.CASES)."""
     fixed = {n: f"it acts on the {c} case only" for n, c in CASE_ONLY.items() if c != case}
-    return Stance(case, case, None, fixed=fixed)
+    return SurveyStance(case, case, None, fixed=fixed)
 
 
 def of_file(path: Path, values: dict[str, float],
-            options: stance_inputs.RecordingOptions | None = None) -> tuple[Stance, dict[str, float]]:
+            options: stance_file.RecordingOptions | None = None) -> tuple[SurveyStance, dict[str, float]]:
     """The stance of an inputs table or recording, and ``values`` with its T (and a recording's M_max)."""
-    st = stance_inputs.load(path, values, options)
-    table = stance_inputs.is_inputs_table(path)
+    st = stance_file.load(path, values, options)
+    table = stance_file.is_inputs_table(path)
     leg = "the leg angle is tabulated once from the file" if table else "the leg angle is tabulated once"
     fixed = {"T": "the stance lasts the file's span", "theta1_start": leg, "theta1_end": leg,
              **{n: "it acts on a case of the paper only" for n in CASE_ONLY}}
     if not table:
         fixed["M_max"] = "the recording's body mass gives it"
-    elif stance_inputs.MASS in stance_inputs.header(path):
-        fixed["M_max"] = f"the weight share is {stance_inputs.MASS} / M_max, tabulated once"
+    elif stance_file.MASS in stance_file.header(path):
+        fixed["M_max"] = f"the weight share is {stance_file.MASS} / M_max, tabulated once"
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return Stance(None, st.name, st.values["T"], st.inputs, fixed, digest), st.values
+    return SurveyStance(None, st.name, st.values["T"], st.inputs, fixed, digest), st.values
 
 
-def check_variable(name: str, stance: Stance) -> None:
+def check_variable(name: str, stance: SurveyStance) -> None:
     """Refuse a name ``--vary`` cannot take: unknown, discrete, derived, or fixed by the stance."""
     names = set(params.units()) - set(params.DERIVED) - set(DISCRETE)
     if name in DISCRETE:

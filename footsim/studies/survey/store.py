@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.studies.survey.chunks import METRICS, Job
+from footsim.studies.survey.chunks import METRICS, Chunk
 
 META = "survey.json"
 SAMPLES = "samples.csv"
@@ -46,7 +46,7 @@ def _cell(value: object) -> str:
     return "" if math.isnan(value) else repr(value)
 
 
-def rows(job: Job, results: list[dict]) -> list[list[str]]:
+def rows(job: Chunk, results: list[dict]) -> list[list[str]]:
     """A chunk's rows of samples.csv."""
     return [[str(job.start + i), *map(_cell, x), *(_cell(r[k]) for k in METRICS), r["status"], r["message"]]
             for i, (x, r) in enumerate(zip(job.X, results))]
@@ -140,7 +140,7 @@ class Folder:
     def _chunk(self, index: int) -> Path:
         return self.chunks / f"{index:06d}.csv"
 
-    def write_chunk(self, job: Job, results: list[dict]) -> None:
+    def write_chunk(self, job: Chunk, results: list[dict]) -> None:
         """Write one chunk's rows (with the header) atomically."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")

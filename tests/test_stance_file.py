@@ -16,8 +16,8 @@ import pytest
 
 from footsim.errors import InputError
 from footsim.fitting.synthetic import synthetic_recording
-from footsim.model import inputs, params, simulation
-from footsim.recordings import stance_inputs
+from footsim.model import params, prescribed, simulation
+from footsim.recordings import stance_file
 
 ROOT = Path(__file__).resolve().parents[1]
 SIMULATE = ROOT / "runners" / "simulate.py"
@@ -74,10 +74,10 @@ def test_weight_share_and_the_default_leg_angle_reproduce_the_walk(tmp_path):
     """The template's weight share at its own times, starting at 10 s, without theta1_deg: the
     walk case (its linear leg angle from theta1_start to theta1_end over the span)."""
     values = params.load()
-    template = inputs.walk(values["T"], values["theta1_start"], values["theta1_end"])
+    template = prescribed.walk(values["T"], values["theta1_start"], values["theta1_end"])
     path = write(tmp_path / "share.csv", "time_s,weight_share",
                  zip((10.0 + template.time).tolist(), template.weight_share.tolist()))
-    st = stance_inputs.load(path, values)
+    st = stance_file.load(path, values)
     assert st.name == "share" and abs(st.values["T"] - values["T"]) < 1e-12
     assert "no theta1_deg" in st.description
     r = simulation.simulate_stance(st.name, st.values, st.inputs)
@@ -197,10 +197,10 @@ def test_recording_options_need_inputs():
 
 def test_an_inputs_object_is_checked_like_a_table():
     values = params.load()
-    bad = inputs.Inputs(np.array([0.0, 0.2, 0.1]), np.array([0.0, 0.5, 1.0]), np.zeros(3))
+    bad = prescribed.Inputs(np.array([0.0, 0.2, 0.1]), np.array([0.0, 0.5, 1.0]), np.zeros(3))
     with pytest.raises(InputError, match="row 2: time_s"):
-        stance_inputs.from_inputs(bad, values)
-    st = stance_inputs.from_inputs(inputs.Inputs(np.array([5.0, 5.2]), np.array([0.0, 1.0]), np.zeros(2)), values)
+        stance_file.from_inputs(bad, values)
+    st = stance_file.from_inputs(prescribed.Inputs(np.array([5.0, 5.2]), np.array([0.0, 1.0]), np.zeros(2)), values)
     assert st.inputs.time[0] == 0.0 and st.values["T"] == pytest.approx(0.2)
 
 
@@ -213,7 +213,7 @@ def test_a_mot_recording_gives_the_csvs_stance(tmp_path, two_stances):
     mot.write_text("trial\nversion=1\nendheader\ntime\tground_force_vy\t1_ground_force_vy\n"
                    + "".join("\t".join(r) + "\n" for r in rows))
     values = params.load()
-    options = stance_inputs.RecordingOptions(stance=1, mass=mass)
-    a, b = stance_inputs.load(path, values, options), stance_inputs.load(mot, values, options)
+    options = stance_file.RecordingOptions(stance=1, mass=mass)
+    a, b = stance_file.load(path, values, options), stance_file.load(mot, values, options)
     assert a.name == "trial_stance1" == b.name and a.values == b.values
     assert np.array_equal(a.inputs.weight_share, b.inputs.weight_share)

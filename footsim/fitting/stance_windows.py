@@ -1,11 +1,11 @@
 """What the identification fits to: stance windows, measured samples, noise level and model inputs.
 
-    stances, skipped = fit_inputs.build(rec, values, body_mass_kg, "all", n_fitted)
+    stances, skipped = stance_windows.build(rec, values, body_mass_kg, "all", n_fitted)
 
-From a :class:`~footsim.recordings.readers.Recording` it builds, for each selected stance, a :class:`Stance`:
+From a :class:`~footsim.recordings.readers.Recording` it builds, for each selected stance, a :class:`StanceWindow`:
 the samples of the prosthetic side from heel strike to ``end_fraction`` of the stance, their noise
 level, the interval each sample stands for, the model's inputs on the stance (weight share and leg
-angle, :class:`~footsim.model.inputs.Inputs`) and what was assumed (a cropped start or end, a weight
+angle, :class:`~footsim.model.prescribed.Inputs`) and what was assumed (a cropped start or end, a weight
 share completed where the other plate missed the foot). The definitions and their reasons are in
 docs/identification.md ("Stance windows and inputs").
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
-from footsim.model import inputs as inputs_mod
+from footsim.model import prescribed
 from footsim.recordings import contralateral
 from footsim.recordings import stances as stances_mod
 from footsim.recordings.readers import Recording
@@ -56,7 +56,7 @@ duration change is fitted within [-bound, +bound + 15 % of T]."""
 
 
 @dataclass(frozen=True)
-class Stance:
+class StanceWindow:
     """One stance phase prepared for fitting."""
 
     number: int                # 1-based, in the order of its recording
@@ -100,31 +100,31 @@ class Stance:
         other plate on the recording's clock (``unclipped``: 1 - F_contra / BW, negative where the
         other foot carries more than the body weight), else the walking template scaled to T."""
         if self.share is None:
-            s_t, w_t = inputs_mod.walk_weight_share()
+            s_t, w_t = prescribed.walk_weight_share()
             return s_t * T, w_t
         t = self.share_time - shift
         w = self.share_unclipped if unclipped and self.share_unclipped is not None else self.share
         if self.share_completed is not None and self.share_completed.any():
-            s_t, w_t = inputs_mod.walk_weight_share()
+            s_t, w_t = prescribed.walk_weight_share()
             w = np.where(self.share_completed, np.interp(t / T, s_t, w_t), w)
         return t, w
 
     def inputs(self, T: float, theta1_start: float, theta1_end: float, shift: float = 0.0,
-               com: np.ndarray | None = None, g: float = 9.81) -> inputs_mod.Inputs:
+               com: np.ndarray | None = None, g: float = 9.81) -> prescribed.Inputs:
         """w(t) and theta1(t) of this stance for a stance duration T [s], t after the model's start,
         which lies ``shift`` after the estimated heel strike: a weight share from the other plate
         keeps to the recording's clock, the template (also where it completes one) and the leg angle
         to the model's. ``com``: the amplitudes [m/s^2] of the centre-of-mass extension
         (:mod:`footsim.fitting.com`), which adds a(t) / g to the unclipped share on the model's clock."""
         if self.share is None:
-            inp = inputs_mod.walk(T, theta1_start, theta1_end)
+            inp = prescribed.walk(T, theta1_start, theta1_end)
         else:
             t, w = self.weight_share(T, shift)
-            inp = inputs_mod.Inputs(t, w, inputs_mod.linear_theta1(t, T, theta1_start, theta1_end))
+            inp = prescribed.Inputs(t, w, prescribed.linear_theta1(t, T, theta1_start, theta1_end))
         if com is None or not np.any(com):
             return inp
         t, w = self.weight_share(T, shift, unclipped=True)
-        return inputs_mod.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
+        return prescribed.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
 
 
 @dataclass(frozen=True)
@@ -359,7 +359,7 @@ def _candidates(rec: Recording, source: str) -> tuple[list[tuple[int, int, _Edge
 
 
 def build(rec: Recording, values: dict[str, float], mass_kg: float, which: str = "all",
-          n_fitted: int = 4, end_fraction: float = END_FRACTION) -> tuple[list[Stance], list[dict]]:
+          n_fitted: int = 4, end_fraction: float = END_FRACTION) -> tuple[list[StanceWindow], list[dict]]:
     """The stances of ``rec`` chosen by ``which`` ('all' or a 1-based number), ready for fitting
     (the samples from the heel strike, less the shift bound, to ``end_fraction`` of the stance),
     and those left out, with the reason (``{"stance": number or None, "reason": ...}``)."""
@@ -383,8 +383,8 @@ def build(rec: Recording, values: dict[str, float], mass_kg: float, which: str =
 
 
 def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: str, n_fitted: int,
-            end_fraction: float, mass_kg: float) -> Stance:
-    """One Stance from its edges: samples, noise, bounds of the nuisances, weight share."""
+            end_fraction: float, mass_kg: float) -> StanceWindow:
+    """One StanceWindow from its edges: samples, noise, bounds of the nuisances, weight share."""
     hs, to = e.heel_strike, e.toe_off
     step = float(np.median(np.diff(rec.time)))
     shift = max(SHIFT_SAMPLES * step, SHIFT_MIN_S, e.extrapolated_s)
@@ -413,5 +413,5 @@ def _stance(rec: Recording, number: int, e: _Edges, weight: float, g, source: st
             c["fitted_samples"] = int(np.count_nonzero((rec.time[index] - hs >= t0) & (rec.time[index] - hs <= t1)))
     force = np.array(rec.force[index], dtype=float)
     sigma = noise_sigma(np.array(rec.force[inside], dtype=float))
-    return Stance(number, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share, shift, stretch,
+    return StanceWindow(number, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share, shift, stretch,
                   upper, step, rec.path, mass_kg, e.assumptions, tuple(completion), mask, unclipped)

@@ -1,4 +1,4 @@
-"""Tests of footsim.fitting.fit_inputs and footsim.recordings.contralateral: cropped recordings, and the effective mass
+"""Tests of footsim.fitting.stance_windows and footsim.recordings.contralateral: cropped recordings, and the effective mass
 where the other plate missed the other foot (walking) or did not (running)."""
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import fit_inputs, identification, synthetic
+from footsim.fitting import stance_windows, identification, synthetic
 from footsim.model import params
-from footsim.model.inputs import walk_weight_share
+from footsim.model.prescribed import walk_weight_share
 from footsim.model.library import load
 from footsim.recordings import contralateral
 from footsim.recordings.readers import Recording
@@ -61,7 +61,7 @@ def with_contra(rec: Recording, contra: np.ndarray) -> Recording:
 
 def test_a_recording_that_starts_at_the_heel_strike() -> None:
     rec, hs = walking()
-    (stance,), skipped = fit_inputs.build(cut(rec, rec.time >= hs), values(), mass())
+    (stance,), skipped = stance_windows.build(cut(rec, rec.time >= hs), values(), mass())
     step = float(np.median(np.diff(rec.time)))
     assert abs(stance.heel_strike_s - hs) < 1.5 * step and not skipped
     assert any("heel strike" in a for a in stance.assumptions), stance.assumptions
@@ -76,7 +76,7 @@ def test_a_recording_that_starts_in_the_loading() -> None:
     rising = np.concatenate((rec.force[1:] > rec.force[:-1], [False]))
     i = int(np.argmax((rec.time > hs) & (rec.force > 0.05 * peak) & rising))
     assert rec.time[i] - hs < 0.005
-    (stance,), _ = fit_inputs.build(cut(rec, np.arange(rec.time.size) >= i), values(), mass())
+    (stance,), _ = stance_windows.build(cut(rec, np.arange(rec.time.size) >= i), values(), mass())
     assert abs(stance.heel_strike_s - hs) < 0.003 and stance.heel_strike_s < rec.time[i]
     assert stance.shift_bound_s >= rec.time[i] - stance.heel_strike_s
     assert any("heel strike assumed" in a and "extrapolates" in a for a in stance.assumptions), stance.assumptions
@@ -86,7 +86,7 @@ def test_a_recording_that_starts_in_mid_stance_is_refused() -> None:
     rec, hs = walking()
     keep = rec.time >= hs + 0.3 * truth()["T"]
     with pytest.raises(InputError, match="no complete stance.*cut off by the recording's start in mid-stance"):
-        fit_inputs.build(cut(rec, keep), values(), mass())
+        stance_windows.build(cut(rec, keep), values(), mass())
 
 
 def test_a_recording_that_ends_before_the_force_returns_to_zero() -> None:
@@ -94,12 +94,12 @@ def test_a_recording_that_ends_before_the_force_returns_to_zero() -> None:
     duration fitted up to 15 % longer; ending in mid-stance (above half the peak) is refused."""
     rec, hs = walking()
     T = truth()["T"]
-    (stance,), _ = fit_inputs.build(cut(rec, rec.time <= hs + 0.95 * T), values(), mass())
+    (stance,), _ = stance_windows.build(cut(rec, rec.time <= hs + 0.95 * T), values(), mass())
     assert stance.duration_s == pytest.approx(0.95 * T, abs=2e-3)
     assert stance.duration_upper_s == pytest.approx(stance.duration_bound_s + 0.15 * stance.duration_s)
     assert any("toe-off assumed at the last sample" in a for a in stance.assumptions)
     with pytest.raises(InputError, match="cut off by the recording's end in mid-stance"):
-        fit_inputs.build(cut(rec, rec.time <= hs + 0.5 * T), values(), mass())
+        stance_windows.build(cut(rec, rec.time <= hs + 0.5 * T), values(), mass())
 
 
 def test_a_stance_that_dips_below_the_threshold_is_one_stance() -> None:
@@ -108,7 +108,7 @@ def test_a_stance_that_dips_below_the_threshold_is_one_stance() -> None:
     force = np.array(rec.force)
     dip = (rec.time > hs + 0.004) & (rec.time < hs + 0.035)
     force[dip] = 0.03 * float(np.max(force))
-    stances, _ = fit_inputs.build(Recording(rec.path, rec.time, force, None, "force", None), values(), mass())
+    stances, _ = stance_windows.build(Recording(rec.path, rec.time, force, None, "force", None), values(), mass())
     assert len(stances) == 1 and abs(stances[0].heel_strike_s - hs) < 1e-3
 
 
@@ -122,7 +122,7 @@ def template_share(tau: np.ndarray, T: float) -> np.ndarray:
 
 def test_complete_contralateral_force_is_not_completed() -> None:
     rec, _ = walking()
-    (stance,), _ = fit_inputs.build(rec, values(), mass())
+    (stance,), _ = stance_windows.build(rec, values(), mass())
     assert stance.mass_source == "contralateral force" and stance.completion == ()
 
 
@@ -134,7 +134,7 @@ def test_the_other_foot_steps_off_the_plates_before_this_stance_ends(monkeypatch
     rec, hs = walking()
     T = truth()["T"]
     contra = np.where(rec.time > hs + 0.7 * T, 0.0, rec.contra)
-    (stance,), _ = fit_inputs.build(with_contra(rec, contra), values(), mass())
+    (stance,), _ = stance_windows.build(with_contra(rec, contra), values(), mass())
     (c,) = stance.completion
     assert c["where"] == "end of the stance" and "walking" in c["reason"] and "template" in c["method"]
     t0, t1 = c["span_after_heel_strike_s"]
@@ -149,8 +149,8 @@ def test_the_other_foot_steps_off_the_plates_before_this_stance_ends(monkeypatch
 
     start = np.array([np.log(truth()[n] / params.load()[n]) for n in FACTORS])
 
-    def fit(r: Recording) -> identification.Result:
-        (st,), _ = fit_inputs.build(r, values(), mass())
+    def fit(r: Recording) -> identification.FitResult:
+        (st,), _ = stance_windows.build(r, values(), mass())
         return identification.identify([st], values(), list(FACTORS), load(), starts=[start], threads=1,
                                        intervals="wald")
 
@@ -168,7 +168,7 @@ def test_the_other_foot_reaches_the_plates_after_this_heel_strike() -> None:
     rec, hs = walking()
     T = truth()["T"]
     contra = np.where(rec.time < hs + 0.25 * T, 0.0, rec.contra)
-    (stance,), _ = fit_inputs.build(with_contra(rec, contra), values(), mass())
+    (stance,), _ = stance_windows.build(with_contra(rec, contra), values(), mass())
     (c,) = stance.completion
     t0, t1 = c["span_after_heel_strike_s"]
     assert c["where"] == "start of the stance" and t0 <= 0.0 and 0.15 * T < t1 < 0.3 * T
@@ -194,7 +194,7 @@ def test_a_running_recording_is_not_completed() -> None:
     rec = running()
     g = contralateral.gait(rec.time, rec.force, rec.contra, weight())
     assert g.kind == "running" and "flight phase" in g.reason
-    stances, _ = fit_inputs.build(rec, values(), mass())
+    stances, _ = stance_windows.build(rec, values(), mass())
     assert stances and all(s.completion == () for s in stances)
     assert all(np.max(s.share[(s.share_time > 0.05) & (s.share_time < 0.2)]) == 1.0 for s in stances)
 

@@ -1,13 +1,13 @@
 """Identify a foot from recording files: what runners/identify.py and ``footsim.identify`` share.
 
-    job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
-    job = identify_files.prepare({"walk.mot": FileOptions(mass=72.6)}, com=2)   # the CoM extension
-    done = identify_files.fit(job)              # the fit (seconds)
+    job = from_files.prepare({"walk.mot": FileOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
+    job = from_files.prepare({"walk.mot": FileOptions(mass=72.6)}, com=2)   # the CoM extension
+    done = from_files.fit(job)              # the fit (seconds)
     done.report                                  # the dict identified.json holds
-    identify_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
+    from_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
 
 :func:`prepare` reads the recordings (footsim.recordings.readers), checks the options, the fitted names and
-their search ranges, estimates each body mass and builds the stances (footsim.fitting.fit_inputs); a bad
+their search ranges, estimates each body mass and builds the stances (footsim.fitting.stance_windows); a bad
 file or option is an InputError before the fit starts. ``com`` K > 0 adds the centre-of-mass
 extension (footsim.fitting.com: K harmonics of the body's vertical acceleration per stance); 0, the
 paper's model, is the default. :func:`fit` runs
@@ -51,7 +51,7 @@ class FileOptions:
 
 
 @dataclass
-class Job:
+class FitJob:
     """Everything the fit needs, checked."""
 
     values: dict[str, float]
@@ -68,7 +68,7 @@ class Job:
 
 @dataclass
 class Identified:
-    """The fit (footsim.fitting.results.Result) and identified.json's dict."""
+    """The fit (footsim.fitting.results.FitResult) and identified.json's dict."""
 
     result: object
     report: dict = field(default_factory=dict)
@@ -76,7 +76,7 @@ class Identified:
 
 def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-            intervals: str = "auto", com: int | str = 0) -> Job:
+            intervals: str = "auto", com: int | str = 0) -> FitJob:
     """Read and check the recordings and options (module docstring)."""
     if not files:
         raise InputError("give at least one recording")
@@ -88,26 +88,26 @@ def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = No
     ranges = coordinates.with_overrides(overrides)
     recs = {f: readers.read_recording(f, o.time_col, o.force_col, o.contra_col, o.side) for f, o in opts.items()}
     # the files first: a bad one is refused before the fitting modules load
-    from footsim.fitting import fit_inputs
+    from footsim.fitting import stance_windows
     from footsim.model import params as params_mod
     values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
               else params_mod.load(Path(params) if params else None))
     names = list(fit)
     coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
-    end = fit_inputs.END_FRACTION if end_fraction is None else end_fraction
+    end = stance_windows.END_FRACTION if end_fraction is None else end_fraction
     reports, stances = [], []
     for f, rec in recs.items():
-        mass, mass_source = fit_inputs.body_mass(rec, opts[f].mass, values["g"])
-        fit_inputs.effective_mass_max(mass, values, f)
-        found, skipped = fit_inputs.build(rec, values, mass, opts[f].stance, len(names), end)
+        mass, mass_source = stance_windows.body_mass(rec, opts[f].mass, values["g"])
+        stance_windows.effective_mass_max(mass, values, f)
+        found, skipped = stance_windows.build(rec, values, mass, opts[f].stance, len(names), end)
         stances += found
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
     values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
     preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
-    return Job(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
+    return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
 
 
-def fit(job: Job, lib=None) -> Identified:
+def fit(job: FitJob, lib=None) -> Identified:
     """Fit the job's stances; the report is identified.json's dict (finite numbers or null)."""
     from footsim.fitting import identification
     from footsim.fitting.results import json_safe
@@ -146,7 +146,7 @@ def _file_report(rec, o: FileOptions, mass: float, mass_source: str, stances, sk
     }
 
 
-def _report(job: Job, result) -> dict:
+def _report(job: FitJob, result) -> dict:
     """identified.json."""
     files, names, bounds = job.files, job.names, job.bounds
     fits = {f["recording"]: f for f in result.per_file()}

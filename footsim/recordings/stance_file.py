@@ -1,7 +1,7 @@
 """A stance from a file: an inputs table (CSV) or a force-plate recording, checked, as model inputs.
 
-    stance = stance_inputs.load("mystance.csv", values)                        # an inputs table
-    stance = stance_inputs.load("walk.mot", values, RecordingOptions(stance=2, mass=72.6))
+    stance = stance_file.load("mystance.csv", values)                        # an inputs table
+    stance = stance_file.load("walk.mot", values, RecordingOptions(stance=2, mass=72.6))
     result = simulation.simulate_stance(stance.name, stance.values, stance.inputs)
 
 An inputs table is a CSV (comma, semicolon or tab) whose header names ``time_s``, one of
@@ -9,7 +9,7 @@ An inputs table is a CSV (comma, semicolon or tab) whose header names ``time_s``
 (without it: the preset's linear leg angle from theta1_start to theta1_end over the span); other
 columns are ignored. The stance lasts the span of ``time_s``, shifted to start at 0. Any other file
 (no such column, or .mot, .sto, .c3d) is a force-plate recording, read as identify.py reads it:
-M(t) from the other foot (:func:`footsim.fitting.fit_inputs.build`, ``Stance.inputs``), M_max = body
+M(t) from the other foot (:func:`footsim.fitting.stance_windows.build`, ``StanceWindow.inputs``), M_max = body
 mass - m_p, T the stance's duration. Bad input raises InputError naming the file and line.
 """
 from __future__ import annotations
@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.fitting import fit_inputs
-from footsim.model.inputs import Inputs, check_stages, linear_theta1
+from footsim.fitting import stance_windows
+from footsim.model.prescribed import Inputs, check_stages, linear_theta1
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
 from footsim.recordings import readers
@@ -57,7 +57,7 @@ class RecordingOptions:
 
 
 @dataclass(frozen=True)
-class StanceInputs:
+class FileStance:
     """One stance ready to simulate."""
 
     name: str                  # names the outputs: the file's stem (and the stance number)
@@ -69,7 +69,7 @@ class StanceInputs:
     notes: tuple[str, ...] = ()  # what was assumed (a cropped stance, a completed weight share)
 
 
-def load(path: str | Path, values: dict[str, float], options: RecordingOptions | None = None) -> StanceInputs:
+def load(path: str | Path, values: dict[str, float], options: RecordingOptions | None = None) -> FileStance:
     """The stance of ``path``: an inputs table or a recording (module docstring)."""
     options = options or RecordingOptions()
     if is_inputs_table(path):
@@ -111,7 +111,7 @@ def _has_header(path: str | Path) -> bool:
     return bool(cells) and not any(readers.is_number(c) for c in cells)
 
 
-def read_table(path: str | Path, values: dict[str, float]) -> StanceInputs:
+def read_table(path: str | Path, values: dict[str, float]) -> FileStance:
     """An inputs table as a stance (module docstring)."""
     name = str(path)
     try:
@@ -163,11 +163,11 @@ def read_table(path: str | Path, values: dict[str, float]) -> StanceInputs:
                  else f"M(t) = max(M_max w, M_min), w = {SHARE} (M_max = {m_max:g} kg)")
     leg = f"leg angle from {THETA1}" if theta1 is not None else (
         "leg angle linear from theta1_start to theta1_end (no theta1_deg column)")
-    return StanceInputs(Path(name).stem, name, Path(name).name, dict(values, T=T), inputs,
+    return FileStance(Path(name).stem, name, Path(name).name, dict(values, T=T), inputs,
                         f"{name}: {T:g} s stance; {described}; {leg}")
 
 
-def from_inputs(inputs: Inputs, values: dict[str, float], name: str = "inputs") -> StanceInputs:
+def from_inputs(inputs: Inputs, values: dict[str, float], name: str = "inputs") -> FileStance:
     """An :class:`Inputs` table (w [-], theta1 [rad]) checked as a stance: its span, shifted to 0."""
     arrays = [np.array(a, dtype=float).ravel() for a in (inputs.time, inputs.weight_share, inputs.theta1)]
     if len({a.size for a in arrays}) != 1:
@@ -181,7 +181,7 @@ def from_inputs(inputs: Inputs, values: dict[str, float], name: str = "inputs") 
             raise InputError(f"{name}, row {bad[0]}: {label} = {a[bad[0]]} is not a finite number")
     time, share, theta1 = arrays
     checked, T = _inputs(time, share, theta1, values, name, lambda k: f"{name}, row {k}", "weight_share", "theta1")
-    return StanceInputs(name, name, name, dict(values, T=T), checked, f"{name}: {T:g} s stance from an Inputs table")
+    return FileStance(name, name, name, dict(values, T=T), checked, f"{name}: {T:g} s stance from an Inputs table")
 
 
 def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, values: dict[str, float],
@@ -218,13 +218,13 @@ def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, valu
     return checked, T
 
 
-def from_recording(rec: readers.Recording, values: dict[str, float], options: RecordingOptions) -> StanceInputs:
+def from_recording(rec: readers.Recording, values: dict[str, float], options: RecordingOptions) -> FileStance:
     """One stance of a force-plate recording, with the inputs identify.py fits it with."""
     o = options
-    mass, mass_source = fit_inputs.body_mass(rec, o.mass, values["g"])
-    v = dict(values, M_max=fit_inputs.effective_mass_max(mass, values, rec.path))
+    mass, mass_source = stance_windows.body_mass(rec, o.mass, values["g"])
+    v = dict(values, M_max=stance_windows.effective_mass_max(mass, values, rec.path))
     which = "all" if o.stance is None else str(o.stance)
-    found, skipped = fit_inputs.build(rec, v, mass, which, n_fitted=0, end_fraction=1.0)
+    found, skipped = stance_windows.build(rec, v, mass, which, n_fitted=0, end_fraction=1.0)
     if o.stance is None and (len(found) > 1 or any(s["stance"] for s in skipped)):
         count = len(found) + sum(1 for s in skipped if s["stance"])
         raise InputError(f"{rec.path}: {count} stances; choose one with --stance K (1-{count})")
@@ -240,7 +240,7 @@ def from_recording(rec: readers.Recording, values: dict[str, float], options: Re
                    f"M_max = {v['M_max']:.1f} kg, w from the {s.mass_source}; leg angle linear from theta1_start "
                    "to theta1_end")
     notes = (*s.assumptions, *(f"{c['where']}: {c['reason']}" for c in s.completion))
-    return StanceInputs(name, rec.path, f"{Path(rec.path).name}, stance {s.number}", v, inputs, description,
+    return FileStance(name, rec.path, f"{Path(rec.path).name}, stance {s.number}", v, inputs, description,
                         tuple(notes))
 
 
