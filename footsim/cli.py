@@ -3,12 +3,10 @@
     ap = cli.Parser(prog="simulate.py", description=...)   # argparse errors as one-line InputErrors
     cli.add_recording_options(ap)                          # --stance, --mass, --side, --time-col, ...
     cli.run(lambda: main(ap.parse_args()), out_dir)        # InputError, DivergenceError: one line, exit 2
-    lo, hi = cli.number_range("--vary", item, "1e6", "1e7")   # LO < HI, both finite, or an InputError
 """
 from __future__ import annotations
 
 import argparse
-import math
 import shutil
 import sys
 from pathlib import Path
@@ -22,20 +20,6 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(f"{self.prog}: {message} (see --help)")
-
-
-def number_range(flag: str, item: str, lo_text: str, hi_text: str) -> tuple[float, float]:
-    """LO and HI of the option item ``flag item`` as finite numbers with LO < HI; else a one-line
-    InputError naming the item."""
-    try:
-        lo, hi = float(lo_text), float(hi_text)
-    except ValueError:
-        raise InputError(f"{flag} {item!r}: LO and HI must be numbers") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise InputError(f"{flag} {item!r}: LO and HI must be finite")
-    if lo >= hi:
-        raise InputError(f"{flag} {item!r}: LO must be below HI")
-    return lo, hi
 
 
 def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
@@ -70,7 +54,8 @@ def run(main: Callable[[], int], out_dir: Path | None = None) -> None:
         if not _expected(exc):
             raise
         _remove_new(out_dir, existed)
-        print(f"error: {exc}", file=sys.stderr)
+        message = exc.render({}) if isinstance(exc, InputError) else str(exc)
+        print(f"error: {message}", file=sys.stderr)
         sys.exit(2)
     sys.exit(code)
 

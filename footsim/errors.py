@@ -1,12 +1,44 @@
-"""The errors that reach the user as a one-line message and exit status 2."""
+"""The errors that reach the user as a one-line message (and, from the command line, exit status 2).
+
+    raise InputError("walk.mot: $stance 4 asked for, but the recording holds 3 usable stances")
+    str(exc)                              # 'walk.mot: stance 4 asked for, ...'    (the Python argument)
+    exc.render({"stance": "--stance"})    # 'walk.mot: --stance 4 asked for, ...'  (the command line's flag)
+
+The library names the arguments of its functions (``$mass``, ``$fit``, ``$stance``): a caller of
+``footsim.identify(..., mass=70)`` reads ``mass``, never a flag it did not type. The command line
+(footsim.cli) renders the same message with its flags.
+"""
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+
+_ARGUMENT = re.compile(r"\$([A-Za-z_][A-Za-z0-9_]*)")
 
 
 class InputError(Exception):
-    """Bad input: a malformed file, a missing column, an impossible parameter.
+    """Bad input: a malformed file, a missing column, an impossible parameter or argument.
 
-    The message is one line and names the file and line/column, or the parameter.
-    The command-line runners print it and exit with status 2.
+    The message is one line and names the file and line/column, the parameter, or the argument.
+    An argument of a library function is written ``$name`` in the message: ``str(exc)`` shows it
+    as ``name``, :meth:`render` as the command line's flag for it.
     """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.template = message
+
+    def __str__(self) -> str:
+        return _ARGUMENT.sub(r"\1", self.template)
+
+    @property
+    def arguments(self) -> tuple[str, ...]:
+        """The library arguments the message names, in order."""
+        return tuple(dict.fromkeys(_ARGUMENT.findall(self.template)))
+
+    def render(self, flags: Mapping[str, str]) -> str:
+        """The message with each ``$name`` written as ``flags[name]`` (default ``--name`` with dashes)."""
+        return _ARGUMENT.sub(lambda m: flags.get(m[1], "--" + m[1].replace("_", "-")), self.template)
 
 
 class DivergenceError(Exception):

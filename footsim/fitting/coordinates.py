@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from footsim import cli
 from footsim.errors import InputError
+from footsim.model import ranges
 
 FIT_DEFAULT = ("E", "K_T", "K_theta", "zeta")
 """What is fitted unless told otherwise: the sole, the pylon, the ankle and the damping."""
@@ -103,7 +103,7 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
         if not sep or not colon or not name:
             raise InputError(f"--bounds {item!r}: give NAME=LO:HI, e.g. K_T=5e4:1e6")
         _check_name(name, "--bounds")
-        lo, hi = cli.number_range("--bounds", item, lo_s, hi_s)
+        lo, hi = ranges.number_range("bounds", item, lo_s, hi_s)
         if BOUNDS[name][2] and lo <= 0:
             raise InputError(f"--bounds {item!r}: {name} is fitted in log space, LO must be positive")
         if name in out:

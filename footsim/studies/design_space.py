@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from footsim import cli
 from footsim.errors import InputError
+from footsim.model import ranges
 from footsim.fitting import coordinates
 from footsim.model.params import check
 from footsim.model.sole import N_ARCS, arc_point, join_tangent
@@ -184,4 +184,4 @@ def _parse_range(item: str, rng: str) -> tuple[float, float]:
     lo_s, colon, hi_s = rng.partition(":")
     if not colon:
         raise InputError(f"--vary {item!r}: give NAME or NAME=LO:HI, e.g. E=1e6:2e7")
-    return cli.number_range("--vary", item, lo_s, hi_s)
+    return ranges.number_range("vary", item, lo_s, hi_s)

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from footsim import cli
 from footsim.errors import InputError
+from footsim.model import ranges
 
 METHODS = ("sobol", "lhs", "grid", "saltelli")
 MAX_RUNS = 1_000_000
@@ -58,7 +58,7 @@ def parse_vary(items: list[str]) -> list[Vary]:
         name, parts = name.strip(), rng.split(":")
         if not sep or not name or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip() != "log"):
             raise InputError(f"--vary {item!r}: give NAME=LO:HI or NAME=LO:HI:log, e.g. K_T=1e5:5e5")
-        lo, hi = cli.number_range("--vary", item, parts[0], parts[1])
+        lo, hi = ranges.number_range("vary", item, parts[0], parts[1])
         log = len(parts) == 3
         if log and lo <= 0:
             raise InputError(f"--vary {item!r}: a log range needs LO > 0")
