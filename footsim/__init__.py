@@ -47,12 +47,11 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
     from footsim.model import simulation
     from footsim.model.prescribed import Inputs
     from footsim.recordings import stance_file
+    from footsim.recordings.options import RecordingOptions
     values = _values(params, overrides)
-    options = stance_file.RecordingOptions(stance, mass, side, time_col, force_col, contra_col)
+    options = RecordingOptions(stance, mass, side, time_col, force_col, contra_col).checked()
     if isinstance(source, Inputs) or (isinstance(source, str) and source in simulation.CASES):
-        if options.given():
-            raise InputError(f"{', '.join(o.lstrip('-').replace('-', '_') for o in options.given())}: "
-                             "only for a force-plate recording")
+        options.refuse_without_recording(f"{source!r}" if isinstance(source, str) else "an Inputs table")
         if isinstance(source, str):
             return _warned(simulation.simulate(source, values), ())
         st = stance_file.from_inputs(source, values)
@@ -79,9 +78,8 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
            "contra_col": contra_col}
-    default = from_files.FileOptions()
-    files = {f: from_files.FileOptions(**{k: _for_file(v, f, getattr(default, k)) for k, v in per.items()})
-             for f in paths}
+    from footsim.recordings.options import RecordingOptions
+    files = {f: RecordingOptions(**{k: _for_file(v, f, None) for k, v in per.items()}).checked() for f in paths}
     fit = from_files.coordinates.FIT_DEFAULT if fit is None else fit
     names = [n.strip() for n in fit.split(",")] if isinstance(fit, str) else list(fit)
     job = from_files.prepare(files, params, names, bounds, end_fraction, intervals, com)

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from footsim import cli  # noqa: E402
 from footsim.errors import InputError  # noqa: E402
 from footsim.fitting import coordinates  # noqa: E402
-from footsim.fitting.from_files import FileOptions  # noqa: E402
+from footsim.recordings.options import RecordingOptions  # noqa: E402
 
 DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
@@ -121,14 +121,14 @@ def _mass(text: str | None) -> float | None:
     return value
 
 
-def _options(args: argparse.Namespace) -> dict[str, FileOptions]:
+def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
     """Per-file options checked before any file is read."""
     files = list(args.data)
     if len(set(files)) != len(files):
         raise InputError(f"{', '.join(files)}: a recording is given twice")
     given = {name: per_file("--" + name.replace("_", "-"), getattr(args, name), files) for name in PER_FILE}
-    return {f: FileOptions(_mass(given["mass"][f]), given["side"][f], given["stance"][f] or "all",
-                           given["time_col"][f], given["force_col"][f], given["contra_col"][f]).checked()
+    return {f: RecordingOptions(given["stance"][f] or "all", _mass(given["mass"][f]), given["side"][f],
+                                given["time_col"][f], given["force_col"][f], given["contra_col"][f]).checked()
             for f in files}
 
 

@@ -82,9 +82,9 @@ def main() -> int:
         if args.case is not None:
             raise InputError("simulate.py: give --case or --inputs, not both")
         return stance(args, values)
-    from footsim.recordings.stance_file import RecordingOptions
+    from footsim.recordings.options import RecordingOptions
     RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
-                     args.contra_col).refuse_without_inputs("simulate.py")
+                     args.contra_col).refuse_without_recording("simulate.py (a case)")
     case = args.case or "walk"
     cases = simulation.CASES if case == "all" else (case,)
     results = {c: simulation.simulate(c, values) for c in cases}
@@ -107,7 +107,8 @@ def main() -> int:
 def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     """--inputs FILE: one stance, its summary and outputs."""
     from footsim.recordings import stance_file
-    options = stance_file.RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
+    from footsim.recordings.options import RecordingOptions
+    options = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
                                              args.contra_col)
     st = stance_file.load(args.inputs, values, options)
     r = simulation.simulate_stance(st.name, st.values, st.inputs)

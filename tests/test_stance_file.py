@@ -18,6 +18,7 @@ from footsim.errors import InputError
 from footsim.fitting.synthetic import synthetic_recording
 from footsim.model import params, prescribed, simulation
 from footsim.recordings import stance_file
+from footsim.recordings.options import RecordingOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 SIMULATE = ROOT / "runners" / "simulate.py"
@@ -213,7 +214,7 @@ def test_a_mot_recording_gives_the_csvs_stance(tmp_path, two_stances):
     mot.write_text("trial\nversion=1\nendheader\ntime\tground_force_vy\t1_ground_force_vy\n"
                    + "".join("\t".join(r) + "\n" for r in rows))
     values = params.load()
-    options = stance_file.RecordingOptions(stance=1, mass=mass)
+    options = RecordingOptions(stance=1, mass=mass)
     a, b = stance_file.load(path, values, options), stance_file.load(mot, values, options)
     assert a.name == "trial_stance1" == b.name and a.values == b.values
     assert np.array_equal(a.inputs.weight_share, b.inputs.weight_share)

@@ -17,6 +17,7 @@ import pytest
 from footsim.errors import DivergenceError, InputError
 from footsim.model import params, simulation
 from footsim.recordings import stance_file
+from footsim.recordings.options import RecordingOptions
 from footsim.studies.survey import chunks, runner, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -221,7 +222,7 @@ def test_recording_rows_equal_simulate_stance(tmp_path):
     out = tmp_path / "s"
     assert survey(out, "--inputs", str(rec), "--stance", "1", "--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5",
                   "--samples", "8") == 0
-    options = stance_file.RecordingOptions(stance=1)
+    options = RecordingOptions(stance=1)
     for r in read(out / "samples.csv")[:3]:
         st = stance_file.load(rec, params.load(None, _sets(r, ("E", "K_T"))), options)
         assert_same_summary(r, simulation.simulate_stance(st.name, st.values, st.inputs).summary)

@@ -1,7 +1,7 @@
 """Identify a foot from recording files: what runners/identify.py and ``footsim.identify`` share.
 
-    job = from_files.prepare({"walk.mot": FileOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
-    job = from_files.prepare({"walk.mot": FileOptions(mass=72.6)}, com=2)   # the CoM extension
+    job = from_files.prepare({"walk.mot": RecordingOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
+    job = from_files.prepare({"walk.mot": RecordingOptions(mass=72.6)}, com=2)   # the CoM extension
     done = from_files.fit(job)              # the fit (seconds)
     done.report                                  # the dict identified.json holds
     from_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
@@ -25,29 +25,7 @@ from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting import coordinates
 from footsim.recordings import readers
-
-
-@dataclass(frozen=True)
-class FileOptions:
-    """The per-recording options of identify.py (columns as names or 0-based indices; C3D: platforms)."""
-
-    mass: float | None = None     # body mass [kg]; None: estimated from whole strides
-    side: str | None = None       # prosthetic side, left or right (None: right / the first plate)
-    stance: str = "all"           # a 1-based stance number or "all"
-    time_col: str | None = None
-    force_col: str | None = None
-    contra_col: str | None = None
-
-    def checked(self) -> "FileOptions":
-        """These options with the stance as text, refused where impossible."""
-        if self.mass is not None and not math.isfinite(self.mass):
-            raise InputError(f"--mass {self.mass}: not a finite number")
-        if self.side is not None and self.side not in readers.SIDES:
-            raise InputError(f"--side {self.side!r}: invalid choice: {self.side!r} (left or right)")
-        stance = str(self.stance)
-        if stance != "all" and not (stance.isdigit() and int(stance) >= 1):
-            raise InputError(f"--stance {stance!r}: give a stance number (1, 2, ...) or 'all'")
-        return FileOptions(self.mass, self.side, stance, self.time_col, self.force_col, self.contra_col)
+from footsim.recordings.options import RecordingOptions
 
 
 @dataclass
@@ -74,7 +52,7 @@ class Identified:
     report: dict = field(default_factory=dict)
 
 
-def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
+def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
             intervals: str = "auto", com: int | str = 0) -> FitJob:
     """Read and check the recordings and options (module docstring)."""
@@ -99,7 +77,7 @@ def prepare(files: dict[str, FileOptions], params: str | Path | dict | None = No
     for f, rec in recs.items():
         mass, mass_source = stance_windows.body_mass(rec, opts[f].mass, values["g"])
         stance_windows.effective_mass_max(mass, values, f)
-        found, skipped = stance_windows.build(rec, values, mass, opts[f].stance, len(names), end)
+        found, skipped = stance_windows.build(rec, values, mass, str(opts[f].stance or "all"), len(names), end)
         stances += found
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
     values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
@@ -128,7 +106,7 @@ def write(out: Path, done: Identified) -> list[Path]:
     return [Path(out) / n for n in names]
 
 
-def _file_report(rec, o: FileOptions, mass: float, mass_source: str, stances, skipped) -> dict:
+def _file_report(rec, o: RecordingOptions, mass: float, mass_source: str, stances, skipped) -> dict:
     """What identified.json says about one recording before the fit."""
     contra = rec.contra is not None
     return {

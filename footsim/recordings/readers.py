@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
+from footsim.recordings.options import SIDES
 
 MIN_SAMPLES = 10
 MIN_PEAK_N = 50.0  # below: kN or body-weight-normalised
@@ -23,7 +24,6 @@ SNIFF_ROWS = 100
 SEPARATORS = {",": "comma", ";": "semicolon", "\t": "tab"}
 OPENSIM_SUFFIXES = (".mot", ".sto")
 C3D_SUFFIX = ".c3d"
-SIDES = ("left", "right")
 
 _FORCE_WORDS = {"force", "forces", "grf", "grfs", "vgrf", "f"}
 _NOT_FORCE_WORDS = {"px", "py", "pz", "cop", "torque", "torques", "moment", "moments", "mx", "my", "mz"}

@@ -26,6 +26,7 @@ from footsim.model.prescribed import Inputs, check_stages, linear_theta1
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
 from footsim.recordings import readers
+from footsim.recordings.options import RecordingOptions
 
 TIME, SHARE, MASS, THETA1 = "time_s", "weight_share", "effective_mass_kg", "theta1_deg"
 TABLE_COLUMNS = (SHARE, MASS, THETA1)
@@ -33,27 +34,6 @@ TABLE_COLUMNS = (SHARE, MASS, THETA1)
 MIN_SPAN_STEPS = 10
 """A stance spans at least this many RK4 steps."""
 MAX_THETA1_DEG = 90.0
-
-
-@dataclass(frozen=True)
-class RecordingOptions:
-    """identify.py's options for one recording (columns as names or 0-based indices; C3D: platforms)."""
-
-    stance: int | None = None       # 1-based; None: the recording's only stance
-    mass: float | None = None       # body mass [kg]; None: estimated from whole strides
-    side: str | None = None         # prosthetic side, left or right
-    time_col: str | None = None
-    force_col: str | None = None
-    contra_col: str | None = None
-
-    def given(self) -> list[str]:
-        """The options set, as command-line flags."""
-        return [f"--{k.replace('_', '-')}" for k, v in vars(self).items() if v is not None]
-
-    def refuse_without_inputs(self, prog: str) -> None:
-        """The runner ``prog`` simulates a case: recording options are an InputError."""
-        if self.given():
-            raise InputError(f"{prog}: {', '.join(self.given())} apply to --inputs FILE (a force-plate recording)")
 
 
 @dataclass(frozen=True)
@@ -73,9 +53,7 @@ def load(path: str | Path, values: dict[str, float], options: RecordingOptions |
     """The stance of ``path``: an inputs table or a recording (module docstring)."""
     options = options or RecordingOptions()
     if is_inputs_table(path):
-        if options.given():
-            raise InputError(f"{path}: {', '.join(options.given())} apply to force-plate recordings; "
-                             "this file is an inputs table")
+        options.refuse_without_recording(f"{path} (an inputs table)")
         return read_table(path, values)
     try:
         rec = readers.read_recording(path, options.time_col, options.force_col, options.contra_col, options.side)

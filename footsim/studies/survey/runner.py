@@ -19,7 +19,7 @@ from pathlib import Path
 from footsim import cli
 from footsim.errors import InputError
 from footsim.model import params, simulation
-from footsim.recordings.stance_file import RecordingOptions
+from footsim.recordings.options import RecordingOptions
 from footsim.studies.survey import chunks, cluster, report, sampling, store
 from footsim.studies.survey import stance as stance_mod
 
@@ -76,7 +76,7 @@ def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_
     options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
-    options.refuse_without_inputs("survey.py")
+    options.refuse_without_recording("survey.py (a case)")
     return stance_mod.of_case(args.case or "walk"), values
 
 
@@ -99,6 +99,11 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStance,
 
 
 def main(argv: list[str]) -> int:
+    with cli.flags():
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
     args = parser().parse_args(argv)
     method = _method(args)
     varies = sampling.parse_vary(args.vary)

@@ -21,6 +21,7 @@ from footsim.errors import InputError
 from footsim.model import params, simulation
 from footsim.model.prescribed import MAX_STEP_ROTATION_RAD, Inputs, check_stages
 from footsim.recordings import stance_file
+from footsim.recordings.options import RecordingOptions
 
 DISCRETE = ("n_spheres", *params.CHOICES)
 """Parameters that are choices or whole numbers: set them with --set, not --vary."""
@@ -66,7 +67,7 @@ def of_case(case: str) -> SurveyStance:
 
 
 def of_file(path: Path, values: dict[str, float],
-            options: stance_file.RecordingOptions | None = None) -> tuple[SurveyStance, dict[str, float]]:
+            options: RecordingOptions | None = None) -> tuple[SurveyStance, dict[str, float]]:
     """The stance of an inputs table or recording, and ``values`` with its T (and a recording's M_max)."""
     st = stance_file.load(path, values, options)
     table = stance_file.is_inputs_table(path)
