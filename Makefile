@@ -9,7 +9,7 @@ export PYTHONHASHSEED := 0
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[derive,test]'
+	$(PY) -m pip install --quiet -e '.[derive,test,docs]'
 	touch $@
 
 derive: $(VENV)/.installed
