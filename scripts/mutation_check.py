@@ -1,16 +1,18 @@
 """Mutation check: does the test suite catch a wrong model?
 
 Each mutation is one deliberate bug, applied to a temporary copy of the project (the committed
-HEAD; --worktree: the working tree as it is); the copy is regenerated (``python -m derive``, where
-the bug is in the derivation) and the tests that should see it run there. A mutation is caught when
-at least one of them fails (or the derivation refuses it). A control row runs the same tests on an
-unmutated copy first: they must all pass.
+HEAD; --worktree: the working tree as it is), never to the checkout itself; the copy is regenerated
+(``python -m derive``, where the bug is in the derivation) and the tests that should see it run
+there. A mutation is caught when at least one of them fails (or the derivation refuses it). A
+control row runs the same tests on an unmutated copy first: they must all pass.
 
-    .venv/bin/python scripts/mutation_check.py                 # every mutation: out/mutations.md, .json
-    .venv/bin/python scripts/mutation_check.py --only rk4_weight --only e_star
+    .venv/bin/python scripts/mutation_check.py                 # every mutation: docs/testing.md's table
+    .venv/bin/python scripts/mutation_check.py --only rk4_weight --only e_star   # printed only
     .venv/bin/python scripts/mutation_check.py --all-tests     # the whole suite for every mutation
 
-Not part of ``make test``: a full run takes about 25 minutes on two cores.
+A run of every mutation with the control rewrites the mutation table of docs/testing.md (between
+its two markers); the failing tests in full go to out/mutations.json. Not part of ``make test``: a
+full run takes about 25 minutes on two cores.
 """
 from __future__ import annotations
 
@@ -29,6 +31,9 @@ from pathlib import Path
 from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "testing.md"
+BEGIN = "<!-- mutation table: written by scripts/mutation_check.py -->"
+END = "<!-- end of the mutation table -->"
 IGNORE = shutil.ignore_patterns(".venv", ".git", "out", "__pycache__", ".pytest_cache", "*.egg-info", ".ruff_cache")
 
 MODEL = ("test_reference_walk.py", "test_physics.py", "test_geometry.py", "test_simulate.py",
@@ -57,40 +62,40 @@ class Mutation:
 
 
 MUTATIONS = (
-    Mutation("e_star", "E* x1.2 (derive/contact.py)", "derive/contact.py",
+    Mutation("e_star", "E* x1.2", "derive/contact.py",
              'return 1 / ((1 - s["nu"] ** 2)', 'return 1.2 / ((1 - s["nu"] ** 2)'),
-    Mutation("cold_newton", "cold Newton steps 3 -> 2 (derive/codegen.py)", "derive/codegen.py",
+    Mutation("cold_newton", "cold Newton steps 3 -> 2", "derive/codegen.py",
              "NEWTON_STEPS = 3", "NEWTON_STEPS = 2"),
-    Mutation("intervals_wide", "95 % intervals twice too wide (footsim/fitting/intervals.py)", "footsim/fitting/intervals.py",
+    Mutation("intervals_wide", "95 % intervals twice too wide", "footsim/fitting/intervals.py",
              "q = float(special.stdtrit(dof, 0.975))", "q = 2.0 * float(special.stdtrit(dof, 0.975))", FIT),
-    Mutation("smooth_k", "contact stiffness x1.05 in the smooth mode only (derive/contact.py)", "derive/contact.py",
+    Mutation("smooth_k", "contact stiffness x1.05 in the smooth mode only", "derive/contact.py",
              "return contact_force(d, root, ddelta, K, visc, c.smooth)",
              "return contact_force(d, root, ddelta, K * (1.05 if c.smooth else 1), visc, c.smooth)"),
-    Mutation("dq2_sign", "sign of Delta q2, the rolling drop (derive/sole.py)", "derive/sole.py",
+    Mutation("dq2_sign", "sign of Delta q2, the rolling drop", "derive/sole.py",
              'return parameters.SYMBOLS["H_ref"] - ankle_height(c, theta)',
              'return ankle_height(c, theta) - parameters.SYMBOLS["H_ref"]'),
-    Mutation("eq12_sign", "sign of Eq. 12's increment, y' - y (derive/sole.py)", "derive/sole.py",
+    Mutation("eq12_sign", "sign of Eq. 12's increment, y' - y", "derive/sole.py",
              "return y_before(c, theta) - y_after(c, theta, dtheta)",
              "return y_after(c, theta, dtheta) - y_before(c, theta)"),
-    Mutation("k_theta_eq6", "K_theta x0.9 in Eq. 6 only (derive/dynamics.py)", "derive/dynamics.py",
+    Mutation("k_theta_eq6", "K_theta x0.9 in Eq. 6 only", "derive/dynamics.py",
              'return force, parameters.SYMBOLS["K_theta"] * theta2',
              'return force, 0.9 * parameters.SYMBOLS["K_theta"] * theta2'),
-    Mutation("hunt_crossley", "Hunt-Crossley factor 3(1-e)/2 -> (1-e) (derive/contact.py)", "derive/contact.py",
+    Mutation("hunt_crossley", "Hunt-Crossley factor 3(1-e)/2 -> (1-e)", "derive/contact.py",
              "(3 * (1 - e) / 2, law < 1 + half)", "((1 - e), law < 1 + half)"),
-    Mutation("rk4_weight", "RK4 weights 1 2 2 1 -> 1 3 1 1 (derive/codegen.py)", "derive/codegen.py",
+    Mutation("rk4_weight", "RK4 weights 1 2 2 1 -> 1 3 1 1", "derive/codegen.py",
              "(k1 + 2 * k2 + 2 * k3 + k4)", "(k1 + 3 * k2 + 1 * k3 + k4)"),
-    Mutation("m_min_floor", "M_min floor doubled, M = max(M_max w, 2 M_min) (derive/dynamics.py)",
+    Mutation("m_min_floor", "M_min floor doubled, M = max(M_max w, 2 M_min)",
              "derive/dynamics.py", 'sp.Max(s["M_max"] * W, s["M_min"])', 'sp.Max(s["M_max"] * W, 2 * s["M_min"])'),
-    Mutation("patch_width", "contact patch twice as wide at the junctions (derive/contact.py)", "derive/contact.py",
+    Mutation("patch_width", "contact patch twice as wide at the junctions", "derive/contact.py",
              "return sp.Max(root, sp.sqrt(PATCH_DELTA_MIN))", "return 2 * sp.Max(root, sp.sqrt(PATCH_DELTA_MIN))"),
-    Mutation("rotation_sign", "sign of sin in the rotation of cos (derive/codegen.py)", "derive/codegen.py",
+    Mutation("rotation_sign", "sign of sin in the rotation of cos", "derive/codegen.py",
              "return sin * c + cos * s, cos * c - sin * s", "return sin * c + cos * s, cos * c + sin * s"),
-    Mutation("tangent_stiffness", "contact damping from K_H instead of 3/2 K_H (derive/contact.py)",
+    Mutation("tangent_stiffness", "contact damping from K_H instead of 3/2 K_H",
              "derive/contact.py", 'sp.sqrt(s["m_p"] * sp.Rational(3, 2) * K_H)', 'sp.sqrt(s["m_p"] * K_H)'),
-    Mutation("damper_sign", "ankle damper pushes the body the wrong way, Eq. 3 (derive/dynamics.py)",
+    Mutation("damper_sign", "ankle damper pushes the body the wrong way, Eq. 3",
              "derive/dynamics.py", "a3 = (M * s[\"g\"] - spring + damping) / M",
              "a3 = (M * s[\"g\"] - spring - damping) / M"),
-    Mutation("body_mass", "body mass from one foot 10 % high (footsim/recordings/stances.py)", "footsim/recordings/stances.py",
+    Mutation("body_mass", "body mass from one foot 10 % high", "footsim/recordings/stances.py",
              "return 2.0 * mean / g, method", "return 2.2 * mean / g, method", DATA),
 )
 
@@ -163,49 +168,75 @@ def check(m: Mutation | None, tests: tuple[str, ...], workers: int, worktree: bo
 CONTROL = "none (control)"
 
 
-def table(rows: list[tuple[str, dict]]) -> str:
-    lines = ["| mutation | caught | without the pinned presets | by (failing tests) | tests run | s |",
-             "| --- | --- | --- | --- | --- | --- |"]
-    for what, r in rows:
-        if what == CONTROL:
-            lines.append(f"| {what} | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
+def table(rows: list[tuple[Mutation | None, dict]]) -> str:
+    """The Markdown table of the results: one row per mutation (None: the control)."""
+    lines = ["| mutation | where | caught | without the pinned presets | by (failing tests) | tests run | s |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for m, r in rows:
+        if m is None:
+            lines.append(f"| {CONTROL} | | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
             continue
         unpinned = [b for b in r["by"] if not any(p in b for p in PINNED)]
         shown = ", ".join(f"`{b}`" if "::" in b else b for b in unpinned[:4])
         more = f" and {len(r['by']) - min(len(unpinned), 4)} more" if len(r["by"]) > min(len(unpinned), 4) else ""
-        lines.append(f"| {what} | {'yes' if r['caught'] else '**no**'} | {'yes' if unpinned else '**no**'} | "
-                     f"{shown or '-'}{more} | {r['tests']} | {r['seconds']:.0f} |")
+        lines.append(f"| {m.what} | `{m.path}` | {'yes' if r['caught'] else '**no**'} | "
+                     f"{'yes' if unpinned else '**no**'} | {shown or '-'}{more} | {r['tests']} | {r['seconds']:.0f} |")
     return "\n".join(lines)
+
+
+def verdict(rows: list[tuple[Mutation | None, dict]]) -> str:
+    """One sentence: how many mutations were caught, with and without the pinned presets."""
+    mutants = [r for m, r in rows if m is not None]
+    caught = sum(r["caught"] for r in mutants)
+    unpinned = sum(any(not any(p in b for p in PINNED) for b in r["by"]) for r in mutants)
+    control = next((r for m, r in rows if m is None), None)
+    said = f"{caught} of {len(mutants)} mutations caught, {unpinned} of them also without the pinned presets"
+    return said + (f"; the control passes the {control['tests']} tests the mutations select." if control else ".")
+
+
+def write_page(page: Path, rows: list[tuple[Mutation | None, dict]], all_tests: bool) -> None:
+    """Replace the section between BEGIN and END of ``page`` with the verdict and the table."""
+    text = page.read_text()
+    if text.count(BEGIN) != 1 or text.count(END) != 1:
+        raise SystemExit(f"{page}: needs one line {BEGIN!r} and one line {END!r} around the mutation table")
+    head, rest = text.split(BEGIN)
+    tail = rest.split(END)[1]
+    selection = "the whole suite for every mutation" if all_tests else "the tests each mutation selects"
+    body = f"{verdict(rows)} Tests run: {selection}; s: the seconds of each row, derivation included.\n\n{table(rows)}\n"
+    page.write_text(f"{head}{BEGIN}\n{body}{END}{tail}")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", action="append", choices=[m.name for m in MUTATIONS], help="run this mutation (repeatable)")
+    ap.add_argument("--only", action="append", choices=[m.name for m in MUTATIONS],
+                    help="run this mutation (repeatable; the table is printed, the page left as it is)")
     ap.add_argument("--all-tests", action="store_true", help="run the whole suite for every mutation")
-    ap.add_argument("--no-control", action="store_true", help="skip the unmutated control run")
+    ap.add_argument("--no-control", action="store_true", help="skip the unmutated control run (the page is left as it is)")
     ap.add_argument("--workers", type=int, default=2, help="pytest-xdist workers per run")
-    ap.add_argument("--worktree", action="store_true", help="mutate the working tree as it is, not HEAD")
-    ap.add_argument("--out", type=Path, default=ROOT / "out" / "mutations.md",
-                    help="the table (Markdown); the failing tests in full beside it (.json)")
+    ap.add_argument("--worktree", action="store_true", help="mutate a copy of the working tree as it is, not of HEAD")
+    ap.add_argument("--json", type=Path, default=ROOT / "out" / "mutations.json",
+                    help="the failing tests of every row in full, rewritten after each row")
     args = ap.parse_args(argv)
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
     every = tuple(sorted(p.name for p in (ROOT / "tests").glob("test_*.py")))
     selection = lambda m: every if args.all_tests else m.tests  # noqa: E731
-    rows: list[tuple[str, dict]] = []
+    rows: list[tuple[Mutation | None, dict]] = []
     if not args.no_control:
         control = check(None, every if args.all_tests else tuple(sorted({t for m in chosen for t in m.tests})),
                         args.workers, args.worktree)
         if control["caught"]:
             raise SystemExit(f"the unmutated copy fails its tests: {', '.join(control['by'])}")
-        rows.append((CONTROL, control))
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+        rows.append((None, control))
+    args.json.parent.mkdir(parents=True, exist_ok=True)
     for m in tqdm(chosen, desc="mutations", unit="mutant"):
-        rows.append((m.what, check(m, selection(m), args.workers, args.worktree)))
-        args.out.write_text(table(rows) + "\n")
-        args.out.with_suffix(".json").write_text(json.dumps(dict(rows), indent=1) + "\n")
+        rows.append((m, check(m, selection(m), args.workers, args.worktree)))
+        args.json.write_text(json.dumps({m.name if m else CONTROL: r for m, r in rows}, indent=1) + "\n")
     print(table(rows))
-    caught = sum(r["caught"] for what, r in rows if what != CONTROL)
-    print(f"\n{caught} of {len(chosen)} mutations caught; table in {args.out}")
+    print(f"\n{verdict(rows)}")
+    if not args.only and not args.no_control:
+        write_page(PAGE, rows, args.all_tests)
+        print(f"table written into {PAGE}")
+    caught = sum(r["caught"] for m, r in rows if m is not None)
     return 0 if caught == len(chosen) else 1
 
 
