@@ -19,13 +19,7 @@ import ezc3d
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.recordings.readers import (
-    MIN_SAMPLES,
-    Recording,
-    check_unit,
-    frozen,
-    oriented,
-)
+from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, frozen, oriented
 
 # rows of FORCE_PLATFORM:CHANNEL (0-based) whose sum is the vertical force, by FORCE_PLATFORM:TYPE:
 # 1 (Fx Fy Fz X Y Tz) and 2 (Fx Fy Fz Mx My Mz): Fz; 3 (Kistler fx12 fx34 fy14 fy23 fz1..fz4): fz1..fz4

@@ -2,7 +2,8 @@
 missed the foot.
 
     g = contralateral.gait(rec.time, rec.force, rec.contra, body_weight_N)   # Gait("walking", why)
-    share, completion, where = contralateral.complete(tau, share, contra, T, g, body_weight_N)
+    table = contralateral.stance_share(rec, heel_strike_s, T, body_weight_N, g)  # a stance's share w(t)
+    inputs = contralateral.inputs(table, T, theta1_start, theta1_end)           # prescribed.Inputs
 
 Walking has no flight phase: while this foot loads or unloads, the other one is on the ground.
 If the other plate reads nothing at this foot's heel strike or toe-off, the other foot was off the
@@ -17,8 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from footsim.errors import InputError
 from footsim.model import prescribed
 from footsim.recordings import stances as stances_mod
+from footsim.recordings.recording import Recording
 
 ZERO_FRACTION = 0.02
 ZERO_MIN_N = 10.0
@@ -37,6 +40,32 @@ TEMPLATE_FULL = 0.99
 """The template's single support: weight share at or above this."""
 EDGE_S = 0.01
 """[s] the other plate is judged over the first and the last 10 ms of this foot's stance."""
+
+
+@dataclass(frozen=True)
+class StanceShare:
+    """The weight share of one stance from the other plate, on the recording's samples.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        [s] after the heel strike.
+    share : numpy.ndarray
+        w [-] (:func:`share_from_contra`), the template where completed.
+    completed : numpy.ndarray
+        Where the walking template stands in (rescaled with the stance's duration).
+    unclipped : numpy.ndarray
+        ``1 - F_contra / BW`` [-], not clipped at 0 (the centre-of-mass extension's static share).
+    completion : tuple of dict
+        Each completed span: where, the span after the heel strike and on the recording's clock
+        [s], the reason and the method.
+    """
+
+    time: np.ndarray
+    share: np.ndarray
+    completed: np.ndarray
+    unclipped: np.ndarray
+    completion: tuple[dict, ...]
 
 
 @dataclass(frozen=True)
@@ -87,10 +116,10 @@ def gait(time: np.ndarray, force: np.ndarray, contra: np.ndarray, weight_N: floa
 
 def _gait_from_stances(time: np.ndarray, force: np.ndarray, weight_N: float) -> Gait:
     """This foot's complete stances: long and below 1.5 body weights is walking."""
-    runs = [(a, b) for a, b, c0, c1 in stances_mod.stance_runs(time, force) if not (c0 or c1)]
-    if not runs:
+    complete = [s for s in stances_mod.detect(time, force) if s.complete]
+    if not complete:
         return Gait("unknown", "no double support or flight on the plates and no complete stance")
-    duration = float(np.median([time[b] - time[a] for a, b in runs]))
+    duration = float(np.median([s.toe_off_s - s.heel_strike_s for s in complete]))
     peak = float(np.percentile(force, 99)) / weight_N
     kind = "walking" if duration >= WALK_MIN_STANCE_S and peak <= WALK_MAX_PEAK_BW else "running"
     return Gait(kind, f"no double support or flight on the plates; this foot's stances ({duration:.2f} s, "
@@ -151,3 +180,69 @@ def _contiguous(mask: np.ndarray, i: int, step: int) -> int:
     while 0 <= j + step < mask.size and mask[j + step]:
         j += step
     return j
+
+
+def share_from_contra(contra: np.ndarray, weight_N: float) -> np.ndarray:
+    """``w = max(1 - F_contra / BW, 0)``: :func:`footsim.recordings.stances.weight_share` without its upper clip,
+    so that the other plate's noise in its swing (w about 1) averages out instead of pulling w
+    below 1 (a clip at 1 biases w by -0.4 sigma / BW, the fitted stiffnesses by up to 3 standard
+    errors in round trips with 0.5 % plate noise); M(t) = max(M_max w, M_min) bounds it below."""
+    if not weight_N > 0:
+        raise InputError(f"body weight must be positive, got {weight_N} N")
+    return np.maximum(1.0 - contra / weight_N, 0.0)
+
+
+def stance_share(rec: Recording, heel_strike_s: float, T: float, weight_N: float, g: Gait | None,
+                 before_s: float = 0.0, after_s: float = 0.0, covers_end: bool = True) -> StanceShare:
+    """The weight share of the stance from ``heel_strike_s`` lasting ``T`` [s] from ``rec.contra``,
+    at the recording's samples from ``before_s`` before the heel strike to ``after_s`` after the
+    toe-off (and at both ends), completed from the walking template where the other plate missed
+    the other foot (:func:`complete`; ``g`` the recording's :func:`gait`)."""
+    hs = heel_strike_s
+    near = (rec.time >= hs - before_s) & (rec.time <= hs + T + after_s)
+    tau = np.unique(np.concatenate(([-before_s], rec.time[near] - hs, [T + after_s])))
+    w = share_from_contra(np.asarray(rec.contra, dtype=float), weight_N)
+    share = np.interp(tau + hs, rec.time, w)
+    contra = np.interp(tau + hs, rec.time, rec.contra)
+    unclipped = 1.0 - contra / weight_N
+    share, completion, mask = complete(tau, share, contra, T, g, weight_N, covers_end)
+    for c in completion:
+        t0, t1 = c["span_after_heel_strike_s"]
+        c["span_s"] = [hs + t0, hs + t1]
+    return StanceShare(tau, share, mask, unclipped, tuple(completion))
+
+
+def share_source(table: StanceShare | None) -> str:
+    """Where a stance's weight share comes from, in words."""
+    if table is None:
+        return "walking template"
+    if table.completion:
+        where = " and ".join(c["where"] for c in table.completion)
+        return f"contralateral force, completed from the walking template at the {where}"
+    return "contralateral force"
+
+
+def weight_share_at(table: StanceShare | None, T: float, shift: float = 0.0, unclipped: bool = False
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The share table (t after the model's start [s], w [-]) for a stance duration T whose model
+    starts ``shift`` after the heel strike: from the other plate on the recording's clock
+    (``unclipped``: 1 - F_contra / BW), the walking template scaled to T where completed, or
+    everywhere without a ``table``."""
+    s_t, w_t = prescribed.walk_weight_share()
+    if table is None:
+        return s_t * T, w_t
+    t = table.time - shift
+    w = table.unclipped if unclipped else table.share
+    if table.completed.any():
+        w = np.where(table.completed, np.interp(t / T, s_t, w_t), w)
+    return t, w
+
+
+def inputs(table: StanceShare | None, T: float, theta1_start: float, theta1_end: float,
+           shift: float = 0.0) -> prescribed.Inputs:
+    """w(t) and theta1(t) of a stance lasting T [s] (:func:`weight_share_at`; no ``table``: the
+    walking template), the leg angle linear on the model's clock."""
+    if table is None:
+        return prescribed.walk(T, theta1_start, theta1_end)
+    t, w = weight_share_at(table, T, shift)
+    return prescribed.Inputs(t, w, prescribed.linear_theta1(t, T, theta1_start, theta1_end))

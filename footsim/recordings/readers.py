@@ -15,10 +15,8 @@ import numpy as np
 
 from footsim.errors import InputError
 from footsim.recordings.options import SIDES
+from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, frozen, oriented
 
-MIN_SAMPLES = 10
-MIN_PEAK_N = 50.0  # below: kN or body-weight-normalised
-MAX_PEAK_N = 20000.0  # above: mN, grams-force or raw amplifier counts
 MAX_MEDIAN_STEP_S = 0.1  # above: milliseconds or frame numbers
 SNIFF_ROWS = 100
 SEPARATORS = {",": "comma", ";": "semicolon", "\t": "tab"}
@@ -33,18 +31,6 @@ _SIDE_WORDS = {"r": "right", "right": "right", "rt": "right", "l": "left", "left
 _OPENSIM_AXIS = re.compile(r"^v?([xyz])$")  # ground_force_vy, force_right_y
 _PLATE_AXIS = re.compile(r"^([rl]?)f([xyz])$")  # Fz, Fy_R, RFz
 _PREFERRED_VERTICAL = {"opensim": "y", "plate": "z"}
-
-
-@dataclass(frozen=True)
-class Recording:
-    """A vertical-GRF recording; arrays are read-only and share the time base."""
-
-    path: str
-    time: np.ndarray  # [s]
-    force: np.ndarray  # vertical GRF of prosthetic side [N]
-    contra: np.ndarray | None  # contralateral vertical GRF [N]
-    force_label: str
-    contra_label: str | None
 
 
 @dataclass(frozen=True)
@@ -394,32 +380,3 @@ def _check_time(path: str, table: _Table, index: int, time: np.ndarray) -> None:
             f"{path}, column {name!r}: median time step {step:g}; expected seconds, "
             "this looks like milliseconds or frame numbers"
         )
-
-
-def oriented(force: np.ndarray, label: str) -> tuple[np.ndarray, str]:
-    """Negate a mostly negative force (force on the plate) so that loading is positive."""
-    if -np.percentile(force, 1) > np.percentile(force, 99):
-        return -force, f"-{label}"
-    return force, label
-
-
-def check_unit(path: str, where: str, force: np.ndarray) -> None:
-    """Refuse forces whose size is not that of newtons for a walking person; ``where`` names the
-    column or platform in the message."""
-    peak = float(np.max(np.abs(force)))
-    if peak < MIN_PEAK_N:
-        unit = "kN or body-weight-normalised force"
-    elif peak > MAX_PEAK_N:
-        unit = "mN, grams-force or raw amplifier counts"
-    else:
-        return
-    raise InputError(
-        f"{path}, {where}: peak |force| {peak:.3g}; expected newtons, this looks like {unit}"
-    )
-
-
-def frozen(values: np.ndarray | None) -> np.ndarray | None:
-    """Make an array read-only (the Recording is immutable)."""
-    if values is not None:
-        values.setflags(write=False)
-    return values

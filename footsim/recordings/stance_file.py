@@ -8,9 +8,9 @@ An inputs table is a CSV (comma, semicolon or tab) whose header names ``time_s``
 ``weight_share`` (0-1) or ``effective_mass_kg`` (w = M / M_max), and optionally ``theta1_deg``
 (without it: the preset's linear leg angle from theta1_start to theta1_end over the span); other
 columns are ignored. The stance lasts the span of ``time_s``, shifted to start at 0. Any other file
-(no such column, or .mot, .sto, .c3d) is a force-plate recording, read as identify.py reads it:
-M(t) from the other foot (:func:`footsim.fitting.stance_windows.build`, ``StanceWindow.inputs``), M_max = body
-mass - m_p, T the stance's duration. Bad input raises InputError naming the file and line.
+(no such column, or .mot, .sto, .c3d) is a force-plate recording, read as identify.py reads it: the
+stance from :mod:`footsim.recordings.stances`, M(t) from the other foot
+(:func:`footsim.recordings.contralateral.stance_share`), M_max = body mass - m_p, T the stance's duration. Bad input raises InputError naming the file and line.
 """
 from __future__ import annotations
 
@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.fitting import stance_windows
 from footsim.model.prescribed import Inputs, check_stages, linear_theta1
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
-from footsim.recordings import readers
+from footsim.recordings import contralateral, readers, stances
 from footsim.recordings.options import RecordingOptions
+from footsim.recordings.recording import Recording
 
 TIME, SHARE, MASS, THETA1 = "time_s", "weight_share", "effective_mass_kg", "theta1_deg"
 TABLE_COLUMNS = (SHARE, MASS, THETA1)
@@ -196,30 +196,51 @@ def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, valu
     return checked, T
 
 
-def from_recording(rec: readers.Recording, values: dict[str, float], options: RecordingOptions) -> FileStance:
-    """One stance of a force-plate recording, with the inputs identify.py fits it with."""
+def from_recording(rec: Recording, values: dict[str, float], options: RecordingOptions) -> FileStance:
+    """One stance of a force-plate recording (:mod:`footsim.recordings.stances`), with the inputs
+    identify.py fits it with: w(t) from the other plate (:mod:`footsim.recordings.contralateral`)."""
     o = options
-    mass, mass_source = stance_windows.body_mass(rec, o.mass, values["g"])
-    v = dict(values, M_max=stance_windows.effective_mass_max(mass, values, rec.path))
-    which = "all" if o.stance is None else str(o.stance)
-    found, skipped = stance_windows.build(rec, v, mass, which, n_fitted=0, end_fraction=1.0)
-    if o.stance is None and (len(found) > 1 or any(s["stance"] for s in skipped)):
-        count = len(found) + sum(1 for s in skipped if s["stance"])
-        raise InputError(f"{rec.path}: {count} stances; choose one with --stance K (1-{count})")
-    s = found[0]
-    T = s.duration_s
+    mass, mass_source = stances.body_mass(rec, o.mass, values["g"])
+    v = dict(values, M_max=stances.effective_mass_max(mass, values, rec.path))
+    s, number = _chosen(rec, o.stance)
+    hs, T = s.heel_strike_s, s.toe_off_s - s.heel_strike_s
     if T < MIN_SPAN_STEPS * v["dt"]:
-        raise InputError(f"{rec.path}: stance {s.number} lasts {T:g} s, less than {MIN_SPAN_STEPS} RK4 steps")
+        raise InputError(f"{rec.path}: stance {number} lasts {T:g} s, less than {MIN_SPAN_STEPS} RK4 steps")
     v["T"] = T
-    inputs = s.inputs(T, v["theta1_start"], v["theta1_end"])
-    name = f"{Path(rec.path).stem}_stance{s.number}"
-    description = (f"{rec.path}: stance {s.number} ({s.heel_strike_s:.3f}-{s.heel_strike_s + T:.3f} s, T = {T:.3f} s), "
+    table = None
+    if rec.contra is not None:
+        weight = mass * values["g"]
+        g = contralateral.gait(rec.time, rec.force, rec.contra, weight)
+        table = contralateral.stance_share(rec, hs, T, weight, g, covers_end=not s.force_at_end)
+    inputs = contralateral.inputs(table, T, v["theta1_start"], v["theta1_end"])
+    name = f"{Path(rec.path).stem}_stance{number}"
+    description = (f"{rec.path}: stance {number} ({hs:.3f}-{hs + T:.3f} s, T = {T:.3f} s), "
                    f"force {rec.force_label!r}; body mass {mass:.1f} kg ({mass_source}); M(t) = max(M_max w, M_min), "
-                   f"M_max = {v['M_max']:.1f} kg, w from the {s.mass_source}; leg angle linear from theta1_start "
-                   "to theta1_end")
-    notes = (*s.assumptions, *(f"{c['where']}: {c['reason']}" for c in s.completion))
-    return FileStance(name, rec.path, f"{Path(rec.path).name}, stance {s.number}", v, inputs, description,
-                        tuple(notes))
+                   f"M_max = {v['M_max']:.1f} kg, w from the {contralateral.share_source(table)}; leg angle linear "
+                   "from theta1_start to theta1_end")
+    completion = () if table is None else table.completion
+    notes = (*s.assumptions, *(f"{c['where']}: {c['reason']}" for c in completion))
+    return FileStance(name, rec.path, f"{Path(rec.path).name}, stance {number}", v, inputs, description,
+                      tuple(notes))
+
+
+def _chosen(rec: Recording, stance: int | str | None) -> tuple[stances.Stance, int]:
+    """The stance ``stance`` (1-based; None: the recording's only one) and its number."""
+    source = f"{rec.path}, column {rec.force_label!r}"
+    found, _ = stances.numbered(rec.time, rec.force, source)
+    if all(s.reason is not None for s in found) and stance is None:
+        raise InputError(f"{source}: no stance is preceded and followed by {stances.ONSET_QUIET_S * 1e3:.0f} ms "
+                         "of swing (the foot in the air) or cropped near its heel strike")
+    if stance is None:
+        if len(found) > 1:
+            raise InputError(f"{rec.path}: {len(found)} stances; choose one with $stance K (1-{len(found)})")
+        k = 0
+    else:
+        cropped = sum(1 for s in found if s.reason is None and s.assumptions)
+        (k,) = stances.select(len(found), str(stance), rec.path, cropped)
+        if found[k].reason is not None:
+            raise InputError(f"{source}: stance {k + 1} is {found[k].reason} (cut off by the recording?)")
+    return found[k], k + 1
 
 
 def _separator(line: str) -> str:
