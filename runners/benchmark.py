@@ -24,6 +24,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,12 +40,13 @@ from footsim.model import (
 from footsim.model.prescribed import Inputs  # noqa: E402
 from footsim.model.library import Library, load  # noqa: E402
 
+if TYPE_CHECKING:
+    from derive.lambdified import Lambdified
+
 TOLERANCE = 0.005
 """Largest relative difference of the three peak contact forces."""
 RTOL, ATOL, MAX_STEP = 1e-8, 1e-9, 1e-3
 """solve_ivp settings: relative, absolute [m, m/s] tolerance and largest step [s]."""
-NEWTON_TOL, NEWTON_MAX = 1e-12, 50
-"""Scalar Newton on Eq. 6: stop when the step is below NEWTON_TOL [rad], at most NEWTON_MAX steps."""
 TARGETS = {
     "speedup_vs_solve_ivp": (">=", 100.0, "x"),
     "step_ns": ("<=", 300.0, "ns"),
@@ -75,50 +77,6 @@ def problem(values: dict[str, float] | None = None, case: str = "walk", n: int |
     v, inp = simulation.case_setup(case, values if values is not None else params.load())
     steps, _, p, x0 = simulation.setup(v, inp, lib)
     return BenchCase(case, v, inp, p, x0, v["dt"], n or steps, simulation.mode(v), lib)
-
-
-class Lambdified:
-    """The SymPy model of derive.dynamics lambdified with numpy: f(x, (w, theta1), theta2, p)."""
-
-    def __init__(self, mode: str = "tangent") -> None:
-        import sympy as sp
-
-        from derive import dynamics, parameters
-
-        model = dynamics.build(mode)
-        args = [dynamics.STATE, dynamics.INPUTS, dynamics.THETA2, parameters.vector()]
-        self.residual = sp.lambdify(args, [model.residual, model.residual_dtheta2], "numpy")
-        self.rhs_at = sp.lambdify(args, list(model.rhs), "numpy")
-        self.force_at = sp.lambdify(args, model.outputs["contact_force_N"], "numpy")
-        self.k_theta = parameters.NAMES.index("K_theta")
-
-    def theta2(self, x, u, p, guess: float) -> float:
-        """Eq. 6 by scalar Newton from ``guess``."""
-        t = guess
-        for _ in range(NEWTON_MAX):
-            r, dr = self.residual(x, u, t, p)
-            step = r / dr
-            t -= step
-            if abs(step) < NEWTON_TOL:
-                break
-        return float(t)
-
-    def theta2_many(self, X: np.ndarray, u: tuple[np.ndarray, np.ndarray], p) -> np.ndarray:
-        """Eq. 6 at many states (columns of X, shape (4, m)) by vectorized Newton from a cold start."""
-        r0, _ = self.residual(X, u, np.zeros(X.shape[1]), p)
-        t = -np.asarray(r0) / p[self.k_theta]
-        for _ in range(NEWTON_MAX):
-            r, dr = self.residual(X, u, t, p)
-            step = np.asarray(r) / np.asarray(dr)
-            t = t - step
-            if np.max(np.abs(step)) < NEWTON_TOL:
-                break
-        return t
-
-    def force_many(self, X: np.ndarray, u: tuple[np.ndarray, np.ndarray], p) -> np.ndarray:
-        """Contact force [N] at the states X (4, m) and inputs u, theta2 solved for each."""
-        t2 = self.theta2_many(X, u, p)
-        return np.broadcast_to(np.asarray(self.force_at(X, u, t2, p), dtype=float), t2.shape)
 
 
 def compiled(pr: BenchCase, repeats: int = 20) -> dict:
@@ -154,19 +112,19 @@ def numpy_rk4(pr: BenchCase, lam: Lambdified) -> dict:
         u0, uh, u1 = (w[0], th[0]), (w[1], th[1]), (w[2], th[2])
         x = X[k]
         t1 = solve(x, u0, p, guess)
-        k1 = np.array(rhs(x, u0, t1, p))
+        k1 = np.array(rhs(*x, *u0, t1, *p))
         x2 = x + dt / 2 * k1
         t2 = solve(x2, uh, p, t1)
-        k2 = np.array(rhs(x2, uh, t2, p))
+        k2 = np.array(rhs(*x2, *uh, t2, *p))
         x3 = x + dt / 2 * k2
         t3 = solve(x3, uh, p, t2)
-        k3 = np.array(rhs(x3, uh, t3, p))
+        k3 = np.array(rhs(*x3, *uh, t3, *p))
         x4 = x + dt * k3
         guess = solve(x4, u1, p, t3)
-        k4 = np.array(rhs(x4, u1, guess, p))
+        k4 = np.array(rhs(*x4, *u1, guess, *p))
         X[k + 1] = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         T2[k], U[k] = t1, u0
-    force = np.asarray(lam.force_at(X[:n].T, (U[:, 0], U[:, 1]), T2, p), dtype=float)
+    force = lam.outputs(X[:n], U, T2, p)[:, lam.output_names.index("contact_force_N")]
     elapsed = time.perf_counter() - t0
     if not np.all(np.isfinite(X)):
         raise RuntimeError("the NumPy RK4 loop diverged")
@@ -184,7 +142,7 @@ def scipy_ivp(pr: BenchCase, lam: Lambdified) -> dict:
     def f(t, x):
         u = inp.at(t)
         guess[0] = lam.theta2(x, u, p, guess[0])
-        return np.array(lam.rhs_at(x, u, guess[0], p))
+        return np.array(lam.rhs_at(*x, *u, guess[0], *p))
 
     t_end = (pr.n - 1) * pr.dt
     t0 = time.perf_counter()
@@ -196,7 +154,7 @@ def scipy_ivp(pr: BenchCase, lam: Lambdified) -> dict:
     grid = np.arange(pr.n) * pr.dt
     peaks = {}
     for name, ts, X in (("steps", sol.t, sol.y), ("grid", grid, sol.sol(grid))):
-        force = lam.force_many(X, inp.at(ts), p)
+        force = lam.contact_force(X.T, np.column_stack(inp.at(ts)), p)
         i = int(np.argmax(force))
         peaks[name] = (float(force[i]), float(ts[i]))
     best = max(peaks.values())
@@ -207,7 +165,9 @@ def scipy_ivp(pr: BenchCase, lam: Lambdified) -> dict:
 
 def compare(pr: BenchCase, lam: Lambdified | None = None, repeats: int = 20) -> dict:
     """Run (a), (b), (c) on the stance; the peaks and their pairwise relative differences."""
-    lam = lam or Lambdified(pr.mode)
+    if lam is None:
+        from derive.lambdified import lambdified
+        lam = lambdified(pr.mode)
     runs = {"compiled": compiled(pr, repeats), "numpy_rk4": numpy_rk4(pr, lam), "solve_ivp": scipy_ivp(pr, lam)}
     peaks = {k: r["peak_N"] for k, r in runs.items()}
     names = list(peaks)
@@ -362,7 +322,7 @@ def main() -> int:
     ap.add_argument("--skip", action="append", default=[], choices=SECTIONS, help="leave out a section")
     args = ap.parse_args()
     pr = problem()
-    cmp = compare(pr, Lambdified(pr.mode), max(1, args.repeats))
+    cmp = compare(pr, repeats=max(1, args.repeats))
     result = summary(pr, cmp, {**derive_cold(), **derive_noop()})
     print(table(result))
     code = 0 if result["peaks_agree"] else 1

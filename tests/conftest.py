@@ -1,15 +1,14 @@
-"""Shared fixtures: the compiled library, the preset, and the SymPy model lambdified with NumPy."""
+"""Shared fixtures: the compiled library, the preset, the walking stance, and the SymPy model
+lambdified with NumPy (derive/lambdified.py, the reference that runners/benchmark.py runs too)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 from typing import Callable
 
 import numpy as np
 import pytest
-import sympy as sp
 
-from derive import dynamics, parameters
+from derive.lambdified import Lambdified, lambdified
 from footsim.model import params, simulation
 from footsim.model.library import load
 
@@ -45,57 +44,7 @@ def walk(lib, preset) -> Walk:
     return walk_case(lib, preset)
 
 
-@dataclass(frozen=True)
-class Symbolic:
-    """The SymPy model of one contact mode, lambdified with NumPy over sample arrays:
-    residual(X, U, t2, P), residual_dtheta2(...), rhs(...) -> (N, 4), outputs(...) -> (N, 14);
-    the arc from the foot angle. ``sides`` given (N, 2), 1 on the heel side of a junction: the
-    residual and its derivative on that arc (derive.dynamics.build(sides=True))."""
-
-    mode: str
-    _residual: Callable
-    _dres: Callable
-    _rhs: Callable
-    _outputs: Callable
-    _sided: Callable | None
-    _dsided: Callable | None
-
-    @staticmethod
-    def _args(X, U, t2, P):
-        X, U, P = np.atleast_2d(X), np.atleast_2d(U), np.atleast_2d(P)
-        return [*X.T, *U.T, np.asarray(t2, dtype=float) + 0.0 * X[:, 0], *P.T]
-
-    def residual(self, X, U, t2, P, sides=None):
-        if sides is None:
-            return np.asarray(self._residual(*self._args(X, U, t2, P)), dtype=float)
-        return np.asarray(self._sided(*self._args(X, U, t2, P), *np.atleast_2d(sides).T), dtype=float)
-
-    def residual_dtheta2(self, X, U, t2, P, sides=None):
-        if sides is None:
-            return np.asarray(self._dres(*self._args(X, U, t2, P)), dtype=float)
-        return np.asarray(self._dsided(*self._args(X, U, t2, P), *np.atleast_2d(sides).T), dtype=float)
-
-    def rhs(self, X, U, t2, P):
-        args = self._args(X, U, t2, P)
-        return np.stack(np.broadcast_arrays(*self._rhs(*args)), axis=1).astype(float)
-
-    def outputs(self, X, U, t2, P):
-        args = self._args(X, U, t2, P)
-        return np.stack(np.broadcast_arrays(*self._outputs(*args)), axis=1).astype(float)
-
-
-@cache
-def symbolic_model(mode: str) -> Symbolic:
-    model = dynamics.build(mode)
-    args = [*dynamics.STATE, *dynamics.INPUTS, dynamics.THETA2, *parameters.vector()]
-    lam = lambda e, extra=(): sp.lambdify(args + list(extra), e, modules="numpy")  # noqa: E731
-    sided = dynamics.build(mode, sides=True) if mode != "spheres" else None
-    return Symbolic(mode, lam(model.residual), lam(model.residual_dtheta2), lam(list(model.rhs)),
-                    lam(list(model.outputs.values())),
-                    sided and lam(sided.residual, dynamics.HEEL_SIDE),
-                    sided and lam(sided.residual_dtheta2, dynamics.HEEL_SIDE))
-
-
 @pytest.fixture(scope="session")
-def symbolic() -> Callable[[str], Symbolic]:
-    return symbolic_model
+def symbolic() -> Callable[[str], Lambdified]:
+    """The SymPy model of a contact mode lambdified with NumPy (derive/lambdified.py, built once per mode)."""
+    return lambdified
