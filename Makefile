@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 export PYTHONHASHSEED := 0
 
-.PHONY: derive demo test bench fmu clean
+.PHONY: derive demo test bench fmu docs clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ bench: derive
 
 fmu: derive
 	$(PY) -m footsim.embed.fmu --out build/footsim.fmu
+
+docs: derive
+	$(PY) -m sphinx -W --keep-going -b html docs build/docs
 
 clean:
 	rm -rf build out

@@ -1,0 +1,57 @@
+"""
+Identify a foot from a recording
+================================
+
+``footsim.identify`` fits the model's parameters to a measured vertical ground reaction force
+(CSV, OpenSim ``.mot``/``.sto`` or C3D; :doc:`../identification`). Here the recording is
+synthetic: the walk of a foot whose pylon is 30 % softer and whose damping ratio is 0.5 instead
+of the preset's, recorded with 1 % noise and written as a CSV of time [s] and both feet's forces [N].
+The fit starts from the preset and should find that foot again.
+"""
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import footsim
+from footsim.fitting.synthetic import synthetic_recording
+
+preset = footsim.load_params()
+changed = {"K_T": 0.7 * preset["K_T"], "zeta": 0.5}
+truth = footsim.load_params(**changed)
+
+# %%
+# :func:`footsim.fitting.synthetic.synthetic_recording` records the simulated stance as a plate
+# would: each sample the mean force over its interval, with swing phases of zero force before and
+# after, the other foot's plate, and Gaussian noise of 1 % of the peak force.
+recording, heel_strikes = synthetic_recording(truth, samples=750, noise=0.01, seed=1, contra=True)
+path = Path(tempfile.mkdtemp()) / "synthetic_walk.csv"
+np.savetxt(path, np.column_stack([recording.time, recording.force, recording.contra]), delimiter=",",
+           fmt="%.6f", header="time_s,force_N,contra_force_N", comments="")
+print(f"{path.name}: {recording.time.size} samples at {1 / (recording.time[1] - recording.time[0]):.0f} Hz, "
+      f"heel strike at {heel_strikes[0]:.4f} s")
+
+# %%
+# The force and the other foot's force are the file's columns; the body mass is given (``mass``
+# [kg]); without it footsim estimates it from whole strides, which this single stance does not have.
+result = footsim.identify(path, fit="K_T,zeta", force_col="force_N", contra_col="contra_force_N",
+                          mass=truth["M_max"] + truth["m_p"])
+print(result)
+
+# %%
+# The identified values against the truth, and the refitted force against the recording.
+identified = {name: p["value"] for name, p in result["parameters"].items()}
+for name, value in changed.items():
+    print(f"{name:6s} truth {value:10.4g}   identified {identified[name]:10.4g}   "
+          f"({100 * (identified[name] / value - 1):+.2f} %)")
+refit = footsim.simulate("walk", **{name: identified[name] for name in changed})
+
+fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
+ax.plot(recording.time - heel_strikes[0], recording.force, ".", ms=2, color="0.6", label="synthetic recording (1 % noise)")
+ax.plot(refit.time, refit["contact_force_N"], label="model with the identified K_T and zeta")
+ax.set_xlabel("time after heel strike [s]")
+ax.set_xlim(-0.05, truth["T"] + 0.05)
+ax.set_ylabel("vertical force [N]")
+ax.legend()
+plt.show()
