@@ -6,7 +6,7 @@ Identify a foot from a recording
 (CSV, OpenSim ``.mot``/``.sto`` or C3D; :doc:`../identification`). Here the recording is
 synthetic: the walk of a foot whose pylon is 30 % softer and whose damping ratio is 0.5 instead
 of the preset's, recorded with 1 % noise and written as a CSV of time [s] and both feet's forces [N].
-The fit starts from the preset and should find that foot again.
+The fit starts from the preset and finds that foot again, to within a few percent.
 """
 import tempfile
 from pathlib import Path
@@ -40,8 +40,9 @@ result = footsim.identify(path, fit="K_T,zeta", force_col="force_N", contra_col=
 print(result)
 
 # %%
-# The identified values against the truth, and the refitted force against the recording.
-identified = {name: p["value"] for name, p in result["parameters"].items()}
+# The identified values (``result.values``, SI units) against the truth, and the refitted force
+# against the recording. ``result.to_dict()`` is what ``identified.json`` holds.
+identified = result.values
 for name, value in changed.items():
     print(f"{name:6s} truth {value:10.4g}   identified {identified[name]:10.4g}   "
           f"({100 * (identified[name] / value - 1):+.2f} %)")
