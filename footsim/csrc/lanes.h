@@ -3,13 +3,17 @@
  *
  * fs_vd holds doubles, fs_vl the masks that comparisons give (all bits set where true).
  * fs_sin and fs_cos reduce by multiples of pi/2 (Cody-Waite, three parts) and evaluate the
- * fdlibm kernel polynomials on [-pi/4, pi/4], branch-free: within an ulp or two of libm's for the
- * foot angles of a stance (|x| < 1e5). Compile with -O3 -march=native -fno-math-errno.
+ * fdlibm kernel polynomials on [-pi/4, pi/4], branch-free, with the macros of numerics.h (the one
+ * copy of the constants, which the scalar footsim_sin and footsim_cos use too): within an ulp or
+ * two of libm's for the foot angles of a stance (|x| < 1e5). Compile with -O3 -march=native
+ * -fno-math-errno.
  */
 #ifndef FOOTSIM_VECTOR_LANES_H
 #define FOOTSIM_VECTOR_LANES_H
 
 #include <math.h>
+
+#include "numerics.h"
 
 #ifndef FS_LANES
 #if defined(__AVX512F__)
@@ -54,23 +58,13 @@ FS_INLINE fs_vd fs_pow(fs_vd x, fs_vd y) {
   return r;
 }
 
-/* sin and cos of x, reduced to r in [-pi/4, pi/4] with x = k pi/2 + r. */
+/* sin and cos of x, reduced to r in [-pi/4, pi/4] with x = k pi/2 + r: numerics.h's kernel on every lane. */
 FS_INLINE void fs_sincos(fs_vd x, fs_vd *s, fs_vd *c) {
-  const double magic = 6755399441055744.0; /* 1.5 2^52: adding it rounds to an integer */
-  fs_vd k = (x * 0.63661977236758134308 + magic) - magic;
-  fs_vd r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11) - k * 2.02226624879595063154e-21;
+  fs_vd k = FOOTSIM_QUADRANT(x);
+  fs_vd r = FOOTSIM_REDUCE(x, k);
   fs_vd z = r * r;
-  fs_vd sr = r + r * z * (-1.66666666666666324348e-01 +
-                          z * (8.33333333332248946124e-03 +
-                               z * (-1.98412698298579493134e-04 +
-                                    z * (2.75573137070700676789e-06 +
-                                         z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
-  fs_vd cr = 1.0 - 0.5 * z + z * z * (4.16666666666666019037e-02 +
-                                      z * (-1.38888888888741095749e-03 +
-                                           z * (2.48015872894767294178e-05 +
-                                                z * (-2.75573143513906633035e-07 +
-                                                     z * (2.08757232129817482790e-09 +
-                                                          z * -1.13596475577881948265e-11)))));
+  fs_vd sr = FOOTSIM_SIN_KERNEL(r, z);
+  fs_vd cr = FOOTSIM_COS_KERNEL(z);
   fs_vl q = __builtin_convertvector(k, fs_vl) & 3;
   fs_vl swap = (q & 1) != 0, sneg = (q & 2) != 0, cneg = ((q + 1) & 2) != 0;
   fs_vd sv = fs_sel(swap, cr, sr), cv = fs_sel(swap, sr, cr);
