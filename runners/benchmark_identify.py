@@ -1,6 +1,6 @@
 """Benchmark of the identification: 4 parameters (E, K_T, K_theta, zeta) on one stance of 1000 samples.
 
-    python runners/benchmark_identify.py [--budget S] [--no-optimizers] [--json FILE]
+    python runners/benchmark_identify.py [--budget S] [--json FILE]
 
 The stance is simulated with parameters away from the preset (E x0.5, K_T x0.7, K_theta x1.3,
 zeta x0.6), sampled at 1000 points, given 1 % Gaussian noise and identified from the preset. Wall
@@ -8,21 +8,20 @@ times start at the call; loading the compiled library and building the SymPy mod
 Side by side, in the same run:
 
 * ``identify``: footsim.fitting.identification.identify, as ``runners/identify.py`` runs it (robust start,
-  exact Jacobian from footsim_run_sens, heel-strike shift and duration fitted too).
+  exact Jacobian from footsim_run_sens, heel-strike shift and duration fitted too), and the same
+  with 2-point differences (``exact=False``).
 * ``compiled_fd``: scipy.optimize.least_squares (trf, 2-point finite differences) over the compiled
   runner without sensitivities (footsim_run), the 4 parameters only, from the preset.
 * ``scipy_fd``: what a user would write without footsim: least_squares (trf, 2-point finite
-  differences) over scipy.integrate.solve_ivp (RK45, rtol 1e-6) of the lambdified SymPy right-hand
-  side of derive.dynamics.build("tangent"), with Eq. 6 solved for theta2 in every right-hand-side
-  call by a warm-started scalar Newton iteration (brentq as fall-back). One such simulation takes
-  tens of seconds, so this alternative runs only for ``--budget`` seconds: the time per simulation is
-  measured on the simulations (or the part of one) that fit in the budget, and the total is
-  extrapolated to the number of simulations the same least squares needed over the compiled runner
-  (``compiled_fd``: same algorithm, same data). The output says that it is extrapolated.
-* optimizer measurement (``--no-optimizers`` skips it): one start from the preset, the same
-  problem, trf with the exact Jacobian versus IPOPT (casadi.nlpsol) with the exact gradient and a
-  limited-memory Hessian; this is the measurement behind the choice in footsim/fitting/identification.py.
+  differences) over scipy.integrate.solve_ivp (RK45, rtol 1e-6) of the lambdified SymPy model
+  (derive/lambdified.py, tangent contact), Eq. 6 solved for theta2 in every right-hand-side call by
+  a warm-started scalar Newton iteration. One such simulation takes tens of seconds, so this
+  alternative runs only for ``--budget`` seconds: the time per simulation is measured on the
+  simulations (or the part of one) that fit in the budget, and the total is extrapolated to the
+  number of simulations the same least squares needed over the compiled runner (``compiled_fd``:
+  same algorithm, same data). The output says that it is extrapolated.
 
+Why the optimiser is SciPy's ``trf`` and not IPOPT: docs/identification_optimizer.md.
 ``run() -> dict`` returns the numbers (``identify_s``, ``identify_speedup_vs_scipy_fd`` and the
 intermediate timings); run as a script it prints them side by side.
 """
@@ -30,10 +29,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +42,9 @@ from footsim.fitting import stance_windows, identification, synthetic  # noqa: E
 from footsim.model import params, simulation
 from footsim.model.library import load  # noqa: E402
 from footsim.recordings.readers import Recording  # noqa: E402
+
+if TYPE_CHECKING:
+    from derive.lambdified import Lambdified
 
 NAMES = ("E", "K_T", "K_theta", "zeta")
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
@@ -93,122 +95,7 @@ def _compiled_fd(stance, values, lib) -> dict:
             "values": {c.name: c.value(z) for c, z in zip(problem.coords, res.x)}}
 
 
-def _trf_exact(stance, values, lib) -> dict:
-    """One start from the preset: trf with the exact Jacobian (no nuisances, like the others)."""
-    from scipy.optimize import least_squares
-    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
-    lo, hi = problem.z_bounds()
-    t0 = time.perf_counter()
-    res = least_squares(problem.residuals, np.zeros(len(NAMES)), jac=problem.jacobian, bounds=(lo, hi),
-                        method="trf", ftol=identification.FTOL, xtol=identification.XTOL, max_nfev=200)
-    return {"s": time.perf_counter() - t0, "simulations": problem.evaluations, "iterations": int(res.njev),
-            "cost": float(res.cost)}
-
-
-def _ipopt(stance, values, lib, max_iter: int = 200) -> dict:
-    """IPOPT (casadi.nlpsol) on 0.5 |r|^2 with the exact gradient J^T r and an L-BFGS Hessian."""
-    import casadi as ca
-    problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
-    n = len(NAMES)
-
-    class Gradient(ca.Callback):
-        def __init__(self):
-            ca.Callback.__init__(self)
-            self.construct("gradient", {})
-
-        def get_n_in(self):
-            return 2
-
-        def get_n_out(self):
-            return 1
-
-        def get_sparsity_in(self, i):
-            return ca.Sparsity.dense(n, 1) if i == 0 else ca.Sparsity.dense(1, 1)
-
-        def get_sparsity_out(self, i):
-            return ca.Sparsity.dense(1, n)
-
-        def eval(self, arg):
-            z = np.array(arg[0]).ravel()
-            return [ca.DM(problem.residuals(z) @ problem.jacobian(z)).T]
-
-    class Objective(ca.Callback):
-        def __init__(self):
-            ca.Callback.__init__(self)
-            self.construct("objective", {})
-
-        def get_n_in(self):
-            return 1
-
-        def get_n_out(self):
-            return 1
-
-        def get_sparsity_in(self, i):
-            return ca.Sparsity.dense(n, 1)
-
-        def get_sparsity_out(self, i):
-            return ca.Sparsity.dense(1, 1)
-
-        def eval(self, arg):
-            r = problem.residuals(np.array(arg[0]).ravel())
-            return [0.5 * float(r @ r)]
-
-        def has_jacobian(self):
-            return True
-
-        def get_jacobian(self, name, inames, onames, opts):
-            keep.append(Gradient())   # CasADi holds no Python reference to a callback
-            return keep[-1]
-
-    keep: list = []
-    objective = Objective()
-    x = ca.MX.sym("x", n)
-    lo, hi = problem.z_bounds()
-    solver = ca.nlpsol("ipopt", "ipopt", {"x": x, "f": objective(x)},
-                       {"ipopt.hessian_approximation": "limited-memory", "ipopt.print_level": 0, "ipopt.sb": "yes",
-                        "print_time": False, "ipopt.max_iter": max_iter, "ipopt.tol": 1e-8})
-    t0 = time.perf_counter()
-    import contextlib
-    import os
-    with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
-        sol = solver(x0=np.zeros(n), lbx=lo, ubx=hi)
-    wall = time.perf_counter() - t0
-    stats = solver.stats()
-    return {"s": wall, "simulations": problem.evaluations, "iterations": int(stats.get("iter_count", -1)),
-            "cost": float(sol["f"]), "status": str(stats.get("return_status"))}
-
-
-class _SympyModel:
-    """The lambdified SymPy model: right-hand side with theta2 from Eq. 6, and the contact force."""
-
-    def __init__(self) -> None:
-        import sympy as sp
-
-        from derive import dynamics, parameters
-        model = dynamics.build("tangent")
-        args = list(dynamics.STATE) + list(dynamics.INPUTS) + [dynamics.THETA2] + parameters.vector()
-        self.rhs = sp.lambdify(args, list(model.rhs), "numpy", cse=True)
-        self.residual = sp.lambdify(args, [model.residual, model.residual_dtheta2], "numpy", cse=True)
-        self.force = sp.lambdify(args, model.outputs["contact_force_N"], "numpy", cse=True)
-        self.i_k_theta = parameters.NAMES.index("K_theta")
-
-    def theta2(self, x, u, p, guess: float) -> float:
-        """Eq. 6 for theta2: Newton from the previous solution, brentq if it fails."""
-        t = guess
-        for _ in range(20):
-            r, dr = self.residual(*x, *u, t, *p)
-            if dr == 0 or not math.isfinite(dr):
-                break
-            step = r / dr
-            t -= step
-            if abs(step) < 1e-12:
-                return t
-        from scipy.optimize import brentq
-        f = lambda th: self.residual(*x, *u, th, *p)[0]  # noqa: E731
-        return brentq(f, -0.5, 0.5, xtol=1e-12)
-
-
-def _scipy_simulation(model: _SympyModel, p: np.ndarray, v0: float, inputs, T: float, tau: np.ndarray,
+def _scipy_simulation(model: Lambdified, p: np.ndarray, v0: float, inputs, T: float, tau: np.ndarray,
                       deadline: float) -> tuple[np.ndarray, float]:
     """Force at ``tau`` by solve_ivp; raises _Budget past ``deadline`` with the stance time reached."""
     from scipy.integrate import solve_ivp
@@ -222,25 +109,20 @@ def _scipy_simulation(model: _SympyModel, p: np.ndarray, v0: float, inputs, T: f
         u = (float(u[0][0]), float(u[1][0]))
         th = model.theta2(x, u, p, state["theta2"])
         state["theta2"] = th
-        return model.rhs(*x, *u, th, *p)
+        return model.rhs_at(*x, *u, th, *p)
 
     sol = solve_ivp(fun, (0.0, T), [0.0, 0.0, v0, v0], method="RK45", rtol=1e-6, atol=1e-9,
                     dense_output=True)
-    xs = sol.sol(tau)
-    forces = []
-    for k, t in enumerate(tau):
-        u = inputs.at(np.array([t]))
-        u = (float(u[0][0]), float(u[1][0]))
-        th = model.theta2(xs[:, k], u, p, state["theta2"])
-        forces.append(model.force(*xs[:, k], *u, th, *p))
-    return np.array(forces), T
+    return model.contact_force(sol.sol(tau).T, np.column_stack(inputs.at(tau)), p), T
 
 
 def _scipy_fd(stance, values, lib, needed: int, budget_s: float) -> dict:
     """least_squares (2-point) over solve_ivp, run for ``budget_s``; extrapolated to ``needed`` sims."""
     from scipy.optimize import least_squares
+
+    from derive.lambdified import lambdified
     t_build = time.perf_counter()
-    model = _SympyModel()
+    model = lambdified("tangent")
     build_s = time.perf_counter() - t_build
     problem = identification.FitProblem([stance], values, list(NAMES), lib, nuisance=False)
     inputs = stance.inputs(stance.duration_s, values["theta1_start"], values["theta1_end"])
@@ -279,7 +161,7 @@ def _scipy_fd(stance, values, lib, needed: int, budget_s: float) -> dict:
     return out
 
 
-def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
+def run(budget_s: float = BUDGET_S) -> dict:
     """All timings; see the module docstring."""
     lib = load()
     values, truth, rec, hs, mass = _setup(lib)
@@ -324,20 +206,6 @@ def run(budget_s: float = BUDGET_S, optimizers: bool = True) -> dict:
         "scipy_fd_simulations_needed": scipy_fd["simulations_needed"],
         "scipy_fd_max_force_difference_to_compiled_N": scipy_fd.get("max_force_difference_to_compiled_N"),
     }
-    if optimizers:
-        trf = _trf_exact(stance, fit_values, lib)
-        try:
-            ipopt = _ipopt(stance, fit_values, lib)
-        except Exception as exc:  # noqa: BLE001 - a missing IPOPT plugin only skips the comparison
-            ipopt = {"s": float("nan"), "simulations": 0, "iterations": 0, "cost": float("nan"),
-                     "status": f"failed: {exc}"}
-        out.update({
-            "trf_exact_s": trf["s"], "trf_exact_simulations": trf["simulations"],
-            "trf_exact_iterations": trf["iterations"], "trf_exact_cost": trf["cost"],
-            "ipopt_s": ipopt["s"], "ipopt_simulations": ipopt["simulations"],
-            "ipopt_iterations": ipopt["iterations"], "ipopt_cost": ipopt["cost"],
-            "ipopt_status": ipopt.get("status"), "compiled_fd_cost": compiled["cost"],
-        })
     return out
 
 
@@ -374,24 +242,15 @@ def table(r: dict) -> str:
     if r.get("scipy_fd_max_force_difference_to_compiled_N") is not None:
         lines.append(f"  solve_ivp force vs compiled runner at the start: max difference "
                      f"{r['scipy_fd_max_force_difference_to_compiled_N']:.3g} N")
-    if "trf_exact_s" in r:
-        lines.append("optimizer measurement, one start from the preset, no nuisance parameters:")
-        lines.append(f"  {'trf + exact Jacobian':<34} {r['trf_exact_s']:>7.3f} s {r['trf_exact_simulations']:>5} "
-                     f"simulations, cost {r['trf_exact_cost']:.6g}")
-        lines.append(f"  {'IPOPT + exact gradient, L-BFGS':<34} {r['ipopt_s']:>7.3f} s {r['ipopt_simulations']:>5} "
-                     f"simulations, cost {r['ipopt_cost']:.6g} ({r['ipopt_status']})")
-        lines.append(f"  {'trf + 2-point differences':<34} {r['compiled_fd_s']:>7.3f} s "
-                     f"{r['compiled_fd_simulations']:>5} simulations, cost {r['compiled_fd_cost']:.6g}")
     return "\n".join(lines)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description="Benchmark of the identification.")
     ap.add_argument("--budget", type=float, default=BUDGET_S, help="seconds for the solve_ivp alternative")
-    ap.add_argument("--no-optimizers", action="store_true", help="skip the trf/IPOPT comparison")
     ap.add_argument("--json", help="also write the numbers to this JSON file")
     args = ap.parse_args()
-    r = run(args.budget, not args.no_optimizers)
+    r = run(args.budget)
     print(table(r))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
