@@ -11,7 +11,8 @@ control row runs the same tests on an unmutated copy first: they must all pass.
     .venv/bin/python scripts/mutation_check.py --all-tests     # the whole suite for every mutation
 
 A run of every mutation with the control rewrites the mutation table of docs/testing.md (between
-its two markers); the failing tests in full go to out/mutations.json. Not part of ``make test``: a
+its two markers) after each mutation, "not run" for those still to come; the failing tests in full
+go to out/mutations.json. Not part of ``make test``: a
 full run takes about 25 minutes on two cores.
 """
 from __future__ import annotations
@@ -168,13 +169,18 @@ def check(m: Mutation | None, tests: tuple[str, ...], workers: int, worktree: bo
 CONTROL = "none (control)"
 
 
-def table(rows: list[tuple[Mutation | None, dict]]) -> str:
-    """The Markdown table of the results: one row per mutation (None: the control)."""
+def table(results: dict[str, dict]) -> str:
+    """The Markdown table of ``results`` (by mutation name, :data:`CONTROL` for the control): the
+    control, then every mutation of :data:`MUTATIONS`, "not run" where it has no result."""
     lines = ["| mutation | where | caught | without the pinned presets | by (failing tests) | tests run | s |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
-    for m, r in rows:
-        if m is None:
-            lines.append(f"| {CONTROL} | | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
+    if CONTROL in results:
+        r = results[CONTROL]
+        lines.append(f"| {CONTROL} | | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
+    for m in MUTATIONS:
+        r = results.get(m.name)
+        if r is None:
+            lines.append(f"| {m.what} | `{m.path}` | not run | | | | |")
             continue
         unpinned = [b for b in r["by"] if not any(p in b for p in PINNED)]
         shown = ", ".join(f"`{b}`" if "::" in b else b for b in unpinned[:4])
@@ -184,17 +190,20 @@ def table(rows: list[tuple[Mutation | None, dict]]) -> str:
     return "\n".join(lines)
 
 
-def verdict(rows: list[tuple[Mutation | None, dict]]) -> str:
+def verdict(results: dict[str, dict]) -> str:
     """One sentence: how many mutations were caught, with and without the pinned presets."""
-    mutants = [r for m, r in rows if m is not None]
+    mutants = [results[m.name] for m in MUTATIONS if m.name in results]
     caught = sum(r["caught"] for r in mutants)
     unpinned = sum(any(not any(p in b for p in PINNED) for b in r["by"]) for r in mutants)
-    control = next((r for m, r in rows if m is None), None)
     said = f"{caught} of {len(mutants)} mutations caught, {unpinned} of them also without the pinned presets"
+    missing = [m.name for m in MUTATIONS if m.name not in results]
+    if missing:
+        said += f" ({len(missing)} of {len(MUTATIONS)} not run: {', '.join(missing)})"
+    control = results.get(CONTROL)
     return said + (f"; the control passes the {control['tests']} tests the mutations select." if control else ".")
 
 
-def write_page(page: Path, rows: list[tuple[Mutation | None, dict]], all_tests: bool) -> None:
+def write_page(page: Path, results: dict[str, dict], all_tests: bool) -> None:
     """Replace the section between BEGIN and END of ``page`` with the verdict and the table."""
     text = page.read_text()
     if text.count(BEGIN) != 1 or text.count(END) != 1:
@@ -202,7 +211,8 @@ def write_page(page: Path, rows: list[tuple[Mutation | None, dict]], all_tests: 
     head, rest = text.split(BEGIN)
     tail = rest.split(END)[1]
     selection = "the whole suite for every mutation" if all_tests else "the tests each mutation selects"
-    body = f"{verdict(rows)} Tests run: {selection}; s: the seconds of each row, derivation included.\n\n{table(rows)}\n"
+    body = (f"{verdict(results)} Tests run: {selection}; s: the seconds of each row, derivation included.\n\n"
+            f"{table(results)}\n")
     page.write_text(f"{head}{BEGIN}\n{body}{END}{tail}")
 
 
@@ -220,23 +230,25 @@ def main(argv: list[str] | None = None) -> int:
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
     every = tuple(sorted(p.name for p in (ROOT / "tests").glob("test_*.py")))
     selection = lambda m: every if args.all_tests else m.tests  # noqa: E731
-    rows: list[tuple[Mutation | None, dict]] = []
+    full = not args.only and not args.no_control
+    results: dict[str, dict] = {}
     if not args.no_control:
         control = check(None, every if args.all_tests else tuple(sorted({t for m in chosen for t in m.tests})),
                         args.workers, args.worktree)
         if control["caught"]:
             raise SystemExit(f"the unmutated copy fails its tests: {', '.join(control['by'])}")
-        rows.append((None, control))
+        results[CONTROL] = control
     args.json.parent.mkdir(parents=True, exist_ok=True)
     for m in tqdm(chosen, desc="mutations", unit="mutant"):
-        rows.append((m, check(m, selection(m), args.workers, args.worktree)))
-        args.json.write_text(json.dumps({m.name if m else CONTROL: r for m, r in rows}, indent=1) + "\n")
-    print(table(rows))
-    print(f"\n{verdict(rows)}")
-    if not args.only and not args.no_control:
-        write_page(PAGE, rows, args.all_tests)
+        results[m.name] = check(m, selection(m), args.workers, args.worktree)
+        args.json.write_text(json.dumps(results, indent=1) + "\n")
+        if full:   # after every row: an interrupted run leaves a page that says what was not run
+            write_page(PAGE, results, args.all_tests)
+    print(table(results))
+    print(f"\n{verdict(results)}")
+    if full:
         print(f"table written into {PAGE}")
-    caught = sum(r["caught"] for m, r in rows if m is not None)
+    caught = sum(results[m.name]["caught"] for m in chosen)
     return 0 if caught == len(chosen) else 1
 
 
