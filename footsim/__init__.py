@@ -4,7 +4,8 @@ foot identified from force-plate recordings.
     import footsim
     r = footsim.simulate("walk", K_T=4e5)        # a case, an inputs CSV, a recording or an Inputs table
     r["contact_force_N"], r.time, r.summary      # channels (SI), time [s], summary.json's numbers
-    report = footsim.identify("trial.mot", mass=72.6, fit=["E", "K_T"])   # identified.json's dict
+    ident = footsim.identify("trial.mot", mass=72.6, fit=["E", "K_T"])    # an Identification
+    ident.values, ident.intervals, ident.r2, ident.to_dict()   # SI values, 95 % intervals, identified.json
     values = footsim.load_params("my_foot.toml", zeta=0.3)
 
 ``import footsim`` loads nothing else: each function imports what it needs when called (the
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from footsim.fitting.from_files import Identification
     from footsim.model.prescribed import Inputs
     from footsim.model.simulation import Result
 
@@ -25,8 +27,32 @@ __all__ = ["simulate", "identify", "load_params"]
 
 
 def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, float]:
-    """A preset's parameters (default: the embedded paper.toml) with ``NAME=VALUE`` overrides,
-    checked like ``--set`` (SI units; choices such as ``law="flores"`` by name)."""
+    """A preset's parameters with overrides by name.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A preset TOML file; default the embedded paper.toml (the paper's foot).
+    **overrides
+        Parameters by name, SI units; choices such as ``law="flores"`` by name. Checked like the
+        preset's own values (range, type, known name).
+
+    Returns
+    -------
+    dict of str to float
+        Every parameter of the model, SI units (a choice as its index).
+
+    Raises
+    ------
+    footsim.errors.InputError
+        A missing or malformed preset, an unknown name, a value outside its range.
+
+    Examples
+    --------
+    >>> values = footsim.load_params(zeta=0.3, law="flores")
+    >>> values["zeta"]
+    0.3
+    """
     from footsim.model import params
     return params.load(Path(path) if path else None, _as_set(overrides))
 
@@ -34,14 +60,54 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, f
 def simulate(source: str | Path | Inputs, params: str | Path | dict | None = None, *, stance: int | None = None,
              mass: float | None = None, side: str | None = None, time_col: str | None = None,
              force_col: str | None = None, contra_col: str | None = None, **overrides: Any) -> Result:
-    """Simulate one stance and return its :class:`~footsim.model.simulation.Result`.
+    """Simulate one stance of the foot.
 
-    ``source``: a case (``"walk"``, ``"impact"``, ``"run"``), the path of an inputs table or of a
-    force-plate recording (``stance``, ``mass``, ``side`` and the columns as in simulate.py
-    --inputs), or an :class:`~footsim.model.prescribed.Inputs` table (w [-], theta1 [rad]; its span is the
-    stance). ``params``: a preset's path or a complete parameter dict (:func:`load_params`);
-    ``overrides``: parameters by name, checked like ``--set``. What simulate.py would warn about is
-    a UserWarning. Bad input raises footsim.errors.InputError.
+    Parameters
+    ----------
+    source : str, Path or Inputs
+        A case (``"walk"``, ``"impact"``, ``"run"``), the path of an inputs table (a CSV of
+        ``time_s``, ``weight_share`` or ``effective_mass_kg``, optionally ``theta1_deg``) or of a
+        force-plate recording (CSV, OpenSim .mot/.sto, C3D), or an
+        :class:`~footsim.model.prescribed.Inputs` table (its span is the stance).
+    params : str, Path or dict, optional
+        A preset's path or a complete parameter dict (:func:`load_params`); default the paper's.
+    stance : int, optional
+        Of a recording: the stance to simulate (1-based; needed when it holds several).
+    mass : float, optional
+        Of a recording: the body mass [kg]; default estimated from whole strides.
+    side : {"left", "right"}, optional
+        Of a recording: the prosthetic side (default right, the first plate).
+    time_col, force_col, contra_col : str, optional
+        Of a recording: the time, vertical force and other side's force columns (name or 0-based
+        index; C3D: platform number).
+    **overrides
+        Parameters by name (SI units), checked as in :func:`load_params`.
+
+    Returns
+    -------
+    Result
+        The simulated stance (:class:`~footsim.model.simulation.Result`): its channels, time and
+        summary.
+
+    Raises
+    ------
+    footsim.errors.InputError
+        Bad input: an unknown case or missing file, a malformed table or recording, a bad
+        parameter, a recording option without a recording.
+    footsim.errors.DivergenceError
+        The integration left the physical range.
+
+    Warns
+    -----
+    UserWarning
+        What the command line would warn about (e.g. a stance's completed effective mass).
+
+    Examples
+    --------
+    >>> r = footsim.simulate("walk", K_T=4e5)
+    >>> r["contact_force_N"].max() > 0, r.time[-1]                    # doctest: +SKIP
+    (True, 0.6)
+    >>> footsim.simulate("trial.mot", stance=2, mass=72.6)           # doctest: +SKIP
     """
     from footsim.errors import InputError
     from footsim.model import simulation
@@ -66,14 +132,61 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
              fit: str | list[str] | None = None, mass: Any = None, side: Any = None,
              stance: Any = "all", time_col: Any = None, force_col: Any = None, contra_col: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-             intervals: str = "auto", com: int = 0, out: str | Path | None = None) -> dict:
-    """Fit ``fit`` (names, or "E,K_T"; default E, K_T, K_theta, zeta) to one recording or several (fitted jointly) and return
-    the dict identified.json holds; with ``out`` also write identified.json, fit.csv and fit.png
-    there. The per-recording options (``mass`` [kg], ``side``, ``stance``, the columns) take one
-    value for all recordings or a dict {path: value}; ``bounds`` replaces search ranges
-    ({name: (lo, hi)}, SI); ``com`` K > 0 fits the centre-of-mass extension (K harmonics of the
-    body's vertical acceleration per stance, footsim.fitting.com; 0, the paper's model, by default). As
-    runners/identify.py, which shares the implementation (footsim.fitting.from_files)."""
+             intervals: str = "auto", com: int = 0, out: str | Path | None = None) -> Identification:
+    """Identify the foot's parameters from force-plate recordings.
+
+    Fits the simulated contact force to the measured vertical ground reaction force of every
+    stance of the recordings (fitted jointly: shared parameters, each stance with its own
+    heel-strike shift, duration change and touchdown velocity), as the identify command does
+    (both run footsim.fitting.from_files; docs/identification.md).
+
+    Parameters
+    ----------
+    recordings : str, Path or list of them
+        One recording or several of one foot (CSV, OpenSim .mot/.sto, C3D).
+    params : str, Path or dict, optional
+        A preset's path or a complete parameter dict (:func:`load_params`): the fixed parameters
+        and the fitted ones' starts; default the paper's.
+    fit : str or list of str, optional
+        The parameters to fit: names, or one string ``"E,K_T"``; default E, K_T, K_theta, zeta.
+    mass, side, stance, time_col, force_col, contra_col : optional
+        Per recording, one value for all or a dict {path or file name: value}: body mass [kg]
+        (default estimated from whole strides), prosthetic side ("left" or "right"), stance
+        (1-based number or "all", the default), the time, force and other side's force columns.
+    bounds : dict, optional
+        Search ranges {name: (lower, upper)} (SI) in place of the defaults
+        (footsim.fitting.coordinates).
+    end_fraction : float, optional
+        Fit each stance up to this fraction of it (default 0.9: the toe roll-off is left out).
+    intervals : {"auto", "profile", "wald"}
+        The 95 % intervals: Wald where the chi-square is quadratic enough, else profile likelihood
+        ("auto"); always profile; always Wald.
+    com : int
+        K > 0 fits the centre-of-mass extension: K (1-3) harmonics of the body's vertical
+        acceleration per stance (footsim.fitting.com); 0, the paper's model, by default.
+    out : str or Path, optional
+        A folder to write identified.json, fit.csv and fit.png into.
+
+    Returns
+    -------
+    Identification
+        The identified foot (:class:`~footsim.fitting.from_files.Identification`): ``values``
+        (SI), ``intervals`` (95 %), ``r2``, the fit ``result`` and ``to_dict()``, identified.json's dict.
+
+    Raises
+    ------
+    footsim.errors.InputError
+        A missing or malformed recording, a bad option (the message names the argument), too
+        few samples, no usable stance; raised before the fit starts.
+
+    Examples
+    --------
+    >>> ident = footsim.identify("trial.mot", fit="E,zeta", mass=72.6)   # doctest: +SKIP
+    >>> ident.values["zeta"], ident.intervals["zeta"]
+    (0.5, (0.49, 0.51))
+    >>> footsim.identify(["a.mot", "b.csv"], mass={"a.mot": 72.6, "b.csv": 72.1}, side={"a.mot": "left"},
+    ...                  out="out/identify")                               # doctest: +SKIP
+    """
     from footsim.fitting import from_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
@@ -86,7 +199,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     done = from_files.fit(job)
     if out is not None:
         from_files.write(Path(out), done)
-    return done.report
+    return done
 
 
 def _for_file(value: Any, path: str, default: Any) -> Any:

@@ -1,6 +1,7 @@
 """The Python API (import footsim): the README's example, run as written, and the functions' contracts."""
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -11,7 +12,9 @@ import pytest
 
 import footsim
 from footsim.errors import InputError
+from footsim.fitting.from_files import Identification
 from footsim.model import params, simulation
+from footsim.model.output import write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,7 +31,8 @@ def test_the_readme_example_runs(tmp_path, monkeypatch, capsys):
     namespace: dict = {}
     exec(compile(readme_example(), "README.md (Use from Python)", "exec"), namespace)
     assert namespace["walk"].summary == simulation.simulate("walk", params.load()).summary
-    assert abs(namespace["report"]["parameters"]["zeta"]["value"] - 0.5) < 0.01   # measured 0.50003
+    (identified,) = [v for v in namespace.values() if isinstance(v, Identification)]
+    assert abs(identified.to_dict()["parameters"]["zeta"]["value"] - 0.5) < 0.01   # measured 0.50003
     assert "Result('walk'" in capsys.readouterr().out
 
 
@@ -59,6 +63,24 @@ def test_import_footsim_is_light():
     code = "import sys, footsim; print(sorted(m for m in sys.modules if m.startswith(('footsim', 'numpy'))))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "['footsim']"
+
+
+def test_identify_returns_the_identification(tmp_path):
+    """Values, 95 % intervals and R^2 as identified.json holds them, to_dict() that file's dict."""
+    values = footsim.load_params(zeta=0.5)
+    write_csv(tmp_path / "soft.csv", footsim.simulate("walk", values))
+    ident = footsim.identify(tmp_path / "soft.csv", fit="zeta", mass=values["M_max"] + values["m_p"],
+                             out=tmp_path / "out")
+    report = json.loads((tmp_path / "out" / "identified.json").read_text())
+    assert ident.to_dict() == report
+    assert ident.values == {"zeta": report["parameters"]["zeta"]["value"]}
+    assert ident.intervals == {"zeta": tuple(report["parameters"]["zeta"]["ci95"])}
+    lo, hi = ident.intervals["zeta"]
+    assert lo < 0.5 < hi and ident.r2 == report["r_squared"] > 0.99
+    assert ident.result.names == ["zeta"] and ident.result.value[0] == ident.values["zeta"]
+    assert re.search(r"zeta = 0\.\d+ -, 95 % \[0\.\d+, 0\.\d+\]", repr(ident)), repr(ident)
+    ident.to_dict()["parameters"].clear()
+    assert ident.to_dict() == report                      # a copy
 
 
 def test_simulate_a_file(tmp_path):

@@ -60,8 +60,10 @@ def test_the_definition() -> None:
 
 @pytest.mark.parametrize("bad", ["4", "x", "-1", "1.5", True, 2.0])
 def test_bad_number_of_harmonics(bad) -> None:
-    with pytest.raises(InputError, match="--com"):
+    with pytest.raises(InputError) as err:
         com.check_harmonics(bad)
+    assert str(err.value).startswith(f"com {bad!r}: ")           # the argument of footsim.identify
+    assert err.value.render({}).startswith(f"--com {bad!r}: ")   # the command line's flag
 
 
 def test_zero_amplitudes_are_the_papers_model() -> None:
@@ -69,9 +71,9 @@ def test_zero_amplitudes_are_the_papers_model() -> None:
     stances, _ = stance_windows.build(recording(), truth(), mass(), "all", 2)
     default = identification.FitProblem(stances, truth(), ["K_T", "zeta"], load())
     extended = identification.FitProblem(stances, truth(), ["K_T", "zeta"], load(), com_harmonics=1)
-    assert extended.n_z == default.n_z + 2
+    assert extended.unknowns.n_z == default.unknowns.n_z + 2
     z = extended.start(np.zeros(2))
-    z[extended.com_index(0, 0):extended.com_index(0, 1) + 1] = 0.0
+    z[extended.unknowns.com_index(0, 0):extended.unknowns.com_index(0, 1) + 1] = 0.0
     assert np.array_equal(extended.force(z), default.force(default.start(np.zeros(2))))
 
 
@@ -79,7 +81,7 @@ def test_round_trip_and_the_default_unchanged(tmp_path: Path) -> None:
     """Through footsim.identify: the true amplitudes inside their 95 % intervals and the fit
     within its noise; without ``com`` no amplitude is fitted and the force lacks the motion."""
     data = write_csv(tmp_path / "walk.csv")
-    extended = footsim.identify(data, fit="K_T,zeta", mass=mass(), com=1, intervals="wald")
+    extended = footsim.identify(data, fit="K_T,zeta", mass=mass(), com=1, intervals="wald").to_dict()
     (stance,) = extended["stances_used"]
     c = stance["com_acceleration"]
     for true, (lo, hi) in zip(TRUE_COM, c["amplitudes_ci95_m_s2"]):
@@ -87,7 +89,7 @@ def test_round_trip_and_the_default_unchanged(tmp_path: Path) -> None:
     assert c["excursion_peak_to_peak_m"] == pytest.approx(com.excursion_m(TRUE_COM, truth()["T"]), rel=0.05)
     assert extended["r_squared"] > 0.99 and extended["com_extension"]["harmonics"] == 1
     assert abs(extended["parameters"]["K_T"]["value"] / truth()["K_T"] - 1) < 0.05
-    default = footsim.identify(data, fit="K_T,zeta", mass=mass(), intervals="wald")
+    default = footsim.identify(data, fit="K_T,zeta", mass=mass(), intervals="wald").to_dict()
     assert default["com_extension"] == "off (the paper's model)"
     assert "com_acceleration" not in default["stances_used"][0]
     assert default["r_squared"] < 0.9

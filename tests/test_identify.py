@@ -16,7 +16,8 @@ from footsim.errors import InputError
 from footsim.fitting import coordinates, stance_windows, identification, synthetic
 from footsim.model import params
 from footsim.model.library import load
-from footsim.recordings.readers import Recording
+from footsim.recordings.stances import body_mass
+from footsim.recordings.recording import Recording
 
 NAMES = list(identification.FIT_DEFAULT)
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
@@ -99,7 +100,7 @@ def test_exact_jacobian_matches_central_differences() -> None:
     rec, _ = recording(1100, 1, 3)
     stances, _ = stance_windows.build(rec, start_values(), mass(), "1", len(NAMES))
     problem = identification.FitProblem(stances, truth(), NAMES + ["m_p"], load())
-    assert problem.n_z == 5 + 3
+    assert problem.unknowns.n_z == 5 + 3
     z = problem.start(np.zeros(5))
     z[5], z[6] = 0.3, -0.2      # 0.3 ms later start, 0.2 ms shorter stance
     _, J = problem.simulate(z)
@@ -210,8 +211,9 @@ def test_stances_heel_strikes_and_noise() -> None:
         assert 0.85 * noise < s.sigma < 1.3 * noise
     one, _ = stance_windows.build(rec, start_values(), mass(), "2")
     assert [s.number for s in one] == [2]
-    with pytest.raises(InputError, match="--stance 4: synthetic has 3 complete stances"):
+    with pytest.raises(InputError) as err:
         stance_windows.build(rec, start_values(), mass(), "4")
+    assert "--stance 4: synthetic has 3 complete stances" in err.value.render({})   # as the command line shows it
 
 
 def test_weight_share_from_the_contralateral_force() -> None:
@@ -238,19 +240,21 @@ def test_body_mass_given_or_estimated() -> None:
     impulse = float(np.trapezoid(np.where(inside, rec.force, 0.0), rec.time))
     stride = 2.0 * impulse / (body * truth()["g"])
     rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, swing=stride - truth()["T"], lib=load())
-    assert stance_windows.body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
-    with pytest.raises(InputError, match="--mass 3: a body mass"):
-        stance_windows.body_mass(rec, 3.0, 9.81)
-    estimate, how = stance_windows.body_mass(rec, None, 9.81)
+    assert body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
+    with pytest.raises(InputError) as err:
+        body_mass(rec, 3.0, 9.81)
+    assert "--mass 3: a body mass" in err.value.render({})   # as the command line shows it
+    estimate, how = body_mass(rec, None, 9.81)
     assert how.startswith("estimated: ")
     assert estimate == pytest.approx(body, rel=0.02)
     # the synthetic other foot carries (1 - w) BW while this foot's force also holds the prosthesis,
     # m_p g: the sum exceeds BW by up to m_p / (M_max + m_p) = 3.6 % (measured +2.8 %)
     both, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, contra=True, lib=load())
-    assert stance_windows.body_mass(both, None, 9.81)[0] == pytest.approx(body, rel=0.04)
+    assert body_mass(both, None, 9.81)[0] == pytest.approx(body, rel=0.04)
     single = Recording("one.csv", rec.time[:1500], rec.force[:1500], None, "force", None)
-    with pytest.raises(InputError, match="give the body mass with --mass KG"):
-        stance_windows.body_mass(single, None, 9.81)
+    with pytest.raises(InputError) as err:
+        body_mass(single, None, 9.81)
+    assert "give the body mass with --mass KG" in err.value.render({})
 
 
 @pytest.mark.parametrize("name, message", [

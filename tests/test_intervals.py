@@ -75,7 +75,7 @@ def test_white_noise_intervals_are_calibrated_on_both_sides() -> None:
     d2, d2_widths, e2 = [], [], {n: [] for n in NAMES}
     for seed in range(DRAWS):
         result, problem, z = draw(seed)
-        err = z[:problem.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
+        err = z[:problem.unknowns.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
         d2.append(float(err @ np.linalg.solve(result.covariance, err)))
         for k, (c, iv) in enumerate(zip(problem.coords, result.ci)):
             assert iv.determined, (c.name, iv)
@@ -106,7 +106,7 @@ def test_profile_likelihood_at_the_truth_is_chi_square() -> None:
         result, problem, z = draw(seed)
         prof = intervals._Profile(problem, z, result.intervals.covariance_full, result.intervals.reduced_chi_square)
         at_truth = z.copy()
-        at_truth[:problem.n_params] = [c.z(truth()[c.name]) for c in problem.coords]
+        at_truth[:problem.unknowns.n_params] = [c.z(truth()[c.name]) for c in problem.coords]
         values.append(_delta_all(prof, problem, at_truth))
     lo, hi = band(len(NAMES) * DRAWS)
     assert lo < np.mean(values) / len(NAMES) < hi, f"mean delta / 4 = {np.mean(values) / 4:.2f}, band {lo:.2f}-{hi:.2f}"
@@ -115,8 +115,8 @@ def test_profile_likelihood_at_the_truth_is_chi_square() -> None:
 def _delta_all(prof, problem, z: np.ndarray) -> float:
     """delta chi-square / s^2 with every parameter fixed at ``z`` and the nuisances re-optimised."""
     from scipy import optimize
-    n = problem.n_params
-    free = np.arange(n, problem.n_z)
+    n = problem.unknowns.n_params
+    free = np.arange(n, problem.unknowns.n_z)
     lo, hi = problem.z_bounds()
 
     def fun(x):
@@ -154,7 +154,7 @@ def test_correlated_residuals_are_allowed_for() -> None:
     e2_white, e2_corr = {n: [] for n in NAMES}, {n: [] for n in NAMES}
     for seed in range(DRAWS):
         result, problem, z = draw(seed, rho)
-        err = z[:problem.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
+        err = z[:problem.unknowns.n_params] - np.array([c.z(truth()[c.name]) for c in problem.coords])
         for k, c in enumerate(problem.coords):
             e2_white[c.name].append((err[k] / equivalent_sd(c, result.ci[k])) ** 2)
             e2_corr[c.name].append((err[k] / equivalent_sd(c, result.ci_correlated[k])) ** 2)

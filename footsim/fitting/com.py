@@ -1,5 +1,6 @@
 """The identification's optional centre-of-mass extension: the body's vertical acceleration as an
-effective weight share (``identify.py --com K``; off by default, which is the paper's model).
+effective weight share (``com=K`` of ``footsim.identify``, ``identify.py --com K``; off by default,
+which is the paper's model).
 
     a = com.acceleration(t, T, amplitudes)          # a(t) [m/s^2] on the model's clock
     w_eff = com.effective_share(w, t, T, amplitudes, g)
@@ -30,7 +31,7 @@ import numpy as np
 from footsim.errors import InputError
 
 MAX_HARMONICS = 3
-"""``--com K``: at most this many harmonics (2 K amplitudes per stance)."""
+"""``com=K``: at most this many harmonics (2 K amplitudes per stance)."""
 MAX_EXCURSION_M = 0.05
 """[m] Each amplitude moves the centre of mass by at most +-5 cm (10 cm peak to peak; walking 2-6 cm,
 running 5-10 cm) ..."""
@@ -45,10 +46,10 @@ DEFINITION = ("w_eff = max(w + a(t) / g, 0) with w = 1 - F_contra / BW the stati
 
 
 def check_harmonics(harmonics: object) -> int:
-    """The number of harmonics of ``--com``, refused unless a whole number 0..MAX_HARMONICS."""
+    """The number of harmonics of ``com``, refused unless a whole number 0..MAX_HARMONICS."""
     text = str(harmonics).strip() if isinstance(harmonics, (int, np.integer, str)) else ""
     if isinstance(harmonics, bool) or not text.isdigit() or int(text) > MAX_HARMONICS:
-        raise InputError(f"--com {harmonics!r}: give the number of harmonics of the centre-of-mass "
+        raise InputError(f"$com {harmonics!r}: give the number of harmonics of the centre-of-mass "
                          f"acceleration, 0 (off, the paper's model) to {MAX_HARMONICS}")
     return int(text)
 

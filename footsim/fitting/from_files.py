@@ -1,9 +1,9 @@
-"""Identify a foot from recording files: what runners/identify.py and ``footsim.identify`` share.
+"""Identify a foot from recording files: what the identify command and ``footsim.identify`` share.
 
     job = from_files.prepare({"walk.mot": RecordingOptions(mass=72.6, side="left")}, fit=["E", "K_T"])
     job = from_files.prepare({"walk.mot": RecordingOptions(mass=72.6)}, com=2)   # the CoM extension
-    done = from_files.fit(job)              # the fit (seconds)
-    done.report                                  # the dict identified.json holds
+    done = from_files.fit(job)                     # an Identification (seconds)
+    done.values, done.intervals, done.to_dict()    # SI values, 95 % intervals, identified.json's dict
     from_files.write(Path("out/identify"), done)   # identified.json, fit.csv, fit.png
 
 :func:`prepare` reads the recordings (footsim.recordings.readers), checks the options, the fitted names and
@@ -15,17 +15,22 @@ paper's model, is the default. :func:`fit` runs
 """
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting import coordinates
 from footsim.recordings import readers
 from footsim.recordings.options import RecordingOptions
+
+if TYPE_CHECKING:
+    from footsim.fitting.results import FitResult
 
 
 @dataclass
@@ -44,12 +49,70 @@ class FitJob:
     com_harmonics: int = 0
 
 
-@dataclass
-class Identified:
-    """The fit (footsim.fitting.results.FitResult) and identified.json's dict."""
+class Identification:
+    """A foot identified from recordings: what :func:`footsim.identify` and :func:`fit` return.
 
-    result: object
-    report: dict = field(default_factory=dict)
+    Parameters
+    ----------
+    result : FitResult
+        The fit (:class:`footsim.fitting.results.FitResult`): values, intervals, covariance,
+        residuals per stance, warnings, the console table (``result.table()``).
+    report : dict
+        The dict identified.json holds (finite numbers or None).
+
+    Attributes
+    ----------
+    values : dict of str to float
+        The fitted parameters' values, SI units.
+    intervals : dict of str to tuple of float, or None
+        Each fitted parameter's 95 % interval (lower, upper), SI units, assuming independent
+        residuals (identified.json's ``ci95``); None where the data do not determine it.
+    r2 : float
+        The coefficient of determination of the fitted force over all samples.
+    result : FitResult
+        The fit itself.
+
+    Examples
+    --------
+    >>> ident = footsim.identify("trial.mot", fit="E,zeta", mass=72.6)   # doctest: +SKIP
+    >>> ident.values["zeta"], ident.intervals["zeta"], ident.r2
+    (0.5, (0.49, 0.51), 0.998)
+    >>> ident.to_dict()["parameters"]["zeta"]["ci95_correlated_residuals"]
+    [0.48, 0.52]
+    """
+
+    def __init__(self, result: FitResult, report: dict) -> None:
+        self.result = result
+        self._report = report
+
+    @property
+    def values(self) -> dict[str, float]:
+        return {name: float(value) for name, value in zip(self.result.names, self.result.value)}
+
+    @property
+    def intervals(self) -> dict[str, tuple[float, float] | None]:
+        return {name: (float(c.low), float(c.high)) if c.determined else None
+                for name, c in zip(self.result.names, self.result.ci)}
+
+    @property
+    def r2(self) -> float:
+        return self.result.r_squared
+
+    def to_dict(self) -> dict:
+        """The dict identified.json holds (a copy: JSON types, finite numbers or None)."""
+        return copy.deepcopy(self._report)
+
+    def __repr__(self) -> str:
+        res = self.result
+        n_st, n_rec = len(res.stances), len(res.files())
+        lines = [f"Identification(R^2 {self.r2:.4f} over {n_st} stance{'s' * (n_st != 1)} in {n_rec} "
+                 f"recording{'s' * (n_rec != 1)}:"]
+        width = max(map(len, res.names), default=0)
+        for (name, value), unit in zip(self.values.items(), res.units):
+            ci = self.intervals[name]
+            shown = f"[{ci[0]:.4g}, {ci[1]:.4g}]" if ci else "not determined"
+            lines.append(f"  {name:<{width}} = {value:.4g} {unit}, 95 % {shown}")
+        return "\n".join(lines) + ")"
 
 
 def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
@@ -60,7 +123,7 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
         raise InputError("give at least one recording")
     com_harmonics = com_mod.check_harmonics(com)
     if intervals not in ("auto", "profile", "wald"):
-        raise InputError(f"--intervals {intervals!r}: choose auto, profile or wald")
+        raise InputError(f"$intervals {intervals!r}: choose auto, profile or wald")
     opts = {str(f): o.checked() for f, o in files.items()}
     overrides = coordinates.parse_bounds([f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in (bounds or {}).items()])
     ranges = coordinates.with_overrides(overrides)
@@ -68,6 +131,7 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     # the files first: a bad one is refused before the fitting modules load
     from footsim.fitting import stance_windows
     from footsim.model import params as params_mod
+    from footsim.recordings.stances import body_mass, effective_mass_max
     values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
               else params_mod.load(Path(params) if params else None))
     names = list(fit)
@@ -75,8 +139,8 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     end = stance_windows.END_FRACTION if end_fraction is None else end_fraction
     reports, stances = [], []
     for f, rec in recs.items():
-        mass, mass_source = stance_windows.body_mass(rec, opts[f].mass, values["g"])
-        stance_windows.effective_mass_max(mass, values, f)
+        mass, mass_source = body_mass(rec, opts[f].mass, values["g"])
+        effective_mass_max(mass, values, f)
         found, skipped = stance_windows.build(rec, values, mass, str(opts[f].stance or "all"), len(names), end)
         stances += found
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
@@ -85,22 +149,22 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
 
 
-def fit(job: FitJob, lib=None) -> Identified:
-    """Fit the job's stances; the report is identified.json's dict (finite numbers or null)."""
+def fit(job: FitJob, lib=None) -> Identification:
+    """Fit the job's stances (:func:`footsim.fitting.identification.identify`)."""
     from footsim.fitting import identification
     from footsim.fitting.results import json_safe
     from footsim.model.library import load
     result = identification.identify(job.stances, job.values, job.names, lib or load(), bounds=job.bounds,
                                      intervals=job.intervals, com_harmonics=job.com_harmonics)
-    return Identified(result, json_safe(_report(job, result)))
+    return Identification(result, json_safe(_report(job, result)))
 
 
-def write(out: Path, done: Identified) -> list[Path]:
+def write(out: Path, done: Identification) -> list[Path]:
     """identified.json, fit.csv and fit.png into ``out``, all or nothing."""
     from footsim.model.output import staged
     names = ("identified.json", "fit.csv", "fit.png")
     with staged(Path(out)) as tmp:
-        (tmp / names[0]).write_text(json.dumps(done.report, indent=2, allow_nan=False) + "\n")
+        (tmp / names[0]).write_text(json.dumps(done.to_dict(), indent=2, allow_nan=False) + "\n")
         _write_csv(tmp / names[1], done.result)
         _plot(tmp / names[2], done.result)
     return [Path(out) / n for n in names]

@@ -25,8 +25,9 @@ from footsim.errors import InputError
 from footsim.fitting import intervals as intervals_mod
 from footsim.fitting.coordinates import FIT_DEFAULT
 from footsim.fitting.stance_windows import StanceWindow
-from footsim.fitting.problem import NUISANCE_UNIT_S, V0_UNIT, FitProblem
-from footsim.fitting.results import FitResult, warnings_for
+from footsim.fitting.problem import FitProblem
+from footsim.fitting.results import FitResult, r_squared, warnings_for
+from footsim.fitting.unknowns import DURATION, NUISANCE_UNIT_S, SHIFT, TOUCHDOWN, V0_UNIT
 from footsim.model.library import Library
 
 SCAN_POINTS = 32
@@ -45,8 +46,8 @@ def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = ST
     ``theta_ref / 20 .. theta_ref x 20`` within the bounds, the preset, then the next lowest (the
     costs on ``threads`` threads: the compiled runs release the GIL). The first two run together;
     the preset among them makes their agreement evidence, not two starts of one basin."""
-    lo, hi = (b[: problem.n_params] for b in problem.z_bounds())
-    n = problem.n_params
+    n = problem.unknowns.n_params
+    lo, hi = (b[:n] for b in problem.z_bounds())
     box_lo = np.array([max(l, -SCAN_DECADE) if c.log else l for l, c in zip(lo, problem.coords)])
     box_hi = np.array([min(h, SCAN_DECADE) if c.log else h for h, c in zip(hi, problem.coords)])
     cands = [np.clip(np.zeros(n), lo, hi)]
@@ -66,7 +67,7 @@ def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = ST
 
 def _solve(problem: FitProblem, z0: np.ndarray) -> optimize.OptimizeResult:
     lo, hi = problem.z_bounds()
-    z0 = np.clip(problem.start(z0) if z0.size == problem.n_params else z0, lo + 1e-10, hi - 1e-10)
+    z0 = np.clip(problem.start(z0) if z0.size == problem.unknowns.n_params else z0, lo + 1e-10, hi - 1e-10)
     res = optimize.least_squares(problem.residuals, z0, jac=problem.jacobian, bounds=(lo, hi),
                                  method="trf", x_scale=1.0, max_nfev=MAX_NFEV,
                                  ftol=FTOL, xtol=XTOL, gtol=1e-8)
@@ -97,11 +98,11 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
     model, by default).
     """
     t0 = _time.perf_counter()
-    problem = FitProblem(stances, values, list(names), lib, nuisance, bounds=bounds, exact=exact,
-                      com_harmonics=com_harmonics)
-    m = problem.measured.size
-    if m <= problem.n_z:
-        raise InputError(f"{m} samples cannot determine {problem.n_z} parameters")
+    problem = FitProblem(stances, values, list(names), lib, nuisance=nuisance, bounds=bounds, exact=exact,
+                         com_harmonics=com_harmonics)
+    m, layout = problem.measured.size, problem.unknowns
+    if m <= layout.n_z:
+        raise InputError(f"{m} samples cannot determine {layout.n_z} parameters")
     if starts is None:
         starts = scan_starts(problem, scan_points, n_starts, threads=threads)
     results: list[optimize.OptimizeResult] = []
@@ -111,7 +112,7 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
         while pending:
             batch, pending = pending[:workers], pending[workers:]
             results += list(pool.map(lambda z: _solve(problem.copy(), z), batch))
-            if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], problem.n_params, m - problem.n_z):
+            if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], layout.n_params, m - layout.n_z):
                 break
     best = min(results, key=lambda r: r.cost)
     out = _summarize(problem, best, results, intervals)
@@ -136,7 +137,8 @@ def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
     iv = intervals_mod.compute(problem, z, mode)
     r = problem.residuals(z)
     f = r / problem.weights + problem.measured
-    n = problem.n_params
+    layout = problem.unknowns
+    n = layout.n_params
     cov = iv.covariance_full[:n, :n]
     std = iv.std_z[:n]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -149,23 +151,23 @@ def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
         ci=iv.white, ci_correlated=iv.correlated,
         start=np.array([c.value(zi) for c, zi in zip(coords, best.start[:n])]),
         bounds=[(c.lower, c.upper) for c in coords], covariance=cov, correlation=corr, std_z=std,
-        rmse_N=float(np.sqrt(np.mean(resid**2))), r_squared=_r2(problem.measured, f), samples=r.size,
+        rmse_N=float(np.sqrt(np.mean(resid**2))), r_squared=r_squared(problem.measured, f), samples=r.size,
         stances=problem.stances, simulated=f, measured=problem.measured.copy(),
         iterations=int(best.njev),
         evaluations=int(problem.evaluations + sum(x.model_evaluations for x in results)),
         converged=bool(best.status > 0), message=str(best.message), wall_s=0.0, intervals=iv,
         values=problem.parameters(z), at_bound=_at_bound(problem, z))
-    if problem.nuisance:
-        unit, k = NUISANCE_UNIT_S * 1e3, problem.per_stance
-        res.shift_ms, res.duration_change_ms = z[n::k] * unit, z[n + 1::k] * unit
-        res.shift_ci_ms = iv.quantile * iv.std_z[n::k] * unit
-        res.duration_ci_ms = iv.quantile * iv.std_z[n + 1::k] * unit
-        if problem.fit_v0:
-            res.touchdown_m_s = z[n + 2::k] * V0_UNIT
-            res.touchdown_ci_m_s = iv.quantile * iv.std_z[n + 2::k] * V0_UNIT
-    if problem.com_terms:
-        res.com_m_s2 = problem.com_amplitudes(z)
-        res.com_ci_m_s2 = iv.quantile * problem.com_amplitudes(iv.std_z)
+    if layout.nuisance:
+        unit = NUISANCE_UNIT_S * 1e3
+        res.shift_ms, res.duration_change_ms = layout.entries(z, SHIFT) * unit, layout.entries(z, DURATION) * unit
+        res.shift_ci_ms = iv.quantile * layout.entries(iv.std_z, SHIFT) * unit
+        res.duration_ci_ms = iv.quantile * layout.entries(iv.std_z, DURATION) * unit
+        if layout.fit_v0:
+            res.touchdown_m_s = layout.entries(z, TOUCHDOWN) * V0_UNIT
+            res.touchdown_ci_m_s = iv.quantile * layout.entries(iv.std_z, TOUCHDOWN) * V0_UNIT
+    if layout.com_terms:
+        res.com_m_s2 = layout.com_amplitudes(z)
+        res.com_ci_m_s2 = iv.quantile * layout.com_amplitudes(iv.std_z)
         res.com_bounds_m_s2 = [problem.com_bounds(s) for s in problem.stances]
         res.com_T_s = problem.stances_T(z)
     res.starts = [{"start": {c.name: c.value(zi) for c, zi in zip(coords, x.start[:n])},
@@ -177,11 +179,6 @@ def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
     res.dense = problem.dense_force(z)
     res.smoothing = smoothing_json(problem, z)
     return res
-
-
-def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
-    ss_tot = float(np.sum((measured - measured.mean()) ** 2))
-    return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
 def smoothing_json(problem: FitProblem, z: np.ndarray) -> dict:

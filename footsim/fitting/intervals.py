@@ -122,7 +122,7 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
         raise ValueError(f"interval mode {mode!r}: auto, profile or wald")
     Jw = problem.jacobian(z)   # first: the residuals then come from the same run (cached)
     r = problem.residuals(z)
-    m, nz, n = r.size, z.size, problem.n_params
+    m, nz, n = r.size, z.size, problem.unknowns.n_params
     dof = max(m - nz, 1)
     s2 = float(r @ r) / dof
     full = covariance(Jw, s2)

@@ -97,7 +97,7 @@ class FitResult:
     def _fit_of(self, mask: np.ndarray) -> dict:
         meas, sim = self.measured[mask], self.simulated[mask]
         return {"samples": int(mask.sum()), "rmse_N": float(np.sqrt(np.mean((sim - meas) ** 2))),
-                "r_squared": _r2(meas, sim)}
+                "r_squared": r_squared(meas, sim)}
 
     def per_file(self) -> list[dict]:
         """Fit quality of each recording."""
@@ -266,7 +266,9 @@ def _finite(a: np.ndarray) -> list:
     return [[float(x) if np.isfinite(x) else None for x in row] for row in np.asarray(a)]
 
 
-def _r2(measured: np.ndarray, simulated: np.ndarray) -> float:
+def r_squared(measured: np.ndarray, simulated: np.ndarray) -> float:
+    """The coefficient of determination 1 - SS_res / SS_tot of ``simulated`` against ``measured``
+    (NaN when the measured values do not vary)."""
     ss_tot = float(np.sum((measured - measured.mean()) ** 2))
     return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 

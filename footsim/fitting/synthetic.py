@@ -17,7 +17,7 @@ from footsim.fitting.stance_windows import StanceWindow
 from footsim.fitting.problem import FitProblem
 from footsim.model import simulation
 from footsim.model.library import Library, load
-from footsim.recordings.readers import Recording
+from footsim.recordings.recording import Recording
 
 
 def ar1_noise(rng: np.random.Generator, size: int, sd: float, rho: float) -> np.ndarray:

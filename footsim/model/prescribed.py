@@ -19,7 +19,24 @@ exact to rounding up to this change (plus the extrapolated ankle angle)."""
 
 @dataclass(frozen=True)
 class Inputs:
-    """Tables of w [-] (share of body weight on the prosthesis) and theta1 [rad] against time [s]."""
+    """The prescribed inputs of a stance: tables of w [-] (the share of the body weight on the
+    prosthesis) and theta1 [rad] (the leg angle) against time [s], linear between their points.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Increasing times [s]; the stance lasts their span (:func:`footsim.simulate` shifts it to start at 0).
+    weight_share : numpy.ndarray
+        w at those times, 0 to 1: the effective mass is ``M(t) = max(M_max w(t), M_min)``.
+    theta1 : numpy.ndarray
+        The leg angle at those times [rad].
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 0.6, 61)
+    >>> own = Inputs(t, np.interp(t, [0, 0.1, 0.5, 0.6], [0, 1, 1, 0]), np.radians(20 - 70 * t))
+    >>> footsim.simulate(own)                         # doctest: +SKIP
+    """
 
     time: np.ndarray
     weight_share: np.ndarray

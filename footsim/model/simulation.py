@@ -36,8 +36,32 @@ PLAUSIBLE: dict[str, tuple[float, float, str]] = {
 
 @dataclass
 class Result:
-    """One simulated stance: ``r["contact_force_N"]`` (any channel, SI units, or ``"time_s"``),
-    ``r.time`` [s], ``r.summary`` (summary.json's numbers), ``r.values`` (its parameters)."""
+    """One simulated stance, as :func:`footsim.simulate` returns it.
+
+    ``r[name]`` is a channel (any output of the manifest, SI units, the unit in its name, or
+    ``"time_s"``); a name it does not have raises KeyError listing the channels.
+
+    Parameters
+    ----------
+    case : str
+        The case, or the name of the stance (its file's stem, with the stance number).
+    time : numpy.ndarray
+        The RK4 grid [s], from 0 at the heel strike.
+    channels : dict of str to numpy.ndarray
+        The manifest's outputs on the grid, SI units (e.g. ``contact_force_N``).
+    values : dict of str to float
+        The parameters it ran with, SI units.
+    summary : dict of str to float
+        summary.json's numbers (peaks, impact factor, ...).
+
+    Examples
+    --------
+    >>> r = footsim.simulate("walk")                 # doctest: +SKIP
+    >>> r["contact_force_N"].max(), r.time[-1]
+    (620.97, 0.75)
+    >>> r
+    Result('walk': 7501 steps of 0.0001 s, peak contact force 621.0 N)
+    """
 
     case: str                         # the case, or the name of the stance (its file's stem)
     time: np.ndarray                  # [s]

@@ -1,0 +1,132 @@
+"""The layout of the fit's unknowns ``z``: which entries are the fitted parameters and which each
+stance's nuisances.
+
+    layout = Unknowns.of(names, stances, nuisance=True, com_harmonics=1)
+    z[layout.index(k, SHIFT)], z[layout.com_index(k, 0)]        # stance k's shift, first CoM amplitude
+    shifts_s, changes_s = layout.nuisance_s(z)
+
+``z`` holds the fitted parameters' coordinates (:mod:`footsim.fitting.coordinates`), then per stance
+the shift of the model's start and the change of its duration (both in ms: :data:`NUISANCE_UNIT_S`),
+its touchdown velocity ``v0`` (in 0.1 m/s: :data:`V0_UNIT`; unless ``v0`` is a fitted parameter,
+shared by all stances), then, with K > 0 harmonics, its 2 K amplitudes of the centre-of-mass
+extension (m/s^2, :mod:`footsim.fitting.com`). Without nuisances (``nuisance=False``, or a stance
+without room for them) a stance has only its amplitudes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from footsim.fitting.stance_windows import StanceWindow
+
+NUISANCE_UNIT_S = 1e-3
+"""The heel-strike shifts and duration changes are fitted in milliseconds."""
+V0_UNIT = 0.1
+"""[m/s] the touchdown velocities are fitted in units of 0.1 m/s ..."""
+V0_MAX = 1.0
+"""[m/s] ... within [0, 1 m/s] (walking heels touch down at 0.05-0.5 m/s)."""
+SHIFT, DURATION, TOUCHDOWN = 0, 1, 2
+"""The nuisances of a stance, in their order in ``z``."""
+
+
+@dataclass(frozen=True)
+class Unknowns:
+    """Where the parameters and each stance's nuisances are in ``z`` (module docstring).
+
+    Parameters
+    ----------
+    n_params : int
+        The fitted parameters' coordinates, first in ``z``.
+    n_stances : int
+        The stances, each with its block of nuisances after the parameters.
+    nuisance : bool
+        Each stance has a shift and a duration change.
+    fit_v0 : bool
+        Each stance has its touchdown velocity too (only with ``nuisance``).
+    com_terms : int
+        Centre-of-mass amplitudes per stance (2 per harmonic).
+    """
+
+    n_params: int
+    n_stances: int
+    nuisance: bool
+    fit_v0: bool
+    com_terms: int
+
+    @classmethod
+    def of(cls, names: list[str], stances: list[StanceWindow], nuisance: bool, com_harmonics: int) -> Unknowns:
+        """The layout of a fit of ``names`` to ``stances``: nuisances when asked for and every stance
+        has room for them (positive shift and duration bounds), touchdown velocities per stance
+        unless ``v0`` is among ``names``."""
+        nuisance = nuisance and all(s.shift_bound_s > 0 and s.duration_bound_s > 0 for s in stances)
+        return cls(len(names), len(stances), nuisance, nuisance and "v0" not in names, 2 * int(com_harmonics))
+
+    @property
+    def com_offset(self) -> int:
+        """The position of the first centre-of-mass amplitude in a stance's block."""
+        return (3 if self.fit_v0 else 2) if self.nuisance else 0
+
+    @property
+    def per_stance(self) -> int:
+        """The entries of one stance's block."""
+        return self.com_offset + self.com_terms
+
+    @property
+    def n_z(self) -> int:
+        """The length of ``z``."""
+        return self.n_params + self.per_stance * self.n_stances
+
+    def index(self, k: int, what: int) -> int:
+        """The z index of stance k's :data:`SHIFT`, :data:`DURATION` or :data:`TOUCHDOWN`."""
+        return self.n_params + self.per_stance * k + what
+
+    def com_index(self, k: int, j: int) -> int:
+        """The z index of stance k's centre-of-mass amplitude j (0-based)."""
+        return self.n_params + self.per_stance * k + self.com_offset + j
+
+    def entries(self, z: np.ndarray, what: int) -> np.ndarray:
+        """Every stance's :data:`SHIFT`, :data:`DURATION` or :data:`TOUCHDOWN` entry of ``z`` (or of
+        anything laid out like it, e.g. the standard deviations), in its fitted unit."""
+        return np.asarray(z[self.n_params + what::self.per_stance], dtype=float)
+
+    def nuisance_s(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Heel-strike shifts and duration changes [s] of the stances at ``z`` (zero without nuisances)."""
+        if not self.nuisance:
+            zero = np.zeros(self.n_stances)
+            return zero, zero
+        return self.entries(z, SHIFT) * NUISANCE_UNIT_S, self.entries(z, DURATION) * NUISANCE_UNIT_S
+
+    def touchdown_m_s(self, z: np.ndarray) -> np.ndarray:
+        """The stances' touchdown velocities [m/s] at ``z`` (only with ``fit_v0``)."""
+        return self.entries(z, TOUCHDOWN) * V0_UNIT
+
+    def com_amplitudes(self, z: np.ndarray) -> np.ndarray:
+        """(stances, com_terms): each stance's centre-of-mass amplitudes [m/s^2] at ``z``."""
+        rest = np.asarray(z[self.n_params:], dtype=float).reshape(self.n_stances, self.per_stance)
+        return rest[:, self.com_offset:]
+
+    def bounds(self, params: list[tuple[float, float]], stances: list[StanceWindow],
+               com: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of ``z`` from the parameters' bounds (in their coordinates), the
+        stances' shift and duration bounds and the amplitudes' ranges ``com`` (per stance)."""
+        b = list(params)
+        u = NUISANCE_UNIT_S
+        for s, (lo, hi) in zip(stances, com):
+            if self.nuisance:
+                up = s.duration_bound_s if s.duration_upper_s is None else s.duration_upper_s
+                b += [(-s.shift_bound_s / u, s.shift_bound_s / u), (-s.duration_bound_s / u, up / u)]
+                if self.fit_v0:
+                    b.append((0.0, V0_MAX / V0_UNIT))
+            b += list(zip(lo, hi))
+        arr = np.array(b)
+        return arr[:, 0], arr[:, 1]
+
+    def start(self, z_params: np.ndarray, v0: float, com: np.ndarray) -> np.ndarray:
+        """A full ``z`` from the parameters' coordinates: no shift, no duration change, touchdown
+        at ``v0`` [m/s] (at most :data:`V0_MAX`), the amplitudes ``com`` (stances, com_terms)."""
+        rest = np.zeros((self.n_stances, self.per_stance))
+        if self.fit_v0:
+            rest[:, TOUCHDOWN] = min(v0, V0_MAX) / V0_UNIT
+        rest[:, self.com_offset:] = com
+        return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel()))
