@@ -101,13 +101,13 @@ def parse_bounds(items: list[str]) -> dict[str, tuple[float, float]]:
         name = name.strip()
         lo_s, colon, hi_s = rng.partition(":")
         if not sep or not colon or not name:
-            raise InputError(f"--bounds {item!r}: give NAME=LO:HI, e.g. K_T=5e4:1e6")
-        _check_name(name, "--bounds")
+            raise InputError(f"$bounds {item!r}: give NAME=LO:HI, e.g. K_T=5e4:1e6")
+        _check_name(name, "bounds")
         lo, hi = ranges.number_range("bounds", item, lo_s, hi_s)
         if BOUNDS[name][2] and lo <= 0:
-            raise InputError(f"--bounds {item!r}: {name} is fitted in log space, LO must be positive")
+            raise InputError(f"$bounds {item!r}: {name} is fitted in log space, LO must be positive")
         if name in out:
-            raise InputError(f"--bounds {name}: given twice")
+            raise InputError(f"$bounds {name}: given twice")
         out[name] = (lo, hi)
     return out
 
@@ -120,15 +120,15 @@ def with_overrides(overrides: dict[str, tuple[float, float]] | None) -> dict[str
     return out
 
 
-def _check_name(name: str, option: str) -> None:
-    """Refuse a name that cannot be fitted, with the reason."""
+def _check_name(name: str, argument: str) -> None:
+    """Refuse a name of ``argument`` (``fit``, ``bounds``) that cannot be fitted, with the reason."""
     if name in NOT_FITTABLE:
-        raise InputError(f"{option} {name}: cannot be fitted ({NOT_FITTABLE[name]})")
+        raise InputError(f"${argument} {name}: cannot be fitted ({NOT_FITTABLE[name]})")
     if name.startswith("arc"):
-        raise InputError(f"{option} {name}: the sole's arcs must stay tangent-continuous; they cannot be "
+        raise InputError(f"${argument} {name}: the sole's arcs must stay tangent-continuous; they cannot be "
                          "fitted one at a time (edit the preset instead)")
     if name not in BOUNDS:
-        raise InputError(f"{option} {name}: unknown parameter (fittable: {', '.join(sorted(BOUNDS))})")
+        raise InputError(f"${argument} {name}: unknown parameter (fittable: {', '.join(sorted(BOUNDS))})")
 
 
 def coordinates(names: list[str], values: dict[str, float],
@@ -136,9 +136,9 @@ def coordinates(names: list[str], values: dict[str, float],
     """Check the names of ``--fit`` and build their coordinates around the preset's values
     (clipped into the range: a preset outside it starts at the nearest bound)."""
     if not names:
-        raise InputError("--fit: give at least one parameter name")
+        raise InputError("$fit: give at least one parameter name")
     if len(set(names)) != len(names):
-        raise InputError(f"--fit {','.join(names)}: a parameter is named twice")
+        raise InputError(f"$fit {','.join(names)}: a parameter is named twice")
     from footsim.model.params import (
         units as param_units,  # (SymPy: not needed to check --bounds)
     )
@@ -146,11 +146,11 @@ def coordinates(names: list[str], values: dict[str, float],
     units = param_units()
     out = []
     for name in names:
-        _check_name(name, "--fit")
+        _check_name(name, "fit")
         lo, hi, log = table[name]
         v = values.get(name, values["v0"] if name == "v_impact" else None)
         if v is None or not math.isfinite(v):
-            raise InputError(f"--fit {name}: the preset's value {v} is not finite; set one with --params")
+            raise InputError(f"$fit {name}: the preset's value {v} is not finite; set one with $params")
         margin = 1e-9 * (hi - lo) if not log else 0.0
         ref = min(max(v, lo * (1 + 1e-9) if log else lo + margin), hi * (1 - 1e-9) if log else hi - margin)
         out.append(Coordinate(name, units.get(name, "-"), log, lo, hi, ref, (hi - lo) / 4.0))

@@ -38,10 +38,10 @@ def read(
     """Time [s] at the analog rate and vertical force [N] of platform ``force_col`` (default 1) and
     of ``contra_col`` (default: the first other platform, if any)."""
     if time_col is not None:
-        raise InputError(f"{path}: a C3D file's time base is its analog rate; a time column does not apply")
+        raise InputError(f"{path}: a C3D file's time base is its analog rate; $time_col does not apply")
     if side is not None and force_col is None:
         raise InputError(f"{path}: C3D force platforms have no side; choose the prosthetic side's "
-                         "platform by number (--force-col 1, 2, ...)")
+                         "platform by number ($force_col 1, 2, ...)")
     c3d = _open(path)
     count = _platform_count(path, c3d)
     force_n = _number(path, force_col, count, "force") if force_col else 1

@@ -74,7 +74,7 @@ def read_recording(
     """
     name = str(path)
     if side is not None and side not in SIDES:
-        raise InputError(f"side must be 'left' or 'right', got {side!r}")
+        raise InputError(f"$side must be 'left' or 'right', got {side!r}")
     if Path(name).suffix.lower() == C3D_SUFFIX:
         from footsim.recordings import (
             c3d,  # imports ezc3d, which the other formats do not need
@@ -153,7 +153,7 @@ def _opensim_data_start(path: str, lines: list[str]) -> int:
 def _sniff_separator(path: str, rows: list[tuple[int, str]]) -> str:
     """The one separator that splits the first rows consistently; refuse if there is none or several."""
     sample = [text for _, text in rows[:SNIFF_ROWS]]
-    present = [sep for sep in SEPARATORS if sep in sample[0]]
+    present = separators_in(sample[0])
     consistent = [sep for sep in present if len({len(split(text, sep)) for text in sample}) == 1]
     candidates = consistent or present
     if len(candidates) == 1:
@@ -163,6 +163,17 @@ def _sniff_separator(path: str, rows: list[tuple[int, str]]) -> str:
         raise InputError(f"{path}, line {line}: no comma, semicolon or tab separates the columns")
     names = " and ".join(SEPARATORS[sep] for sep in candidates)
     raise InputError(f"{path}, line {line}: ambiguous column separator ({names} both fit)")
+
+
+def separators_in(line: str) -> list[str]:
+    """The separators of :data:`SEPARATORS` the line holds, in that order."""
+    return [sep for sep in SEPARATORS if sep in line]
+
+
+def line_separator(line: str) -> str:
+    """The separator of a single line (a header): the first of comma, semicolon and tab it holds,
+    else comma."""
+    return next(iter(separators_in(line)), ",")
 
 
 def split(text: str, separator: str) -> list[str]:
@@ -303,7 +314,7 @@ def _pick_pair(
     if by_side is None:
         found = ", ".join(c.name for c in candidates)
         raise InputError(
-            f"{path}{_where(table)}: ambiguous vertical force columns ({found}); choose one with force_col"
+            f"{path}{_where(table)}: ambiguous vertical force columns ({found}); choose one with $force_col"
         )
     if wanted not in by_side:
         raise InputError(f"{path}{_where(table)}: no {wanted}-side vertical force column; {listing}")
@@ -349,16 +360,21 @@ def _values(path: str, table: _Table, index: int) -> np.ndarray:
     name = table.names[index]
     values = np.empty(len(table.rows))
     for k, (line, cells) in enumerate(table.rows):
-        cell = cells[index]
-        try:
-            values[k] = float(cell)
-        except ValueError:
-            hint = " (decimal comma? use a decimal point)" if "," in cell else ""
-            what = "empty cell" if not cell else f"{cell!r} is not a number{hint}"
-            raise InputError(f"{path}, line {line}, column {name!r}: {what}") from None
-        if not np.isfinite(values[k]):
-            raise InputError(f"{path}, line {line}, column {name!r}: {cell!r} is not a finite number")
+        values[k] = number(cells[index], f"{path}, line {line}, column {name!r}")
     return values
+
+
+def number(cell: str, where: str) -> float:
+    """A cell as a finite float; an InputError naming ``where`` (file, line and column) otherwise."""
+    try:
+        value = float(cell)
+    except ValueError:
+        hint = " (decimal comma? use a decimal point)" if "," in cell else ""
+        what = "empty cell" if not cell else f"{cell!r} is not a number{hint}"
+        raise InputError(f"{where}: {what}") from None
+    if not np.isfinite(value):
+        raise InputError(f"{where}: {cell!r} is not a finite number")
+    return value
 
 
 def _check_time(path: str, table: _Table, index: int, time: np.ndarray) -> None:

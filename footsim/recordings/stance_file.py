@@ -61,7 +61,7 @@ def load(path: str | Path, values: dict[str, float], options: RecordingOptions |
         if not _has_header(path) or options.given():
             raise
         raise InputError(f"{path}: neither an inputs table (header: {TIME} and {SHARE} or {MASS}, optionally "
-                         f"{THETA1}) nor a force-plate recording ({exc})") from None
+                         f"{THETA1}) nor a force-plate recording ({exc.template})") from None
     return from_recording(rec, values, options)
 
 
@@ -80,7 +80,7 @@ def header(path: str | Path) -> list[str]:
             first = fh.readline()
     except (OSError, UnicodeDecodeError):
         return []
-    return readers.split(first, _separator(first))
+    return readers.split(first, readers.line_separator(first))
 
 
 def _has_header(path: str | Path) -> bool:
@@ -101,7 +101,7 @@ def read_table(path: str | Path, values: dict[str, float]) -> FileStance:
     lines = [(k + 1, line) for k, line in enumerate(text.splitlines()) if line.strip()]
     if not lines:
         raise InputError(f"{name}: the file is empty")
-    sep = _separator(lines[0][1])
+    sep = readers.line_separator(lines[0][1])
     header = readers.split(lines[0][1], sep)
     if TIME not in header:
         raise InputError(f"{name}, line {lines[0][0]}: missing column {TIME} (columns: {', '.join(header)})")
@@ -119,7 +119,7 @@ def read_table(path: str | Path, values: dict[str, float]) -> FileStance:
         if len(cells) != len(header):
             raise InputError(f"{name}, line {number}: {len(cells)} fields, expected {len(header)} as in the header")
         for c in used:
-            table[c][k] = _number(cells[header.index(c)], f"{name}, line {number}, column {c!r}")
+            table[c][k] = readers.number(cells[header.index(c)], f"{name}, line {number}, column {c!r}")
     where = lambda k: f"{name}, line {rows[k][0]}"  # noqa: E731
     mass_column = MASS in table
     m_max = values["M_max"]
@@ -131,7 +131,7 @@ def read_table(path: str | Path, values: dict[str, float]) -> FileStance:
         k = int(np.argmax(mass))
         if mass[k] > m_max:
             raise InputError(f"{where(k)}: {MASS} = {mass[k]:g} exceeds M_max = {m_max:g} kg (raise it with "
-                             "--set M_max=KG)")
+                             "$set M_max=KG)")
         share = mass / m_max
     else:
         share = table[SHARE]
@@ -242,16 +242,3 @@ def _chosen(rec: Recording, stance: int | str | None) -> tuple[stances.Stance, i
             raise InputError(f"{source}: stance {k + 1} is {found[k].reason} (cut off by the recording?)")
     return found[k], k + 1
 
-
-def _separator(line: str) -> str:
-    return next((sep for sep in (",", ";", "\t") if sep in line), ",")
-
-
-def _number(cell: str, where: str) -> float:
-    try:
-        value = float(cell)
-    except ValueError:
-        raise InputError(f"{where}: {cell!r} is not a number" if cell else f"{where}: empty cell") from None
-    if not math.isfinite(value):
-        raise InputError(f"{where}: {cell!r} is not a finite number")
-    return value

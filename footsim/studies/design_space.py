@@ -160,28 +160,28 @@ def parse_vary(items: list[str], base: dict[str, float]) -> Space:
         _check_name(name, item)
         lo, hi = _parse_range(item, rng) if sep else BOUNDS[name]
         if name in variables:
-            raise InputError(f"--vary {name}: given twice")
+            raise InputError(f"$vary {name}: given twice")
         variables[name] = DesignVariable(name, lo, hi, name in LOG)
         if name in LOG and lo <= 0:
-            raise InputError(f"--vary {item!r}: {name} is searched in log space, LO must be positive")
+            raise InputError(f"$vary {item!r}: {name} is searched in log space, LO must be positive")
         for bound in (lo, hi):
             trial = dict(base, **{name: bound})
             try:
-                check(place_sole(trial, base) if name in SOLE_BOUNDS else trial, f"--vary {item}")
+                check(place_sole(trial, base) if name in SOLE_BOUNDS else trial, f"$vary {item}")
             except InputError as exc:
-                raise InputError(f"{exc} (at the bound {bound:g})") from None
+                raise InputError(f"{exc.template} (at the bound {bound:g})") from None
     return Space(dict(base), tuple(variables.values()))
 
 
 def _check_name(name: str, item: str) -> None:
     if name in NOT_DESIGN:
-        raise InputError(f"--vary {item!r}: {name} is not a design variable ({NOT_DESIGN[name]})")
+        raise InputError(f"$vary {item!r}: {name} is not a design variable ({NOT_DESIGN[name]})")
     if name not in BOUNDS:
-        raise InputError(f"--vary {item!r}: unknown parameter {name!r} (design variables: {', '.join(BOUNDS)})")
+        raise InputError(f"$vary {item!r}: unknown parameter {name!r} (design variables: {', '.join(BOUNDS)})")
 
 
 def _parse_range(item: str, rng: str) -> tuple[float, float]:
     lo_s, colon, hi_s = rng.partition(":")
     if not colon:
-        raise InputError(f"--vary {item!r}: give NAME or NAME=LO:HI, e.g. E=1e6:2e7")
+        raise InputError(f"$vary {item!r}: give NAME or NAME=LO:HI, e.g. E=1e6:2e7")
     return ranges.number_range("vary", item, lo_s, hi_s)

@@ -51,19 +51,19 @@ def parse_vary(items: list[str]) -> list[Vary]:
     """``--vary`` items; one-line InputErrors for a malformed item, a name given twice, LO >= HI,
     or log with LO <= 0 (which names are allowed is :func:`footsim.studies.survey.stance.check_variable`'s)."""
     if not items:
-        raise InputError("--vary: give at least one parameter to vary, e.g. --vary E=1e6:1e7:log")
+        raise InputError("$vary: give at least one parameter to vary, e.g. $vary E=1e6:1e7:log")
     out: list[Vary] = []
     for item in items:
         name, sep, rng = item.partition("=")
         name, parts = name.strip(), rng.split(":")
         if not sep or not name or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip() != "log"):
-            raise InputError(f"--vary {item!r}: give NAME=LO:HI or NAME=LO:HI:log, e.g. K_T=1e5:5e5")
+            raise InputError(f"$vary {item!r}: give NAME=LO:HI or NAME=LO:HI:log, e.g. K_T=1e5:5e5")
         lo, hi = ranges.number_range("vary", item, parts[0], parts[1])
         log = len(parts) == 3
         if log and lo <= 0:
-            raise InputError(f"--vary {item!r}: a log range needs LO > 0")
+            raise InputError(f"$vary {item!r}: a log range needs LO > 0")
         if any(v.name == name for v in out):
-            raise InputError(f"--vary {name}: given twice")
+            raise InputError(f"$vary {name}: given twice")
         out.append(Vary(name, lo, hi, log))
     return out
 
@@ -76,20 +76,20 @@ def runs(method: str, samples: int, d: int) -> int:
 def check_samples(method: str, samples: int, d: int) -> None:
     """Refuse a sample count that cannot work for ``method`` or exceeds :data:`MAX_RUNS`."""
     if samples < 1:
-        raise InputError(f"--samples {samples}: give at least 1")
+        raise InputError(f"$samples {samples}: give at least 1")
     if method == "saltelli" and samples & (samples - 1):
         lower = 1 << (samples.bit_length() - 1)
-        raise InputError(f"--samples {samples}: saltelli needs a power of 2 base samples (e.g. {lower} or "
+        raise InputError(f"$samples {samples}: saltelli needs a power of 2 base samples (e.g. {lower} or "
                          f"{2 * lower}; it runs N (2 d + 2) stances)")
     if method == "grid":
         k = round(samples ** (1.0 / d))
         if k ** d != samples or k < 2:
             below = max(2, math.floor(samples ** (1.0 / d) + 1e-9))
-            raise InputError(f"--samples {samples}: a grid over {d} parameter{'s' * (d > 1)} needs k^{d} points "
+            raise InputError(f"$samples {samples}: a grid over {d} parameter{'s' * (d > 1)} needs k^{d} points "
                              f"in all, k >= 2 per parameter (e.g. {below ** d} or {(below + 1) ** d})")
     n = runs(method, samples, d)
     if n > MAX_RUNS:
-        raise InputError(f"--samples {samples}: {n} stances exceed the limit of {MAX_RUNS} per survey")
+        raise InputError(f"$samples {samples}: {n} stances exceed the limit of {MAX_RUNS} per survey")
 
 
 def unit_points(method: str, samples: int, d: int, seed: int) -> np.ndarray:

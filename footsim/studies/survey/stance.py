@@ -86,10 +86,10 @@ def check_variable(name: str, stance: SurveyStance) -> None:
     """Refuse a name ``--vary`` cannot take: unknown, discrete, derived, or fixed by the stance."""
     names = set(params.units()) - set(params.DERIVED) - set(DISCRETE)
     if name in DISCRETE:
-        raise InputError(f"--vary {name}: cannot be varied (a discrete choice; set it with --set)")
+        raise InputError(f"$vary {name}: cannot be varied (a discrete choice; set it with $set)")
     if name in params.DERIVED:
-        raise InputError(f"--vary {name}: cannot be varied (it is {params.DERIVED[name]})")
+        raise InputError(f"$vary {name}: cannot be varied (it is {params.DERIVED[name]})")
     if name not in names:
-        raise InputError(f"--vary {name}: unknown parameter (variable: {', '.join(sorted(names))})")
+        raise InputError(f"$vary {name}: unknown parameter (variable: {', '.join(sorted(names))})")
     if name in stance.fixed:
-        raise InputError(f"--vary {name}: cannot be varied in this survey ({stance.fixed[name]})")
+        raise InputError(f"$vary {name}: cannot be varied in this survey ({stance.fixed[name]})")
