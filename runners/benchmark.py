@@ -1,6 +1,6 @@
-"""``make bench``: every speed figure of footsim in one run, side by side, into one JSON.
+"""``make bench``: every speed figure of footsim in one run, side by side, into docs/performance.md.
 
-    python runners/benchmark.py [--json FILE] [--repeats N] [--skip SECTION ...]
+    python runners/benchmark.py [--json FILE] [--page FILE] [--repeats N] [--skip SECTION ...]
 
 First one walking stance (case ``walk``, the preset's dt, steps(values) RK4 steps): (a) the
 compiled runner ``lib.run`` (best of ``--repeats`` calls), (b) a plain NumPy RK4 loop over the
@@ -9,8 +9,10 @@ SymPy right-hand side lambdified with numpy (theta2 by scalar Newton at every rh
 would write without footsim; their peak contact forces must agree within 0.5 % (else exit status
 1). Then ``make derive``: cold generation and compilation in a temporary folder, and the no-op.
 Then the sections of :data:`SECTIONS`, each a module of runners/: the generated step against the
-hand-written one (benchmark_step), the start-up of simulate.py (startup), the identification
-(benchmark_identify) and the survey (benchmark_survey).
+hand-written one (benchmark_step), the start-up of the runners (startup), the identification
+(benchmark_identify) and the survey (benchmark_survey). Every run prints the figures, rewrites
+docs/performance.md with them (runners/benchmark_page.py; ``--page`` elsewhere) and, with
+``--json``, writes them all to that file (``make bench``: out/benchmark.json).
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ import argparse
 import importlib.util
 import json
 import os
+import platform
 import subprocess
 import sys
 import tempfile
@@ -29,8 +32,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+sys.path[:0] = [str(ROOT), str(ROOT / "runners")]   # footsim and derive; benchmark_page beside this file
 
+import benchmark_page  # noqa: E402
 from footsim import cli  # noqa: E402
 from footsim.model import (
     artifacts,  # noqa: E402
@@ -43,6 +47,8 @@ from footsim.model.library import Library, load  # noqa: E402
 if TYPE_CHECKING:
     from derive.lambdified import Lambdified
 
+PAGE = ROOT / "docs" / "performance.md"
+"""The figures of the last run, as Markdown (runners/benchmark_page.py)."""
 TOLERANCE = 0.005
 """Largest relative difference of the three peak contact forces."""
 RTOL, ATOL, MAX_STEP = 1e-8, 1e-9, 1e-3
@@ -286,8 +292,8 @@ def table(s: dict) -> str:
 
 
 SECTIONS = ("benchmark_step", "startup", "benchmark_identify", "benchmark_survey")
-"""Further benchmarks in runners/, each a module with ``run() -> dict`` (startup: ``measure``) and
-``table(dict) -> str``; a missing one is skipped."""
+"""Further benchmarks in runners/, each a module with ``run() -> dict`` and ``table(dict) -> str``;
+a missing one is skipped."""
 
 
 def section(name: str) -> tuple[dict, str] | None:
@@ -315,15 +321,25 @@ def _json_default(o):
     raise TypeError(f"{type(o).__name__} is not JSON serializable")
 
 
+def machine() -> dict:
+    """What the figures were measured on (for the page): cores, architecture, gcc, Python, load."""
+    gcc = subprocess.run(["gcc", "-dumpfullversion"], capture_output=True, text=True).stdout.strip()
+    return {"cores": os.cpu_count(), "machine": platform.machine(), "gcc": gcc or "?",
+            "python": platform.python_version(), "load": os.getloadavg()[0]}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", type=Path, help="write the results to this JSON file")
+    ap.add_argument("--page", type=Path, default=PAGE, help="the Markdown page of the figures, rewritten at every run")
     ap.add_argument("--repeats", type=int, default=20, help="repeats of the compiled run (best is kept)")
     ap.add_argument("--skip", action="append", default=[], choices=SECTIONS, help="leave out a section")
     args = ap.parse_args()
+    where = machine()
     pr = problem()
     cmp = compare(pr, repeats=max(1, args.repeats))
     result = summary(pr, cmp, {**derive_cold(), **derive_noop()})
+    parts: dict[str, dict | str] = {"benchmark": dict(result)}
     print(table(result))
     code = 0 if result["peaks_agree"] else 1
     for name in (n for n in SECTIONS if n not in args.skip):
@@ -331,7 +347,7 @@ def main() -> int:
             found = section(name)
         except Exception as exc:  # report it, keep the results above
             print(f"{name}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-            result[f"{name}_error"] = f"{type(exc).__name__}: {exc}"
+            result[f"{name}_error"] = parts[name] = f"{type(exc).__name__}: {exc}"
             code = 1
         else:
             if found:
@@ -339,9 +355,13 @@ def main() -> int:
                 print()
                 print(text)
                 result.update(extra)
+                parts[name] = extra
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result, indent=2, default=_json_default) + "\n")
+    args.page.parent.mkdir(parents=True, exist_ok=True)
+    args.page.write_text(benchmark_page.render(parts, where))
+    print(f"\nfigures written into {args.page}")
     if not result["peaks_agree"]:
         print(f"error: the peak contact forces disagree by more than {100 * TOLERANCE:g} %", file=sys.stderr)
     return code
