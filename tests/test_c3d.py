@@ -19,7 +19,8 @@ from footsim.errors import InputError
 from footsim.fitting.synthetic import synthetic_recording
 from footsim.model import params
 from footsim.model.library import load
-from footsim.recordings.readers import Recording, read_recording
+from footsim.recordings.readers import read_recording
+from footsim.recordings.recording import Recording
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNNER = ROOT / "runners" / "identify.py"

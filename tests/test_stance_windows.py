@@ -13,7 +13,7 @@ from footsim.model import params
 from footsim.model.prescribed import walk_weight_share
 from footsim.model.library import load
 from footsim.recordings import contralateral
-from footsim.recordings.readers import Recording
+from footsim.recordings.recording import Recording
 
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
 

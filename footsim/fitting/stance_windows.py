@@ -36,6 +36,8 @@ SHIFT_MIN_S = 0.005
 DURATION_SAMPLES = 3
 DURATION_MIN_S = 0.005
 """The change of the stance duration is fitted within +-max(3 sample intervals, 5 ms)."""
+
+
 @dataclass(frozen=True)
 class StanceWindow:
     """One stance phase prepared for fitting."""
@@ -130,8 +132,7 @@ def build(rec: Recording, values: dict[str, float], mass_kg: float, which: str =
     skipped += [{"stance": k + 1, "reason": found[k].reason} for k in chosen if found[k].reason is not None]
     chosen = [k for k in chosen if found[k].reason is None]
     if not chosen:
-        raise InputError(f"{source}: no stance is preceded and followed by {stances_mod.ONSET_QUIET_S * 1e3:.0f} ms "
-                         "of swing (the foot in the air) or cropped near its heel strike")
+        raise stances_mod.none_usable(source)
     weight = mass_kg * values["g"]
     g = contralateral.gait(rec.time, rec.force, rec.contra, weight) if rec.contra is not None else None
     return [_window(rec, k + 1, found[k], weight, g, source, n_fitted, end_fraction, mass_kg)

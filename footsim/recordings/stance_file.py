@@ -229,8 +229,7 @@ def _chosen(rec: Recording, stance: int | str | None) -> tuple[stances.Stance, i
     source = f"{rec.path}, column {rec.force_label!r}"
     found, _ = stances.numbered(rec.time, rec.force, source)
     if all(s.reason is not None for s in found) and stance is None:
-        raise InputError(f"{source}: no stance is preceded and followed by {stances.ONSET_QUIET_S * 1e3:.0f} ms "
-                         "of swing (the foot in the air) or cropped near its heel strike")
+        raise stances.none_usable(source)
     if stance is None:
         if len(found) > 1:
             raise InputError(f"{rec.path}: {len(found)} stances; choose one with $stance K (1-{len(found)})")

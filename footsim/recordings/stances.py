@@ -296,6 +296,12 @@ def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
     return np.median(windows, axis=1)
 
 
+def none_usable(source: str) -> InputError:
+    """The error for a recording (``source``) none of whose numbered stances has both edges."""
+    return InputError(f"{source}: no stance is preceded and followed by {ONSET_QUIET_S * 1e3:.0f} ms "
+                      "of swing (the foot in the air) or cropped near its heel strike")
+
+
 def _none_found(source: str, threshold: float, min_duration_s: float, fragments: list[Stance]) -> InputError:
     """No usable stance: the one message, with why the first fragment cannot be used."""
     extra = f"; {fragments[0].reason}" if fragments else ""
