@@ -26,7 +26,7 @@ bench: derive
 	$(PY) runners/benchmark.py --json out/benchmark.json
 
 fmu: derive
-	$(PY) -m footsim.embed.fmu --out build/footsim.fmu
+	$(PY) -m footsim.cli fmu --out build/footsim.fmu
 
 docs: derive
 	$(PY) -m sphinx -W --keep-going -b html docs build/docs

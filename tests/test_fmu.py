@@ -169,7 +169,7 @@ def test_stale_generated_is_one_line(tmp_path):
 
 
 def test_cli_bad_preset_is_one_line(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "footsim.embed.fmu", "--params", str(tmp_path / "none.toml"),
+    proc = subprocess.run([sys.executable, "-m", "footsim.cli", "fmu", "--params", str(tmp_path / "none.toml"),
                            "--out", str(tmp_path / "f.fmu")], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such parameter file" in proc.stderr
 

@@ -18,7 +18,8 @@ from footsim.errors import DivergenceError, InputError
 from footsim.model import params, simulation
 from footsim.recordings import stance_file
 from footsim.recordings.options import RecordingOptions
-from footsim.studies.survey import chunks, runner, sampling
+from footsim.cli import survey as runner
+from footsim.studies.survey import chunks, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
 SURVEY = ROOT / "runners" / "survey.py"

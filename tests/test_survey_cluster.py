@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from footsim.studies.survey import runner
+from footsim.cli import survey as runner
 
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).with_name("dask")

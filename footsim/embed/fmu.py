@@ -1,7 +1,7 @@
 """Build footsim.fmu: the model as an FMI 2.0 Co-Simulation FMU, with its linux64 binary and C sources.
 
     make fmu                                          # build/footsim.fmu
-    python -m footsim.embed.fmu [--params FILE] [--out PATH]
+    footsim fmu [--params FILE] [--out PATH]          # the command line: footsim/cli/fmu.py
 
     from footsim.embed.fmu import build
     build(Path("footsim.fmu"))
@@ -15,7 +15,6 @@ rebuild compiles the wrapper alone. Imports neither SymPy, CasADi nor derive.
 """
 from __future__ import annotations
 
-import argparse
 import hashlib
 import importlib.util
 import os
@@ -28,7 +27,6 @@ import uuid
 import zipfile
 from pathlib import Path
 
-from footsim import cli
 from footsim.embed import fmu_description
 from footsim.errors import InputError
 from footsim.model import artifacts, params
@@ -128,15 +126,3 @@ def build(out: Path = DEFAULT_OUT, preset: Path | None = None, generated: Path =
             partial.unlink(missing_ok=True)
     return out
 
-
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--params", type=Path, help="preset of the start values (TOML); default: the embedded paper.toml")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"the FMU to write (default: {DEFAULT_OUT})")
-    args = ap.parse_args()
-    print(f"fmu: {build(args.out, args.params)}")
-    return 0
-
-
-if __name__ == "__main__":
-    cli.run(main)

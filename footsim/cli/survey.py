@@ -1,12 +1,20 @@
-"""runners/survey.py's work: check the arguments, run the chunks (here or on Dask), write the folder.
+"""``footsim survey``: check the arguments, run the chunks (here or on Dask), write the folder.
 
-    from footsim.studies.survey import runner
-    code = runner.main(["--case", "walk", "--vary", "E=1e6:1e7:log", "--samples", "1024", "--out", "out/s"])
+    footsim survey --case walk --vary E=1e6:1e7:log --vary K_T=1e5:5e5 --samples 1024 --out out/survey
+    footsim survey --vary E=1e6:1e7:log --vary zeta=0.2:1 --samples 256 --sensitivity --out out/sobol
+    footsim survey ... --workers 4                      # a Dask LocalCluster of 4 processes
+    footsim survey ... --scheduler tcp://10.0.0.5:8786  # a running Dask cluster
+    footsim survey ... --resume                         # continue an interrupted survey
+
+    from footsim.cli import survey
+    code = survey.main(["--case", "walk", "--vary", "E=1e6:1e7:log", "--samples", "1024", "--out", "out/s"])
 
 Every argument is checked, and a cluster reached, before anything is written; bad input raises
-InputError (survey.py prints it as one line, exit status 2). Exit status 0: done; 1: the survey
-ran but has no Sobol' indices (report.IndicesError); 130: interrupted (the finished chunks are
-kept: run the same command with --resume).
+InputError naming the flags (the command prints it as one line, exit status 2). Exit status 0:
+done; 1: the survey ran but has no Sobol' indices (report.IndicesError); 130: interrupted (the
+finished chunks are kept: run the same command with --resume). The survey itself (sampling, the
+stance, chunks, cluster, store, report) is footsim.studies.survey. Its parser keeps the name
+survey.py in its messages (tests/test_survey.py asserts them).
 """
 from __future__ import annotations
 
@@ -16,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from footsim import cli
+from footsim.cli.common import Parser, add_recording_options, flags
 from footsim.errors import InputError
 from footsim.model import params, simulation
 from footsim.recordings.options import RecordingOptions
@@ -30,28 +38,29 @@ the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivi
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = cli.Parser(prog="survey.py", description=DESCRIPTION)
+    ap = Parser(prog="survey.py", description=DESCRIPTION)
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--case", choices=simulation.CASES, help="a case of the paper (default: walk)")
     which.add_argument("--inputs", type=Path, metavar="FILE",
                        help="a stance of its own: an inputs table (CSV: time_s, weight_share or effective_mass_kg, "
-                            "theta1_deg) or a force-plate recording (simulate.py --inputs)")
-    ap.add_argument("--params", type=Path, help="preset file (TOML); default: the embedded paper.toml")
+                            "theta1_deg) or a force-plate recording (footsim simulate --inputs)")
+    ap.add_argument("--params", type=Path, metavar="FILE",
+                    help="preset file (TOML, SI units); default: the embedded paper.toml")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override one parameter (SI units)")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI[:log]",
-                    help="a parameter to vary over [LO, HI] (log: uniformly in log space); repeatable")
+                    help="a parameter to vary over [LO, HI], SI units (log: uniformly in log space); repeatable")
     ap.add_argument("--samples", type=int, default=1024,
                     help=f"sample points (saltelli: base samples, N (2d+2) runs; grid: k^d in all); at most "
                          f"{sampling.MAX_RUNS} runs")
     ap.add_argument("--method", choices=sampling.METHODS, help="sobol (default; scrambled), lhs, grid or saltelli")
     ap.add_argument("--sensitivity", action="store_true", help="Sobol' indices (implies --method saltelli)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sampler and of the indices' bootstrap")
-    ap.add_argument("--out", type=Path, default=Path("out/survey"), help="the survey's folder (default out/survey)")
+    ap.add_argument("--out", type=Path, default=Path("out/survey"), metavar="DIR", help="the survey's folder (default out/survey)")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted survey in --out")
     ap.add_argument("--chunk", type=int, help="samples per task (default: about 8 million RK4 steps)")
     ap.add_argument("--threads", type=int, help="threads of a local run (default: every core)")
-    cli.add_recording_options(ap, "simulate.py and identify.py")
+    add_recording_options(ap, "footsim simulate and footsim identify")
     where = ap.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="run on a Dask LocalCluster of N processes")
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler")
@@ -76,7 +85,7 @@ def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_
     options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
-    options.refuse_without_recording("survey.py (a case)")
+    options.refuse_without_recording("footsim survey (a case)")
     return stance_mod.of_case(args.case or "walk"), values
 
 
@@ -98,12 +107,14 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStance,
     }
 
 
-def main(argv: list[str]) -> int:
-    with cli.flags():
+def main(argv: list[str] | None = None) -> int:
+    """``footsim survey ARGV``: the exit status (0, 1 or 130, above); bad input raises InputError
+    naming the flags."""
+    with flags():
         return _main(argv)
 
 
-def _main(argv: list[str]) -> int:
+def _main(argv: list[str] | None) -> int:
     args = parser().parse_args(argv)
     method = _method(args)
     varies = sampling.parse_vary(args.vary)

@@ -1,8 +1,11 @@
-"""What every command-line runner shares: bad input is one line on stderr and exit status 2.
+"""What every command shares: bad input is one line on stderr and exit status 2.
 
-    ap = cli.Parser(prog="simulate.py", description=...)   # argparse errors as one-line InputErrors
-    cli.add_recording_options(ap)                          # --stance, --mass, --side, --time-col, ...
-    cli.run(lambda: main(ap.parse_args()), out_dir)        # InputError, DivergenceError: one line, exit 2
+    ap = Parser(prog="footsim simulate", description=...)   # argparse errors as one-line InputErrors
+    add_recording_options(ap, "footsim identify")            # --stance, --mass, --side, --time-col, ...
+    run(lambda: main(argv), out_dir)                         # InputError, DivergenceError: one line, exit 2
+    with flags(): ...                                        # library errors re-raised with the flags
+
+Imports neither NumPy nor the model: ``footsim --help`` loads this module only.
 """
 from __future__ import annotations
 
@@ -31,15 +34,15 @@ def flags() -> Iterator[None]:
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse whose errors are one-line InputErrors naming the runner (exit 2 through :func:`run`)."""
+    """argparse whose errors are one-line InputErrors naming the command (exit 2 through :func:`run`)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(f"{self.prog}: {message} (see --help)")
 
 
 def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
-    """The options that pick a stance of a force-plate recording (``--inputs``), as identify.py
-    names them; ``others`` names the runners that share them, for the group's title."""
+    """The options that pick a stance of a force-plate recording (``--inputs``), as ``footsim identify``
+    names them; ``others`` names the commands that share them, for the group's title."""
     rec = ap.add_argument_group(f"force-plate recordings (--inputs), as in {others}")
     rec.add_argument("--stance", type=int, metavar="K", help="stance number, 1-based (needed when there are several)")
     rec.add_argument("--mass", type=float, metavar="KG", help="body mass [kg]; default: estimated from whole strides")

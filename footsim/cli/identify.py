@@ -1,0 +1,171 @@
+"""Identify the foot's stiffness and damping from measured vertical ground reaction forces.
+
+    footsim identify FILE [FILE ...] [--mass [FILE=]KG] [--side [FILE=]left|right]
+                     [--stance [FILE=]K|all] [--time-col [FILE=]C] [--force-col [FILE=]C]
+                     [--contra-col [FILE=]C] [--params TOML] [--fit NAMES]
+                     [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
+                     [--com K] [--out DIR]
+
+Reads CSV (with or without header) and OpenSim .mot/.sto ground-reaction files, detects the
+stance phases of the prosthetic side, fits the simulated contact force to the measured one with
+the exact Jacobian of the compiled model (footsim.fitting.identification), prints a table and writes
+``identified.json``, ``fit.csv`` and ``fit.png`` to ``--out`` (default ``out/identify``).
+
+Several files are trials of one subject and foot: fitted jointly (shared parameters, each
+stance with its own heel-strike shift, duration change and touchdown velocity) and reported per
+file and per stance. The per-file options take a plain value for every file, or FILE=VALUE for
+one (FILE as given on the command line, or its name); both may be repeated, e.g.
+``a.mot b.csv --mass 72.6 --side a.mot=left``.
+
+``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
+vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
+per stance, acts as an effective weight share w + a(t) / g (footsim/fitting/com.py, docs/identification.md).
+
+Bad input is one line on stderr naming the file and line or column, exit status 2, and no output
+folder left behind.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from footsim.cli.common import Parser, flags
+from footsim.errors import InputError
+from footsim.fitting import coordinates
+from footsim.recordings.options import RecordingOptions
+
+DEFAULT_OUT = "out/identify"
+PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = Parser(prog="footsim identify", description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 2)[2],
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", nargs="+", help="CSV or OpenSim .mot/.sto files with time [s] and vertical GRF [N]")
+    for flag, value, text in (
+            ("--mass", "KG", "body mass [kg]; without it estimated from whole strides"),
+            ("--side", "SIDE", "prosthetic side, left or right (default: right / first plate)"),
+            ("--stance", "K", "stance number (1-based) or 'all' (default)"),
+            ("--time-col", "C", "time column (name or 0-based index)"),
+            ("--force-col", "C", "vertical force column of the prosthetic side"),
+            ("--contra-col", "C", "vertical force column of the other side")):
+        p.add_argument(flag, action="append", default=[], metavar=f"[FILE=]{value}",
+                       help=f"{text} (repeatable; VALUE for every file or FILE=VALUE for one)")
+    p.add_argument("--params", metavar="TOML", help="preset TOML, SI units (default: the paper's)")
+    p.add_argument("--fit", default=",".join(coordinates.FIT_DEFAULT), metavar="NAMES",
+                   help="comma-separated parameters to fit (default %(default)s)")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
+                   help="search range of a fitted parameter, SI units (repeatable; defaults in "
+                        "footsim/fitting/coordinates.py)")
+    p.add_argument("--end-fraction", type=float, default=None, metavar="F",
+                   help="fit the stance up to this fraction [-] of its duration (default 0.9: the toe roll-off, where the contact "
+                        "opens and the model unloads, is left out)")
+    p.add_argument("--intervals", choices=("auto", "profile", "wald"), default="auto",
+                   help="95 %% intervals: Wald where the chi-square is quadratic enough, else profile "
+                        "likelihood (auto, default), always profile, or always Wald")
+    p.add_argument("--com", default="0", metavar="K",
+                   help="centre-of-mass extension: K harmonics (1-3) of the body's vertical acceleration per "
+                        "stance, added to the weight share as a(t) / g; 0 (default) is the paper's model")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    return p
+
+
+def out_dir(argv: list[str]) -> Path:
+    """The output folder named on the command line (before full parsing), which :func:`footsim.cli.run`
+    removes if the identification fails having created it."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--out", default=DEFAULT_OUT)
+    try:
+        known, _ = pre.parse_known_args(argv)
+    except SystemExit:
+        return Path(DEFAULT_OUT)
+    return Path(known.out)
+
+
+def per_file(option: str, items: list[str], files: list[str]) -> dict[str, str]:
+    """The value of a per-file option for each file: plain items apply to all, FILE=VALUE to one."""
+    names = {}
+    for f in files:
+        names.setdefault(Path(f).name, []).append(f)
+    plain, specific = None, {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        target = [key] if key in files else names.get(key, [])
+        if sep and len(target) > 1:
+            raise InputError(f"{option} {item!r}: {key} names several recordings; give its path as on the command line")
+        if sep and target:
+            if target[0] in specific:
+                raise InputError(f"{option} {key}: given twice")
+            specific[target[0]] = value
+        elif sep and option in ("--mass", "--side", "--stance"):
+            raise InputError(f"{option} {item!r}: {key} is not one of the recordings ({', '.join(files)})")
+        else:
+            if plain is not None:
+                raise InputError(f"{option}: two values for every file ({plain!r}, {item!r}); "
+                                 "give FILE=VALUE for one file")
+            plain = item
+    return {f: specific.get(f, plain) for f in files}
+
+
+def _mass(text: str | None) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"--mass {text!r}: not a number (kilograms)") from None
+    if not math.isfinite(value):
+        raise InputError(f"--mass {text}: not a finite number")
+    return value
+
+
+def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
+    """Per-file options checked before any file is read."""
+    files = list(args.data)
+    if len(set(files)) != len(files):
+        raise InputError(f"{', '.join(files)}: a recording is given twice")
+    given = {name: per_file("--" + name.replace("_", "-"), getattr(args, name), files) for name in PER_FILE}
+    return {f: RecordingOptions(given["stance"][f] or "all", _mass(given["mass"][f]), given["side"][f],
+                                given["time_col"][f], given["force_col"][f], given["contra_col"][f]).checked()
+            for f in files}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``footsim identify ARGV``: 0 when done; bad input raises InputError naming the flags."""
+    with flags():
+        return _main(parser().parse_args(argv))
+
+
+def _main(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    from footsim.fitting import coordinates, from_files
+    job = from_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
+                                 coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
+                                 args.com)
+    for f in job.files:
+        print(f"{f['recording']}: force {f['force_column']!r}"
+              + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")
+              + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})")
+        print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
+              f"from the {f['effective_mass_from']}"
+              + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))
+    done = from_files.fit(job)
+    result = done.result
+    print(result.table())
+    sm = result.smoothing
+    if sm.get("smoothed"):
+        print(f"contact law smoothed (smooth maxima): force within "
+              f"{sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of peak) of the sharp model")
+    for warning in result.warnings:
+        print(f"warning: {warning}")
+    written = from_files.write(out, done)
+    print(f"wrote {', '.join(map(str, written))}")
+    return 0
+
+
+def _skip(s: dict) -> str:
+    return f"{s['stance']} ({s['reason']})" if s["stance"] else f"a fragment ({s['reason']})"
+
