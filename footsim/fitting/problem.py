@@ -132,9 +132,9 @@ class FitProblem:
         self.has_sens = self.mode in self.lib.manifest.sensitivity_modes and self.rolling == "exact"
         manifest = self.lib.manifest
         self.i_force = manifest.outputs.index(FORCE)
+        # the parameters (indices into names) whose Jacobian columns come from run_sens
         self.exact_columns = [i for i, n in enumerate(self.names)
                               if exact and self.has_sens and n in manifest.sensitivity_parameters]
-        """The parameters (indices into ``names``) whose Jacobian columns come from run_sens."""
         # the directions run_sens takes: the fitted parameters, and M_max with m_p (with the body mass
         # given, M_max = body mass - m_p moves with m_p)
         self.sens = [self.names[i] for i in self.exact_columns]
@@ -217,8 +217,7 @@ class FitProblem:
         so it moves against the model when the model's start shifts."""
         base = self._base[at.k]
         moved = at.shift_s != 0.0 and base.stance.share is not None
-        if (at.dT_s == 0.0 and not self._geometry_fitted and not moved
-                and (at.com is None or not np.any(at.com))):
+        if at.dT_s == 0.0 and not self._geometry_fitted and not moved and not np.any(at.com):
             vs = self.stance_values(base.stance, at.values)
             p = base.p.copy()
             for i, name in self._p_index:
