@@ -1,5 +1,5 @@
-"""The other foot's force as the fit uses it: the gait, and the weight share where the other plate
-missed the foot.
+"""The other foot's force as the model's input: the gait, a stance's weight share w(t) from the other
+plate, and its completion where the plate missed the foot (the fit and simulate --inputs use it).
 
     g = contralateral.gait(rec.time, rec.force, rec.contra, body_weight_N)   # Gait("walking", why)
     table = contralateral.stance_share(rec, heel_strike_s, T, body_weight_N, g)  # a stance's share w(t)
