@@ -67,7 +67,7 @@ def _targets(parts: dict[str, Any]) -> list[str]:
     if isinstance(u, dict):
         for name, value, unit, target in _figures(u):
             if target is not None:
-                rows.append([f"start-up: {name}", f"<= {_value(target, unit)}", _value(value, unit), _met(value, target)])
+                rows.append([f"start-up: {name}", f"< {_value(target, unit)}", _value(value, unit), _met(value, target)])
     return ["## Targets", "", *_table(["figure", "target", "measured", ""], rows)] if rows else []
 
 
@@ -130,8 +130,15 @@ def _value(v: Any, unit: str = "") -> str:
     if isinstance(v, (list, tuple)) and v and all(isinstance(x, (int, float)) for x in v):
         return f"{_g(min(v))}-{_g(max(v))} {unit} over {len(v)} runs".strip()
     if isinstance(v, dict):
-        return ", ".join(f"{k}: {_value(x)}" for k, x in v.items())
+        return "; ".join(f"{_name(k)}: {_value(x, unit)}" for k, x in v.items())
     return f"`{v}`"
+
+
+def _name(key: str) -> str:
+    """A results key as words: no section prefix, no unit suffix, spaces."""
+    unit = _unit(key)
+    stem = key[: -len(unit) - 1] if unit else key
+    return stem.removeprefix("startup_").replace("_", " ")
 
 
 def _figures(r: dict) -> list[tuple[str, Any, str, Any]]:
@@ -151,21 +158,21 @@ def _figures(r: dict) -> list[tuple[str, Any, str, Any]]:
         names = [t for t in (f"{stem}_target_{unit}", f"{stem}_target", f"{key}_target") if t in targets]
         used.update(names)
         target = targets[names[0]] if names else by_key.get(key)
-        rows.append((stem.removeprefix("startup_").replace("_", " "), v, unit, target))
+        rows.append((_name(key), v, unit, target))
     for key, v in targets.items():
         if key not in used and not isinstance(v, dict):
-            rows.append((key.removeprefix("startup_").replace("_", " "), v, _unit(key), None))
+            rows.append((_name(key), v, _unit(key), None))
     return rows
 
 
 def _met(value: Any, target: Any) -> str:
-    """A time against its target (at most): met or missed; "" where either is not a number."""
+    """A time against its target (less than it): met or missed; "" where either is not a number."""
     numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (value, target))
-    return ("met" if value <= target else "**missed**") if numbers else ""
+    return ("met" if value < target else "**missed**") if numbers else ""
 
 
 def _startup(r: dict) -> list[str]:
-    rows = [[name, _value(value, unit), "" if target is None else f"<= {_value(target, unit)}"]
+    rows = [[name, _value(value, unit), "" if target is None else f"< {_value(target, unit)}"]
             for name, value, unit, target in _figures(r)]
     return ["## Start-up", "", "Whole processes timed from the parent (`runners/startup.py`): interpreter start, "
             "imports, loading the compiled library, the work, the printed output.", "",
