@@ -1,4 +1,5 @@
-"""`python runners/design.py ARGS` from a checkout: `footsim design ARGS` (footsim/cli/design.py), this checkout's footsim first."""
+"""`python runners/design.py ARGS` is `footsim design ARGS` (footsim/cli/design.py) with this checkout's
+footsim first on sys.path."""
 import sys
 from pathlib import Path
 

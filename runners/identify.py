@@ -1,4 +1,5 @@
-"""`python runners/identify.py ARGS` from a checkout: `footsim identify ARGS` (footsim/cli/identify.py), this checkout's footsim first."""
+"""`python runners/identify.py ARGS` is `footsim identify ARGS` (footsim/cli/identify.py) with this checkout's
+footsim first on sys.path."""
 import sys
 from pathlib import Path
 

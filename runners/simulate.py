@@ -1,4 +1,5 @@
-"""`python runners/simulate.py ARGS` from a checkout: `footsim simulate ARGS` (footsim/cli/simulate.py), this checkout's footsim first."""
+"""`python runners/simulate.py ARGS` is `footsim simulate ARGS` (footsim/cli/simulate.py) with this checkout's
+footsim first on sys.path."""
 import sys
 from pathlib import Path
 

@@ -1,4 +1,5 @@
-"""`python runners/survey.py ARGS` from a checkout: `footsim survey ARGS` (footsim/cli/survey.py), this checkout's footsim first."""
+"""`python runners/survey.py ARGS` is `footsim survey ARGS` (footsim/cli/survey.py) with this checkout's
+footsim first on sys.path."""
 import sys
 from pathlib import Path
 

@@ -62,7 +62,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Run ``footsim ARGV``: exit status 0 when done, 2 on bad input (one line on stderr)."""
+    """Run ``footsim ARGV`` and exit with the command's status: 0 when done, 2 on bad input (one line
+    on stderr), 130 when interrupted; ``design`` and ``survey`` document their 1."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] not in COMMANDS:
         run(lambda: _no_command(argv))

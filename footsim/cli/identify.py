@@ -42,7 +42,8 @@ PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
 def parser() -> argparse.ArgumentParser:
     p = Parser(prog="footsim identify", description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 2)[2],
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("data", nargs="+", help="CSV or OpenSim .mot/.sto files with time [s] and vertical GRF [N]")
+    p.add_argument("data", nargs="+", metavar="FILE",
+                   help="CSV, OpenSim .mot/.sto or C3D files with time [s] and vertical GRF [N]")
     for flag, value, text in (
             ("--mass", "KG", "body mass [kg]; without it estimated from whole strides"),
             ("--side", "SIDE", "prosthetic side, left or right (default: right / first plate)"),
