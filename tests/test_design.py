@@ -85,8 +85,9 @@ def test_objective_parsing():
     assert design_goals.parse_objective("walk") == {"walk": 1.0}
     assert design_goals.parse_objective("walk=0.5, run=0.5") == {"walk": 0.5, "run": 0.5}
     for bad in ("jog", "walk=x", "walk=-1", "walk=0", "walk,walk", "walk=inf", ""):
-        with pytest.raises(InputError, match="--objective"):
+        with pytest.raises(InputError, match="objective") as exc:
             design_goals.parse_objective(bad)
+        assert exc.value.render({}).startswith("--objective")
 
 
 def test_constraints_default_and_overrides():

@@ -26,7 +26,7 @@ Path("rec.csv").write_text("time,force_R,force_L\\n" + "".join(
 report = footsim.identify("rec.csv", fit="zeta", mass=values["M_max"] + values["m_p"], intervals="wald")
 for module in pkgutil.iter_modules(footsim.__path__):
     __import__(f"footsim.{module.name}")
-print(json.dumps({"peak_N": walk.summary["peak_contact_force_N"], "zeta": report["parameters"]["zeta"]["value"],
+print(json.dumps({"peak_N": walk.summary["peak_contact_force_N"], "zeta": report.values["zeta"],
                   "truth": truth["zeta"], "tools": sorted(m for m in sys.modules if m.split(".")[0] in %r)}))
 """ % (TOOLS,)
 

@@ -102,7 +102,7 @@ def test_rows_equal_simulate_in_process(surveyed):
             if status == "refused":
                 with pytest.raises(InputError) as exc:
                     params.load(None, sets)
-                assert str(exc.value) == f"--set M_min: {r['message']}"
+                assert exc.value.render({}) == f"--set M_min: {r['message']}"
             else:
                 assert_same_summary(r, simulation.simulate("impact", params.load(None, sets)).summary)
     _, rows = surveyed["diverging"]

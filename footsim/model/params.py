@@ -72,7 +72,7 @@ def apply(values: dict[str, float | str], overrides: list[str] = (), source: str
     for item in overrides:
         name, value = _parse_override(item)
         values[name] = value
-        origin[name] = f"--set {name}"
+        origin[name] = f"$set {name}"
     check(values, origin, source)
     return values
 
@@ -107,12 +107,12 @@ def _parse_override(item: str) -> tuple[str, float]:
     name, sep, text = item.partition("=")
     name = name.strip()
     if not sep or not name:
-        raise InputError(f"--set {item!r}: expected NAME=VALUE")
+        raise InputError(f"$set {item!r}: expected NAME=VALUE")
     try:
         value: object = float(text)
     except ValueError:
         value = text.strip()
-    return name, _number(value, name, f"--set {name}")
+    return name, _number(value, name, f"$set {name}")
 
 
 def check(values: dict[str, float], origin: dict[str, str] | str, source: str = "") -> None:
@@ -161,12 +161,12 @@ def _check_values(values: dict[str, float], where) -> None:
         raise InputError(f"{where('dt')}: parameter dt = {values['dt']:g} s must be below T = {values['T']:g} s")
     steps = values["T"] / values["dt"]
     if steps > MAX_STEPS:
-        culprit = next((n for n in ("dt", "T") if where(n).startswith("--set")), "dt")
+        culprit = next((n for n in ("dt", "T") if where(n).startswith("$set")), "dt")
         raise InputError(f"{where(culprit)}: T / dt = {values['T']:g} s / {values['dt']:g} s asks for {steps:.3g} "
                          f"RK4 steps, at most {MAX_STEPS:.0e} (every step's outputs are kept)")
     problems = check_sole(values)
     if problems:
         arcs = sorted(n for n in values if n.startswith("arc"))
-        culprit = next((n for n in arcs if where(n).startswith("--set")), "arc1_cx")
+        culprit = next((n for n in arcs if where(n).startswith("$set")), "arc1_cx")
         raise InputError(f"{where(culprit)}: sole: {problems[0]}")
 

@@ -116,16 +116,16 @@ def parse_objective(text: str) -> dict[str, float]:
     for part in (p.strip() for p in text.split(",")):
         case, sep, w = (s.strip() for s in part.partition("="))
         if case not in CASES:
-            raise InputError(f"--objective {text!r}: {case!r} is not a case (cases: {', '.join(CASES)}; "
+            raise InputError(f"$objective {text!r}: {case!r} is not a case (cases: {', '.join(CASES)}; "
                              "e.g. walk, run or \"walk=0.5,run=0.5\")")
         try:
             weight = float(w) if sep else 1.0
         except ValueError:
-            raise InputError(f"--objective {text!r}: the weight of {case}, {w!r}, is not a number") from None
+            raise InputError(f"$objective {text!r}: the weight of {case}, {w!r}, is not a number") from None
         if not (math.isfinite(weight) and weight > 0):
-            raise InputError(f"--objective {text!r}: the weight of {case} must be positive and finite")
+            raise InputError(f"$objective {text!r}: the weight of {case} must be positive and finite")
         if case in out:
-            raise InputError(f"--objective {text!r}: {case} is given twice")
+            raise InputError(f"$objective {text!r}: {case} is given twice")
         out[case] = weight
     return out
 
@@ -152,13 +152,13 @@ def parse_constraints(items: list[str], objective: dict[str, float], reference_l
         target, sep, rng = (s.strip() for s in item.partition("="))
         case, dot, name = target.rpartition(".")
         if not sep or not name or (dot and not case):
-            raise InputError(f"--constraint {item!r}: give NAME=LO:HI or CASE.NAME=LO:HI, e.g. theta2=-7:10")
+            raise InputError(f"$constraint {item!r}: give NAME=LO:HI or CASE.NAME=LO:HI, e.g. theta2=-7:10")
         if name not in KINDS:
-            raise InputError(f"--constraint {item!r}: unknown constraint {name!r} (known: {', '.join(KINDS)})")
+            raise InputError(f"$constraint {item!r}: unknown constraint {name!r} (known: {', '.join(KINDS)})")
         if dot and KINDS[name].scope == "sole":
-            raise InputError(f"--constraint {item!r}: {name} is the sole's, of no case (give {name}=LO:HI)")
+            raise InputError(f"$constraint {item!r}: {name} is the sole's, of no case (give {name}=LO:HI)")
         if dot and case not in CASES:
-            raise InputError(f"--constraint {item!r}: {case!r} is not a case (cases: {', '.join(CASES)})")
+            raise InputError(f"$constraint {item!r}: {case!r} is not a case (cases: {', '.join(CASES)})")
         bounds = _parse_bounds(item, name, rng)
         for c in [case] if dot else default_cases(KINDS[name], objective):
             table[(c, name)] = bounds
@@ -171,22 +171,22 @@ def _parse_bounds(item: str, name: str, rng: str) -> tuple[float | None, float |
         return None
     if name == "on_sole":
         if rng != "on":
-            raise InputError(f"--constraint {item!r}: on_sole takes on or off")
+            raise InputError(f"$constraint {item!r}: on_sole takes on or off")
         return KINDS[name].default
     lo_s, colon, hi_s = rng.partition(":")
     if not colon:
-        raise InputError(f"--constraint {item!r}: give LO:HI (either may be empty) or off, "
+        raise InputError(f"$constraint {item!r}: give LO:HI (either may be empty) or off, "
                          f"in {KINDS[name].unit}, e.g. {name}={_example(name)}")
     try:
         lo, hi = (float(s) if s.strip() else None for s in (lo_s, hi_s))
     except ValueError:
-        raise InputError(f"--constraint {item!r}: LO and HI must be numbers or empty") from None
+        raise InputError(f"$constraint {item!r}: LO and HI must be numbers or empty") from None
     if lo is None and hi is None:
-        raise InputError(f"--constraint {item!r}: give LO, HI or both (or off)")
+        raise InputError(f"$constraint {item!r}: give LO, HI or both (or off)")
     if any(b is not None and not math.isfinite(b) for b in (lo, hi)):
-        raise InputError(f"--constraint {item!r}: LO and HI must be finite")
+        raise InputError(f"$constraint {item!r}: LO and HI must be finite")
     if lo is not None and hi is not None and lo >= hi:
-        raise InputError(f"--constraint {item!r}: LO must be below HI")
+        raise InputError(f"$constraint {item!r}: LO must be below HI")
     return lo, hi
 
 

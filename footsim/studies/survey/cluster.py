@@ -57,7 +57,7 @@ class Dask:
         else:
             self.client = _connect(distributed, scheduler)
         try:
-            self._check_workers(f"--scheduler {scheduler}" if scheduler else f"--workers {workers}")
+            self._check_workers(f"$scheduler {scheduler}" if scheduler else f"$workers {workers}")
         except BaseException:
             self.close()
             raise
@@ -96,4 +96,4 @@ def _connect(distributed, address: str):
         return distributed.Client(address, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(f"--scheduler {address}: cannot reach the scheduler ({reason})") from None
+        raise InputError(f"$scheduler {address}: cannot reach the scheduler ({reason})") from None

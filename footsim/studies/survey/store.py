@@ -79,14 +79,14 @@ def check_folder(out: Path, resume: bool) -> None:
     """Refuse a folder that cannot take the survey: a new survey needs an empty or missing folder,
     ``--resume`` a survey's folder."""
     if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
+        raise InputError(f"$out {out}: exists and is not a folder")
     stored = out / META
     if resume and not stored.exists():
-        raise InputError(f"--resume: {out} holds no survey ({META} is missing)")
+        raise InputError(f"$resume: {out} holds no survey ({META} is missing)")
     if not resume and stored.exists():
-        raise InputError(f"--out {out}: holds a survey already; continue it with --resume or choose another --out")
+        raise InputError(f"$out {out}: holds a survey already; continue it with $resume or choose another $out")
     if not resume and out.exists() and any(out.iterdir()):
-        raise InputError(f"--out {out}: is not empty; choose another --out")
+        raise InputError(f"$out {out}: is not empty; choose another $out")
 
 
 def check_resume(out: Path, meta: dict) -> None:
@@ -95,7 +95,7 @@ def check_resume(out: Path, meta: dict) -> None:
     try:
         old = json.loads(stored.read_text())
     except (OSError, ValueError) as exc:
-        raise InputError(f"--resume: {stored} cannot be read ({exc})") from None
+        raise InputError(f"$resume: {stored} cannot be read ({exc})") from None
     new = _normal(meta)
     for key in new:
         if old.get(key) == new[key]:
@@ -103,9 +103,9 @@ def check_resume(out: Path, meta: dict) -> None:
         if isinstance(new[key], dict) and isinstance(old.get(key), dict):
             name = next(k for k in sorted(set(new[key]) | set(old[key])) if old[key].get(k) != new[key].get(k))
             what = f"--{name}" if key == "arguments" else f"parameter {name}"
-            raise InputError(f"--resume: {what} is {new[key].get(name)!r}, the interrupted survey's "
+            raise InputError(f"$resume: {what} is {new[key].get(name)!r}, the interrupted survey's "
                              f"{old[key].get(name)!r} ({stored}); give the same arguments")
-        raise InputError(f"--resume: {_CHANGED.get(key, key)}: {new[key]!r}, the interrupted survey's "
+        raise InputError(f"$resume: {_CHANGED.get(key, key)}: {new[key]!r}, the interrupted survey's "
                          f"{old.get(key)!r} ({stored})")
 
 
