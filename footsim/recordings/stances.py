@@ -28,7 +28,8 @@ from footsim.recordings.recording import Recording
 THRESHOLD_FRACTION = 0.05  # of the robust peak force
 PEAK_PERCENTILE = 99.0
 MIN_THRESHOLD_N = 20.0
-MIN_STANCE_S = 0.2
+MIN_STANCE_S = 0.1
+"""[s] the shortest stance detected: sprinting contacts last 0.1 s, running ones 0.15-0.3 s."""
 ONSET_FRACTION = 0.02
 """Onset level for heel strike and toe-off, as a fraction of the stance's peak force."""
 ONSET_MIN_N = 10.0
