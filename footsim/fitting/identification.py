@@ -19,7 +19,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from scipy import optimize
-from scipy.stats import qmc
 
 from footsim.errors import InputError
 from footsim.fitting import intervals as intervals_mod
@@ -27,7 +26,9 @@ from footsim.fitting.coordinates import FIT_DEFAULT
 from footsim.fitting.stance_windows import StanceWindow
 from footsim.fitting.problem import FitProblem
 from footsim.fitting.results import FitResult, r_squared, warnings_for
-from footsim.fitting.unknowns import DURATION, NUISANCE_UNIT_S, SHIFT, TOUCHDOWN, V0_UNIT
+from footsim.fitting.unknowns import (DURATION, LEG_TOE_OFF_DEG, LEG_TOUCHDOWN_DEG, NUISANCE_UNIT_S, SHIFT,
+                                      TOUCHDOWN, V0_UNIT)
+from footsim.model import sobol
 from footsim.model.library import Library
 
 SCAN_POINTS = 32
@@ -52,7 +53,7 @@ def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = ST
     box_hi = np.array([min(h, SCAN_DECADE) if c.log else h for h, c in zip(hi, problem.coords)])
     cands = [np.clip(np.zeros(n), lo, hi)]
     if points > 0:
-        sob = qmc.Sobol(n, scramble=True, seed=seed).random(points)
+        sob = sobol.scrambled(n, points, np.random.default_rng(seed))   # qmc.Sobol(n, seed=seed)'s points
         cands += list(box_lo + sob * (box_hi - box_lo))
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         costs = list(pool.map(lambda z: problem.copy().fast_cost(problem.start(z)), cands))
@@ -86,7 +87,8 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
              lib: Library | None = None, starts: list[np.ndarray] | None = None,
              scan_points: int = SCAN_POINTS, n_starts: int = STARTS, threads: int = 2,
              nuisance: bool = True, bounds: dict[str, tuple[float, float, bool]] | None = None,
-             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0) -> FitResult:
+             intervals: str = "auto", exact: bool = True, com_harmonics: int = 0, fit_leg: bool = False,
+             fixed: tuple | list = ()) -> FitResult:
     """Fit ``names`` to the measured force of ``stances`` (module docstring).
 
     ``starts`` (the parameters' coordinates: ln(theta / preset) for log coordinates) replaces the
@@ -95,11 +97,13 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
     "auto", "profile" or "wald" (:func:`footsim.fitting.intervals.compute`); ``exact``: the Jacobian's
     columns from the sensitivity runner, else forward differences over the fast one; ``com_harmonics``:
     the centre-of-mass extension's harmonics per stance (:mod:`footsim.fitting.com`; 0, the paper's
-    model, by default).
+    model, by default); ``fit_leg``: each stance's leg angle at touchdown and toe-off are fitted
+    (:mod:`footsim.fitting.unknowns`) in place of the preset's; ``fixed``: the fixed inputs with a
+    standard uncertainty (:class:`footsim.fitting.fixed_inputs.FixedInput`), which widen the intervals.
     """
     t0 = _time.perf_counter()
     problem = FitProblem(stances, values, list(names), lib, nuisance=nuisance, bounds=bounds, exact=exact,
-                         com_harmonics=com_harmonics)
+                         com_harmonics=com_harmonics, fit_leg=fit_leg)
     m, layout = problem.measured.size, problem.unknowns
     if m <= layout.n_z:
         raise InputError(f"{m} samples cannot determine {layout.n_z} parameters")
@@ -115,7 +119,7 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
             if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], layout.n_params, m - layout.n_z):
                 break
     best = min(results, key=lambda r: r.cost)
-    out = _summarize(problem, best, results, intervals)
+    out = _summarize(problem, best, results, intervals, fixed)
     out.wall_s = _time.perf_counter() - t0
     return out
 
@@ -132,9 +136,9 @@ def _at_bound(problem: FitProblem, z: np.ndarray) -> dict[str, str]:
     return out
 
 
-def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
+def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = ()) -> FitResult:
     z = best.x
-    iv = intervals_mod.compute(problem, z, mode)
+    iv = intervals_mod.compute(problem, z, mode, fixed=fixed)
     r = problem.residuals(z)
     f = r / problem.weights + problem.measured
     layout = problem.unknowns
@@ -165,6 +169,10 @@ def _summarize(problem: FitProblem, best, results, mode: str) -> FitResult:
         if layout.fit_v0:
             res.touchdown_m_s = layout.entries(z, TOUCHDOWN) * V0_UNIT
             res.touchdown_ci_m_s = iv.quantile * layout.entries(iv.std_z, TOUCHDOWN) * V0_UNIT
+    if layout.fit_leg:
+        res.leg_angle_deg = layout.leg_entries(z)
+        res.leg_angle_ci_deg = iv.quantile * layout.leg_entries(iv.std_z)
+        res.leg_angle_bounds_deg = (LEG_TOUCHDOWN_DEG, LEG_TOE_OFF_DEG)
     if layout.com_terms:
         res.com_m_s2 = layout.com_amplitudes(z)
         res.com_ci_m_s2 = iv.quantile * layout.com_amplitudes(iv.std_z)

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import itertools
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.model import ranges
+from footsim.model import ranges, sobol
 
 METHODS = ("sobol", "lhs", "grid", "saltelli")
 MAX_RUNS = 1_000_000
@@ -94,11 +93,8 @@ def check_samples(method: str, samples: int, d: int) -> None:
 
 def unit_points(method: str, samples: int, d: int, seed: int) -> np.ndarray:
     """(runs, d) points in the unit cube, reproducible from ``seed``."""
-    if method == "sobol":
-        with warnings.catch_warnings():   # (not a power of 2: the runner says so)
-            warnings.simplefilter("ignore", UserWarning)
-            from scipy.stats import qmc
-            return qmc.Sobol(d, scramble=True, rng=seed).random(samples)
+    if method == "sobol":   # qmc.Sobol(d, rng=seed)'s points, without importing scipy.stats
+        return sobol.scrambled(d, samples, sobol.spawned(seed))
     if method == "lhs":
         from scipy.stats import qmc
         return qmc.LatinHypercube(d, rng=seed).random(samples)
