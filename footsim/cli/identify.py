@@ -2,7 +2,8 @@
 
     footsim identify FILE [FILE ...] [--mass [FILE=]KG] [--side [FILE=]left|right]
                      [--stance [FILE=]K|all] [--time-col [FILE=]C] [--force-col [FILE=]C]
-                     [--contra-col [FILE=]C] [--params TOML] [--fit NAMES]
+                     [--contra-col [FILE=]C] [--no-zero [FILE]] [--lowpass [FILE=]HZ]
+                     [--contra-lowpass [FILE=]HZ] [--resample [FILE=]HZ] [--params TOML] [--fit NAMES]
                      [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
                      [--com K] [--out DIR]
 
@@ -17,6 +18,11 @@ file and per stance. The per-file options take a plain value for every file, or 
 one (FILE as given on the command line, or its name); both may be repeated, e.g.
 ``a.mot b.csv --mass 72.6 --side a.mot=left``.
 
+Before the stances are detected each recording is conditioned (footsim/recordings/conditioning.py):
+each plate's zero offset, estimated from its swing phases, is subtracted (``--no-zero`` keeps the raw
+force), the other plate's force is low-pass filtered at 20 Hz (``--contra-lowpass``), the fitted force
+only with ``--lowpass``; a time column with gaps or varying steps is refused unless ``--resample``.
+
 ``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
 vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
 per stance, acts as an effective weight share w + a(t) / g (footsim/fitting/com.py, docs/identification.md).
@@ -28,15 +34,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
-from footsim.cli.common import Parser, flags
+from footsim.cli.common import FLAGS, Parser, flags, frequency
 from footsim.errors import InputError
 from footsim.fitting import coordinates
 from footsim.recordings.options import RecordingOptions
 
 DEFAULT_OUT = "out/identify"
-PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col")
+PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col", "lowpass", "contra_lowpass", "resample")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -50,9 +57,18 @@ def parser() -> argparse.ArgumentParser:
             ("--stance", "K", "stance number (1-based) or 'all' (default)"),
             ("--time-col", "C", "time column (name or 0-based index)"),
             ("--force-col", "C", "vertical force column of the prosthetic side"),
-            ("--contra-col", "C", "vertical force column of the other side")):
+            ("--contra-col", "C", "vertical force column of the other side"),
+            ("--lowpass", "HZ", "zero-lag 4th-order Butterworth low-pass of the fitted force, cut-off [Hz] "
+                                "(default: none)"),
+            ("--contra-lowpass", "HZ", "the same filter on the other plate's force, cut-off [Hz] (default 20; "
+                                       "0 or off: none)"),
+            ("--resample", "HZ", "resample a time column with gaps or varying steps onto a uniform grid [Hz] "
+                                 "(linear interpolation; default: refused)")):
         p.add_argument(flag, action="append", default=[], metavar=f"[FILE=]{value}",
                        help=f"{text} (repeatable; VALUE for every file or FILE=VALUE for one)")
+    p.add_argument("--no-zero", nargs="?", const="", action="append", default=[], metavar="FILE",
+                   help="keep the raw force of every file, or of FILE (default: each plate's zero offset, from its "
+                        "swing phases, is subtracted)")
     p.add_argument("--params", metavar="TOML", help="preset TOML, SI units (default: the paper's)")
     p.add_argument("--fit", default=",".join(coordinates.FIT_DEFAULT), metavar="NAMES",
                    help="comma-separated parameters to fit (default %(default)s)")
@@ -69,6 +85,14 @@ def parser() -> argparse.ArgumentParser:
                    help="centre-of-mass extension: K harmonics (1-3) of the body's vertical acceleration per "
                         "stance, added to the weight share as a(t) / g; 0 (default) is the paper's model")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    each = p.add_argument_group("many subjects at once (--each: population.csv, population.png)")
+    each.add_argument("--each", action="store_true",
+                      help="fit each FILE on its own (not jointly), in parallel (footsim/studies/population.py)")
+    where = each.add_mutually_exclusive_group()
+    where.add_argument("--processes", type=int, metavar="N", help="worker processes (default: one per core)")
+    where.add_argument("--workers", type=int, metavar="N", help="run on a Dask LocalCluster of N processes")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler")
+    each.add_argument("--resume", action="store_true", help="continue an interrupted --each run in --out")
     return p
 
 
@@ -127,9 +151,23 @@ def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
     if len(set(files)) != len(files):
         raise InputError(f"{', '.join(files)}: a recording is given twice")
     given = {name: per_file("--" + name.replace("_", "-"), getattr(args, name), files) for name in PER_FILE}
+    raw = per_file("--no-zero", [f"{item}=raw" if item else "raw" for item in args.no_zero], files)
     return {f: RecordingOptions(given["stance"][f] or "all", _mass(given["mass"][f]), given["side"][f],
-                                given["time_col"][f], given["force_col"][f], given["contra_col"][f]).checked()
+                                given["time_col"][f], given["force_col"][f], given["contra_col"][f],
+                                False if raw[f] else None,
+                                *(_hz("--" + n.replace("_", "-"), given[n][f])
+                                  for n in ("lowpass", "contra_lowpass", "resample"))).checked()
             for f in files}
+
+
+def _hz(option: str, text: str | None) -> float | None:
+    """A frequency [Hz] of a per-file option ('off' or 'none': 0, no filter)."""
+    if text is None:
+        return None
+    try:
+        return frequency(text)
+    except InputError:
+        raise InputError(f"{option} {text!r}: not a frequency in Hz") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,17 +180,26 @@ def _main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
+    if args.each:
+        return _each(args)
+    for name in ("processes", "workers", "scheduler", "resume"):
+        if getattr(args, name):
+            raise InputError(f"--{name}: only with --each (each file fitted on its own)")
     from footsim.fitting import coordinates, from_files
     job = from_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
                                  coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
                                  args.com)
+    from footsim.recordings.stance_file import describe
     for f in job.files:
+        for warning in f["warnings"]:
+            print(f"warning: {warning}")
         print(f"{f['recording']}: force {f['force_column']!r}"
               + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")
               + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})")
         print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
               f"from the {f['effective_mass_from']}"
               + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))
+        print(f"  {describe(f['conditioning'])}")
     done = from_files.fit(job)
     result = done.result
     print(result.table())
@@ -163,7 +210,32 @@ def _main(args: argparse.Namespace) -> int:
     for warning in result.warnings:
         print(f"warning: {warning}")
     written = from_files.write(out, done)
-    print(f"wrote {', '.join(map(str, written))}")
+    print(f"wrote {', '.join(map(str, written))}"
+          + (f"; R^2 {done.r2:.3g} is BELOW 0: the fit is not usable" if done.r2 < 0 else ""))
+    return 0
+
+
+def _each(args: argparse.Namespace) -> int:
+    """``--each``: every file fitted on its own into population.csv and population.png; 130 when interrupted."""
+    from footsim.fitting import coordinates
+    from footsim.studies import population
+    try:
+        rows = population.identify_each(args.data, args.out, _options(args), processes=args.processes,
+                                        workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                                        params=args.params, fit=[n.strip() for n in args.fit.split(",") if n.strip()],
+                                        bounds=coordinates.parse_bounds(args.bounds), end_fraction=args.end_fraction,
+                                        intervals=args.intervals, com=args.com, flags=FLAGS)
+    except KeyboardInterrupt:
+        done = len(list((Path(args.out) / population.FITS).glob("*.json")))
+        print(f"\ninterrupted: {done} of {len(args.data)} files are saved in {args.out}; run the same command "
+              "with --resume to continue", file=sys.stderr)
+        return 130
+    failed = [r for r in rows if r["status"] == "failed"]
+    for r in failed:
+        print(f"failed: {r['file']}: {r['message']}")
+    print(f"{len({r['file'] for r in rows}) - len(failed)} of {len(args.data)} files identified, "
+          f"{len(rows) - len(failed)} stances; wrote {Path(args.out) / population.TABLE}, "
+          f"{Path(args.out) / population.FIGURE}")
     return 0
 
 
