@@ -1,4 +1,4 @@
-# footsim: make derive | demo (both presets' tables) | test | bench | fmu. The first use creates .venv and installs footsim into it.
+# footsim: make derive | demo (both presets' tables) | test | bench | fmu | docs. The first use creates .venv and installs footsim into it.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python

@@ -25,6 +25,10 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "identify", "load_params"]
 
+CONTRA_LOWPASS_HZ = 20.0
+"""[Hz] the other plate's default low-pass: footsim.recordings.conditioning.CONTRA_LOWPASS_DEFAULT_HZ, written
+here so that ``import footsim`` loads nothing (tests/test_conditioning.py checks they agree)."""
+
 
 def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, float]:
     """A preset's parameters with overrides by name.
@@ -59,7 +63,9 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, f
 
 def simulate(source: str | Path | Inputs, params: str | Path | dict | None = None, *, stance: int | None = None,
              mass: float | None = None, side: str | None = None, time_col: str | None = None,
-             force_col: str | None = None, contra_col: str | None = None, **overrides: Any) -> Result:
+             force_col: str | None = None, contra_col: str | None = None, zero: bool = True,
+             lowpass: float | None = None, contra_lowpass: float | None = CONTRA_LOWPASS_HZ,
+             resample: float | None = None, **overrides: Any) -> Result:
     """Simulate one stance of the foot.
 
     Parameters
@@ -80,6 +86,12 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
     time_col, force_col, contra_col : str, optional
         Of a recording: the time, vertical force and other side's force columns (name or 0-based
         index; C3D: platform number).
+    zero, lowpass, contra_lowpass, resample : optional
+        Of a recording, what is done to it before its stance is detected
+        (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
+        the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
+        None: none) and of the other plate's force (default 20 Hz; None: none); resample a time
+        column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     **overrides
         Parameters by name (SI units), checked as in :func:`load_params`.
 
@@ -106,7 +118,7 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
     --------
     >>> r = footsim.simulate("walk", K_T=4e5)
     >>> r["contact_force_N"].max() > 0, r.time[-1]                    # doctest: +SKIP
-    (True, 0.6)
+    (True, 0.75)
     >>> footsim.simulate("trial.mot", stance=2, mass=72.6)           # doctest: +SKIP
     """
     from footsim.errors import InputError
@@ -115,7 +127,8 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
     from footsim.recordings import stance_file
     from footsim.recordings.options import RecordingOptions
     values = _values(params, overrides)
-    options = RecordingOptions(stance, mass, side, time_col, force_col, contra_col).checked()
+    options = RecordingOptions(stance, mass, side, time_col, force_col, contra_col,
+                               **_conditioning(zero, lowpass, contra_lowpass, resample)).checked()
     if isinstance(source, Inputs) or (isinstance(source, str) and source in simulation.CASES):
         options.refuse_without_recording(f"{source!r}" if isinstance(source, str) else "an Inputs table")
         if isinstance(source, str):
@@ -131,8 +144,11 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
 def identify(recordings: str | Path | list, params: str | Path | dict | None = None, *,
              fit: str | list[str] | None = None, mass: Any = None, side: Any = None,
              stance: Any = "all", time_col: Any = None, force_col: Any = None, contra_col: Any = None,
+             zero: Any = True, lowpass: Any = None, contra_lowpass: Any = CONTRA_LOWPASS_HZ, resample: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-             intervals: str = "auto", com: int = 0, out: str | Path | None = None) -> Identification:
+             intervals: str = "auto", com: int = 0, leg_angle_col: Any = None, leg_angle_unit: Any = None,
+             leg_angle: str = "fit", uncertain: dict[str, tuple[float, float]] | None = None,
+             out: str | Path | None = None) -> Identification:
     """Identify the foot's parameters from force-plate recordings.
 
     Fits the simulated contact force to the measured vertical ground reaction force of every
@@ -151,8 +167,15 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
         The parameters to fit: names, or one string ``"E,K_T"``; default E, K_T, K_theta, zeta.
     mass, side, stance, time_col, force_col, contra_col : optional
         Per recording, one value for all or a dict {path or file name: value}: body mass [kg]
-        (default estimated from whole strides), prosthetic side ("left" or "right"), stance
+        (default estimated from whole strides; ``(kg, standard uncertainty kg)`` states its
+        uncertainty, default 1 % of a given mass, 2 % of an estimated one), prosthetic side ("left" or "right"), stance
         (1-based number or "all", the default), the time, force and other side's force columns.
+    zero, lowpass, contra_lowpass, resample : optional
+        Per recording as above, what is done to it before fitting
+        (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
+        the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
+        None: none) and of the other plate's force (default 20 Hz; None: none); resample a time
+        column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     bounds : dict, optional
         Search ranges {name: (lower, upper)} (SI) in place of the defaults
         (footsim.fitting.coordinates).
@@ -164,6 +187,16 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     com : int
         K > 0 fits the centre-of-mass extension: K (1-3) harmonics of the body's vertical
         acceleration per stance (footsim.fitting.com); 0, the paper's model, by default.
+    leg_angle_col, leg_angle_unit : optional
+        Per recording as above: the column of the leg angle theta1 (CSV / OpenSim) and its unit
+        ("deg" or "rad"; default by the column's name, ``_deg`` or ``_rad``).
+    leg_angle : {"fit", "preset"}
+        Without a leg-angle column: fit each stance's leg angle at touchdown (0 to 30 deg) and at
+        toe-off (-35 to -10 deg), theta1 linear between them (default), or assume the preset's.
+    uncertain : dict, optional
+        {parameter: (value, standard uncertainty)} (SI) of fixed parameters known only that well,
+        e.g. ``{"m_p": (1.2, 0.2)}``: their uncertainty widens the intervals (identified.json's
+        ``fixed_inputs`` says how much of each interval each one makes).
     out : str or Path, optional
         A folder to write identified.json, fit.csv and fit.png into.
 
@@ -190,16 +223,39 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     from footsim.fitting import from_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
-           "contra_col": contra_col}
+           "contra_col": contra_col, "leg_angle_col": leg_angle_col, "leg_angle_unit": leg_angle_unit}
     from footsim.recordings.options import RecordingOptions
-    files = {f: RecordingOptions(**{k: _for_file(v, f, None) for k, v in per.items()}).checked() for f in paths}
+    cond = {"zero": zero, "lowpass": lowpass, "contra_lowpass": contra_lowpass, "resample": resample}
+    defaults = {"zero": True, "lowpass": None, "contra_lowpass": CONTRA_LOWPASS_HZ, "resample": None}
+    files = {f: RecordingOptions(**_with_mass_sd({k: _for_file(v, f, None) for k, v in per.items()}),
+                                 **_conditioning(**{k: _for_file(v, f, defaults[k]) for k, v in cond.items()})
+                                 ).checked() for f in paths}
     fit = from_files.coordinates.FIT_DEFAULT if fit is None else fit
     names = [n.strip() for n in fit.split(",")] if isinstance(fit, str) else list(fit)
-    job = from_files.prepare(files, params, names, bounds, end_fraction, intervals, com)
+    job = from_files.prepare(files, params, names, bounds, end_fraction, intervals, com, leg_angle, uncertain)
     done = from_files.fit(job)
     if out is not None:
         from_files.write(Path(out), done)
     return done
+
+
+def _with_mass_sd(options: dict[str, Any]) -> dict[str, Any]:
+    """A recording's options with a mass given as (kg, standard uncertainty kg) split in two."""
+    from footsim.errors import InputError
+    mass = options.get("mass")
+    if isinstance(mass, (tuple, list)):
+        if len(mass) != 2:
+            raise InputError(f"$mass {mass!r}: give kg or (kg, standard uncertainty kg)")
+        options = dict(options, mass=mass[0], mass_sd=mass[1])
+    return options
+
+
+def _conditioning(zero: Any, lowpass: Any, contra_lowpass: Any, resample: Any) -> dict[str, Any]:
+    """RecordingOptions' conditioning fields from the API's keyword arguments: the defaults as None
+    (not given: a case refuses given options), a contra cut-off of None as 0 (no filter)."""
+    return {"zero": None if zero is True else zero, "lowpass": lowpass, "resample": resample,
+            "contra_lowpass": (None if contra_lowpass == CONTRA_LOWPASS_HZ
+                               else 0.0 if contra_lowpass is None else contra_lowpass)}
 
 
 def _for_file(value: Any, path: str, default: Any) -> Any:
