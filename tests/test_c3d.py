@@ -273,3 +273,57 @@ def test_reading_imports_no_symbolic_modules(tmp_path: Path) -> None:
     run = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"
+
+
+# --- files as labs record them: newtons as 'nt', a stored body mass, zero offsets, an untouched plate -------
+
+
+def with_parameter(path: Path, group: str, name: str, value: float) -> Path:
+    """``path`` rewritten with the parameter GROUP:NAME = value (e.g. SUBJECT:WEIGHT)."""
+    c3d = ezc3d.c3d(str(path))
+    c3d.add_parameter(group, name, [value])
+    c3d.write(str(path))
+    return path
+
+
+@pytest.mark.parametrize("unit_name", ["nt", "NT", "Newton", "newtons", "n"])
+def test_newtons_as_real_files_label_them(tmp_path: Path, unit_name: str) -> None:
+    rec, _ = synthetic()
+    read = read_recording(two_plates(tmp_path / "walk.c3d", rec, unit_name))
+    np.testing.assert_allclose(read.force, rec.force, rtol=0, atol=1e-4)
+
+
+@pytest.mark.parametrize(("group", "name"), [("SUBJECT", "WEIGHT"), ("PROCESSING", "Bodymass")])
+def test_the_body_mass_the_file_stores(tmp_path: Path, group: str, name: str) -> None:
+    from footsim.recordings.stances import body_mass
+    rec, _ = synthetic()
+    path = with_parameter(two_plates(tmp_path / "walk.c3d", rec, "nt"), group, name, 82.7)
+    read = read_recording(path)
+    assert read.stored_mass_kg == pytest.approx(82.7) and read.stored_mass_source == f"{group}:{name}"
+    assert body_mass(read, None, 9.81) == (pytest.approx(82.7), f"read from the file ({group}:{name})")
+    assert body_mass(read, 70.0, 9.81) == (70.0, "given (--mass)")
+    assert read_recording(two_plates(tmp_path / "none.c3d", rec)).stored_mass_kg is None
+
+
+def test_offsets_and_an_untouched_plate(tmp_path: Path) -> None:
+    """Plate 1 reads 45 N with nobody on it, plate 2 (no foot on it) 25 N and noise: the issue's walk."""
+    from footsim.fitting import from_files
+    from footsim.recordings.options import RecordingOptions
+    rec, mass = synthetic()
+    noise = np.random.default_rng(2).normal(0.0, 1.0, rec.time.size)
+    channels = plate_channels(rec.force + 45.0, 1) | plate_channels(25.0 + noise, 2)
+    path = write_c3d(tmp_path / "walk.c3d", channels, [(2, [1, 2, 3, 4, 5, 6]), (2, [7, 8, 9, 10, 11, 12])], "nt")
+    path = with_parameter(path, "SUBJECT", "WEIGHT", mass)
+    job = from_files.prepare({str(path): RecordingOptions()}, fit=["zeta"])
+    (f,) = job.files
+    assert f["conditioning"]["offsets"]["force"]["value_N"] == pytest.approx(45.0, abs=1.0)
+    assert f["conditioning"]["offsets"]["contra"]["untouched"]
+    assert f["contra_column"] is None and f["effective_mass_from"] == "walking template"
+    assert f["body_mass_source"] == "read from the file (SUBJECT:WEIGHT)"
+    assert any("platform 2 carries no foot" in w for w in f["warnings"])
+    assert f["stances"] == [1] and job.stances[0].duration_s == pytest.approx(0.75, abs=0.01)
+    from footsim.recordings import conditioning
+    raw = conditioning.read(str(path), RecordingOptions(zero=False))
+    zeroed = conditioning.read(str(path), RecordingOptions())
+    assert not raw.conditioning["offsets"]["force"]["subtracted"]
+    np.testing.assert_allclose(raw.force - zeroed.force, f["conditioning"]["offsets"]["force"]["value_N"])

@@ -6,9 +6,11 @@ Platforms are chosen by number (1-based, the order of FORCE_PLATFORM); by defaul
 the prosthetic side and the other foot the first other platform (2). The time base is the analog
 rate. The vertical force is the force normal to the platform, in the platform's own frame, from its
 analog channels as ezc3d scales them (ANALOG:SCALE, OFFSET, GEN_SCALE), converted to N from
-ANALOG:UNITS; a mostly negative force (force on the plate) is negated and its label gets a '-', as
-in the CSV reader. Platform types 1, 2 and 3 are read. C3D gives a platform no side, so ``side``
-cannot choose one.
+ANALOG:UNITS (N, nt, newton(s), daN, kN, lbf, any case); a mostly negative force (force on the plate)
+is negated and its label gets a '-', as in the CSV reader. Platform types 1, 2 and 3 are read. C3D
+gives a platform no side, so ``side`` cannot choose one. A body mass the file stores
+(:data:`MASS_PARAMETERS`, e.g. SUBJECT:WEIGHT or PROCESSING:Bodymass) is the recording's
+``stored_mass_kg``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,11 @@ from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, fro
 # rows of FORCE_PLATFORM:CHANNEL (0-based) whose sum is the vertical force, by FORCE_PLATFORM:TYPE:
 # 1 (Fx Fy Fz X Y Tz) and 2 (Fx Fy Fz Mx My Mz): Fz; 3 (Kistler fx12 fx34 fy14 fy23 fz1..fz4): fz1..fz4
 VERTICAL_ROWS = {1: (2,), 2: (2,), 3: (4, 5, 6, 7)}
-NEWTONS_PER = {"N": 1.0, "DAN": 10.0, "KN": 1000.0, "LBF": 4.4482216152605}  # ANALOG:UNITS, upper case
+NEWTONS_PER = {"N": 1.0, "NT": 1.0, "NEWTON": 1.0, "NEWTONS": 1.0, "DAN": 10.0, "KN": 1000.0,
+               "LBF": 4.4482216152605}  # ANALOG:UNITS, upper case ('nt': older files)
+MASS_PARAMETERS = (("SUBJECT", "WEIGHT"), ("SUBJECT", "MASS"), ("SUBJECT", "BODYMASS"), ("PROCESSING", "BODYMASS"),
+                   ("PROCESSING", "WEIGHT"), ("PROCESSING", "MASS"))
+"""Where files store the body mass [kg] (GROUP, PARAMETER; matched in any case), the first found is used."""
 _EZC3D_ERRORS = (OSError, RuntimeError, ValueError, IndexError)  # how ezc3d reports a bad file
 
 
@@ -55,7 +61,28 @@ def read(
     contra, contra_label = None, None
     if contra_n is not None:
         contra, contra_label = oriented(_vertical(path, c3d, contra_n, time), f"platform {contra_n}")
-    return Recording(path, frozen(time), frozen(force), frozen(contra), force_label, contra_label)
+    mass, where = stored_mass(c3d)
+    return Recording(path, frozen(time), frozen(force), frozen(contra), force_label, contra_label, mass, where)
+
+
+def stored_mass(c3d: ezc3d.c3d) -> tuple[float | None, str | None]:
+    """The body mass [kg] the file stores and where ('SUBJECT:WEIGHT'), or (None, None); zero or
+    non-numeric values count as not stored."""
+    groups = {g.upper(): g for g in c3d["parameters"]}
+    for group, name in MASS_PARAMETERS:
+        if group not in groups:
+            continue
+        params = c3d["parameters"][groups[group]]
+        keys = {k.upper(): k for k in params if isinstance(params[k], dict)}
+        if name not in keys:
+            continue
+        try:
+            value = float(np.ravel(params[keys[name]]["value"])[0])
+        except (TypeError, ValueError, IndexError):
+            continue
+        if np.isfinite(value) and value > 0:
+            return value, f"{groups[group]}:{keys[name]}"
+    return None, None
 
 
 def _open(path: str) -> ezc3d.c3d:

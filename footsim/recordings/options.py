@@ -1,7 +1,8 @@
-"""How to read one force-plate recording: the stance, the body mass, the side and the columns.
+"""How to read one force-plate recording: the stance, the body mass, the side, the columns and the conditioning.
 
     options = RecordingOptions(stance=2, mass=72.6, side="left").checked()
     options.given()          # ('stance', 'mass', 'side'): the arguments that were set
+    RecordingOptions(zero=False, lowpass=50.0, contra_lowpass=0, resample=1000.0)  # footsim.recordings.conditioning
 
 The same options serve ``footsim.simulate`` / ``simulate --inputs`` (one stance) and
 ``footsim.identify`` / ``identify`` (one stance or all). Errors name the arguments (``$mass``,
@@ -10,6 +11,7 @@ footsim.errors), which the command line renders as its flags.
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass, fields
 
 from footsim.errors import InputError
@@ -33,6 +35,24 @@ class RecordingOptions:
     time_col, force_col, contra_col : str or None
         The time column, the prosthetic side's vertical force and the other side's (names or
         0-based indices; C3D: platform numbers).
+    zero : bool or None
+        Subtract each plate's zero offset (None: yes; False: keep the raw force).
+    lowpass : float or None
+        Cut-off [Hz] of the zero-lag low-pass of the fitted force (None: the default, none).
+    contra_lowpass : float or None
+        Cut-off [Hz] of the other plate's low-pass (None: the default; 0: none).
+    resample : float or None
+        Resample onto a uniform grid of this rate [Hz] (None: the time column must be uniform).
+
+    mass_sd : float or None
+        The body mass's standard uncertainty [kg] (None: the identification's default,
+        :data:`footsim.fitting.fixed_inputs.MASS_SD_FRACTION`).
+    leg_angle_col : str or None
+        The column of the leg angle theta1 (CSV / OpenSim; None: no measured leg angle).
+    leg_angle_unit : str or None
+        'deg' or 'rad' (None: by the column's name, ``_deg`` or ``_rad``).
+
+    The conditioning and its defaults: :mod:`footsim.recordings.conditioning`.
     """
 
     stance: int | str | None = None
@@ -41,6 +61,13 @@ class RecordingOptions:
     time_col: str | None = None
     force_col: str | None = None
     contra_col: str | None = None
+    zero: bool | None = None
+    lowpass: float | None = None
+    contra_lowpass: float | None = None
+    resample: float | None = None
+    mass_sd: float | None = None
+    leg_angle_col: str | None = None
+    leg_angle_unit: str | None = None
 
     def given(self) -> tuple[str, ...]:
         """The names of the options that are set."""
@@ -58,7 +85,20 @@ class RecordingOptions:
             if not (text.isdigit() and int(text) >= 1):
                 raise InputError(f"$stance {text!r}: give a stance number (1, 2, ...) or 'all'")
             stance = int(text)
-        return RecordingOptions(stance, self.mass, self.side, self.time_col, self.force_col, self.contra_col)
+        for name in ("lowpass", "contra_lowpass", "resample"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)
+                                          and (value > 0 or (value == 0 and name == "contra_lowpass"))):
+                zero = " (0: no filter)" if name == "contra_lowpass" else ""
+                raise InputError(f"${name} {value}: give a positive frequency in Hz{zero}")
+        if self.mass_sd is not None and not (isinstance(self.mass_sd, (int, float)) and math.isfinite(self.mass_sd)
+                                             and self.mass_sd >= 0):
+            raise InputError(f"$mass uncertainty {self.mass_sd}: give a standard uncertainty >= 0 kg")
+        if self.leg_angle_unit is not None and self.leg_angle_unit not in ("deg", "rad"):
+            raise InputError(f"$leg_angle_unit {self.leg_angle_unit!r}: deg or rad")
+        if self.zero is not None and not isinstance(self.zero, bool):
+            raise InputError(f"$zero {self.zero!r}: give True or False")
+        return dataclasses.replace(self, stance=stance)
 
     def refuse_without_recording(self, what: str) -> None:
         """``what`` (a case, an inputs table) is no recording: any option set is an InputError."""

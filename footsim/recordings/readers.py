@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
+from footsim.recordings import conditioning
 from footsim.recordings.options import SIDES
 from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, frozen, oriented
 
@@ -62,6 +63,7 @@ def read_recording(
     force_col: str | None = None,
     contra_col: str | None = None,
     side: str | None = None,
+    regular: bool = True,
 ) -> Recording:
     """Read time [s] and vertical GRF [N] of the prosthetic side (and of the other side, if present).
 
@@ -70,7 +72,9 @@ def read_recording(
     Without ``side`` the prosthetic side is the right one, or the first plate. A force column
     that is mostly negative (force on the plate instead of on the foot) is negated and its
     label gets a leading '-'. A ``.c3d`` file is read by :func:`footsim.recordings.c3d.read`: there
-    ``force_col`` and ``contra_col`` are force-platform numbers (1-based).
+    ``force_col`` and ``contra_col`` are force-platform numbers (1-based). Time must increase
+    strictly; with ``regular`` it must also be uniform, without gaps
+    (:func:`footsim.recordings.conditioning.time_problem`; else ``$resample`` resamples it).
     """
     name = str(path)
     if side is not None and side not in SIDES:
@@ -80,11 +84,11 @@ def read_recording(
             c3d,  # imports ezc3d, which the other formats do not need
         )
 
-        return c3d.read(name, time_col, force_col, contra_col, side)
+        return c3d.read(name, time_col, force_col, contra_col, side)  # the analog rate: uniform
     table = _parse_table(name, _read_lines(name))
     time_i, force_i, contra_i = _choose_columns(name, table, time_col, force_col, contra_col, side)
     time = _values(name, table, time_i)
-    _check_time(name, table, time_i, time)
+    _check_time(name, table, time_i, time, regular)
     force, force_label = oriented(_values(name, table, force_i), table.names[force_i])
     check_unit(name, f"column {force_label!r}", force)
     contra, contra_label = None, None
@@ -377,8 +381,8 @@ def number(cell: str, where: str) -> float:
     return value
 
 
-def _check_time(path: str, table: _Table, index: int, time: np.ndarray) -> None:
-    """Time must increase strictly, in seconds."""
+def _check_time(path: str, table: _Table, index: int, time: np.ndarray, regular: bool = True) -> None:
+    """Time must increase strictly, in seconds, and (``regular``) uniformly, to the cells' rounding."""
     name = table.names[index]
     steps = np.diff(time)
     bad = np.flatnonzero(steps <= 0)
@@ -396,3 +400,54 @@ def _check_time(path: str, table: _Table, index: int, time: np.ndarray) -> None:
             f"{path}, column {name!r}: median time step {step:g}; expected seconds, "
             "this looks like milliseconds or frame numbers"
         )
+    if not regular:
+        return
+    problem = conditioning.time_problem(time, _resolution([cells[index] for _, cells in table.rows]))
+    if problem is not None:
+        k, what = problem
+        raise InputError(f"{path}, line {table.rows[k][0]}, column {name!r}: {what}; give $resample HZ "
+                         "to resample the recording")
+
+
+def _resolution(cells: list[str]) -> float:
+    """The rounding [s] of a column's cells: 10^-(most decimals written), 0 for exponent forms."""
+    if any("e" in c.lower() for c in cells):
+        return 0.0
+    decimals = max((len(c.strip().partition(".")[2]) for c in cells), default=0)
+    return 10.0 ** -decimals
+
+
+LEG_ANGLE_UNITS = ("deg", "rad")
+MAX_LEG_ANGLE_RAD = 1.5
+"""[rad] a leg angle beyond +-86 deg is no shank in stance: the column is in degrees or is another one."""
+
+
+def read_leg_angle(path: str | Path, column: str, unit: str | None = None, time_col: str | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, str]:
+    """The leg angle theta1 (the shank to the vertical, the model's sign: positive forward at heel
+    strike) of a CSV or OpenSim file: its time [s], theta1 [rad] and the column's name. ``unit``
+    'deg' or 'rad'; None: by the column's name (``..._deg``, ``..._rad``), else an InputError
+    naming ``$leg_angle_unit``."""
+    name = str(path)
+    if Path(name).suffix.lower() == C3D_SUFFIX:
+        raise InputError(f"{name}: $leg_angle_col names a column of a CSV or OpenSim file, not of a C3D file")
+    if unit is not None and unit not in LEG_ANGLE_UNITS:
+        raise InputError(f"$leg_angle_unit {unit!r}: deg or rad")
+    table = _parse_table(name, _read_lines(name))
+    columns = ([_headerless_column(i) for i in range(len(table.names))] if table.header_line is None
+               else [_classify(i, n) for i, n in enumerate(table.names)])
+    time_i = _resolve(name, table, time_col, "time") if time_col else _detect_time(name, table, columns)
+    leg_i = _resolve(name, table, column, "leg angle")
+    label = table.names[leg_i]
+    if unit is None:
+        unit = next((u for u in LEG_ANGLE_UNITS if label.lower().endswith(f"_{u}") or f"({u})" in label.lower()), None)
+        if unit is None:
+            raise InputError(f"{name}: leg-angle column {label!r} does not say its unit (_deg or _rad in its "
+                             "name): give $leg_angle_unit deg or rad")
+    theta = _values(name, table, leg_i)
+    theta = np.radians(theta) if unit == "deg" else theta
+    if np.max(np.abs(theta)) > MAX_LEG_ANGLE_RAD:
+        raise InputError(f"{name}, column {label!r}: |leg angle| up to {np.degrees(np.max(np.abs(theta))):.0f} deg "
+                         f"read as {unit}; a shank in stance stays within +-{np.degrees(MAX_LEG_ANGLE_RAD):.0f} deg "
+                         "(wrong $leg_angle_unit?)")
+    return _values(name, table, time_i), theta, label

@@ -9,7 +9,7 @@ types.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,10 @@ class Recording:
     contra: np.ndarray | None  # contralateral vertical GRF [N]
     force_label: str
     contra_label: str | None
+    stored_mass_kg: float | None = None  # the body mass the file stores (C3D), if any
+    stored_mass_source: str | None = None  # where: 'SUBJECT:WEIGHT' ...
+    notes: tuple[str, ...] = ()  # warnings about what was done to it (footsim.recordings.conditioning)
+    conditioning: dict = field(default_factory=dict)  # what was done to it (identified.json's "conditioning")
 
 
 def oriented(force: np.ndarray, label: str) -> tuple[np.ndarray, str]:

@@ -8,8 +8,8 @@ An inputs table is a CSV (comma, semicolon or tab) whose header names ``time_s``
 ``weight_share`` (0-1) or ``effective_mass_kg`` (w = M / M_max), and optionally ``theta1_deg``
 (without it: the preset's linear leg angle from theta1_start to theta1_end over the span); other
 columns are ignored. The stance lasts the span of ``time_s``, shifted to start at 0. Any other file
-(no such column, or .mot, .sto, .c3d) is a force-plate recording, read as identify.py reads it: the
-stance from :mod:`footsim.recordings.stances`, M(t) from the other foot
+(no such column, or .mot, .sto, .c3d) is a force-plate recording, read and conditioned as identify.py
+reads it (:mod:`footsim.recordings.conditioning`: zero offsets, filters): the stance from :mod:`footsim.recordings.stances`, M(t) from the other foot
 (:func:`footsim.recordings.contralateral.stance_share`), M_max = body mass - m_p, T the stance's duration. Bad input raises InputError naming the file and line.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ from footsim.errors import InputError
 from footsim.model.prescribed import Inputs, check_stages, linear_theta1
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
-from footsim.recordings import contralateral, readers, stances
+from footsim.recordings import conditioning, contralateral, readers, stances
 from footsim.recordings.options import RecordingOptions
 from footsim.recordings.recording import Recording
 
@@ -56,7 +56,7 @@ def load(path: str | Path, values: dict[str, float], options: RecordingOptions |
         options.refuse_without_recording(f"{path} (an inputs table)")
         return read_table(path, values)
     try:
-        rec = readers.read_recording(path, options.time_col, options.force_col, options.contra_col, options.side)
+        rec = conditioning.read(str(path), options.checked())
     except InputError as exc:
         if not _has_header(path) or options.given():
             raise
@@ -219,9 +219,29 @@ def from_recording(rec: Recording, values: dict[str, float], options: RecordingO
                    f"M_max = {v['M_max']:.1f} kg, w from the {contralateral.share_source(table)}; leg angle linear "
                    "from theta1_start to theta1_end")
     completion = () if table is None else table.completion
-    notes = (*s.assumptions, *(f"{c['where']}: {c['reason']}" for c in completion))
+    plateau = stances.plateau_warning(rec, [s], mass, values["g"])
+    description += "; " + describe(rec.conditioning)
+    notes = (*rec.notes, *([plateau] if plateau else []), *s.assumptions,
+             *(f"{c['where']}: {c['reason']}" for c in completion))
     return FileStance(name, rec.path, f"{Path(rec.path).name}, stance {number}", v, inputs, description,
                       tuple(notes))
+
+
+def describe(report: dict) -> str:
+    """One line of what :mod:`footsim.recordings.conditioning` did (its ``report``): offsets, filters."""
+    parts = []
+    for plate, off in report.get("offsets", {}).items():
+        if off.get("subtracted"):
+            parts.append(f"{plate} offset {off['value_N']:.3g} N subtracted ({off['samples']} unloaded samples)")
+        elif off.get("untouched"):
+            parts.append(f"{plate} plate untouched, not used")
+        else:
+            parts.append(f"{plate} not zeroed")
+    for plate, f in report.get("filters", {}).items():
+        parts.append(f"{plate} low-pass {f['cutoff_Hz']:g} Hz" if f else f"{plate} not filtered")
+    if report.get("time", "").startswith("resampled"):
+        parts.append(report["time"])
+    return ", ".join(parts)
 
 
 def _chosen(rec: Recording, stance: int | str | None) -> tuple[stances.Stance, int]:

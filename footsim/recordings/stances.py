@@ -50,6 +50,10 @@ CROPPED_END_EXTRA_FRACTION = 0.15
 fit stretches its duration that far)."""
 MASS_RANGE_KG = (10.0, 400.0)
 """A body mass in kilograms lies in this range."""
+PLATEAU_SPAN = (0.2, 0.8)
+"""The middle of a stance, as fractions of its samples above the contact threshold."""
+PLATEAU_BODY_WEIGHTS = (0.6, 1.3)
+"""A walking stance's plateau lies within these multiples of the body weight."""
 
 
 @dataclass(frozen=True)
@@ -226,7 +230,8 @@ def estimate_body_mass(
 
 
 def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]:
-    """The body mass [kg] of a recording and where it came from: ``mass``, or estimated from whole strides.
+    """The body mass [kg] of a recording and where it came from: ``mass``, the one the file stores
+    (:attr:`Recording.stored_mass_kg`), or estimated from whole strides.
 
     Raises
     ------
@@ -238,6 +243,11 @@ def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]
         if not (np.isfinite(mass) and lo <= mass <= hi):
             raise InputError(f"$mass {mass:g}: a body mass in kilograms lies between {lo:g} and {hi:g}")
         return float(mass), "given (--mass)"
+    if rec.stored_mass_kg is not None:
+        if not lo <= rec.stored_mass_kg <= hi:
+            raise InputError(f"{rec.path}: the body mass the file stores ({rec.stored_mass_source}) is "
+                             f"{rec.stored_mass_kg:g} kg, not between {lo:g} and {hi:g}; give it with $mass KG")
+        return float(rec.stored_mass_kg), f"read from the file ({rec.stored_mass_source})"
     try:
         estimate, method = estimate_body_mass(rec.time, rec.force, rec.contra, g, source=rec.path)
     except InputError as exc:
@@ -246,6 +256,23 @@ def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]
         raise InputError(f"{rec.path}: estimated body mass {estimate:.3g} kg is implausible; "
                          "give it with $mass KG")
     return float(estimate), f"estimated: {method}"
+
+
+def plateau_warning(rec: Recording, found: list[Stance], mass_kg: float, g: float) -> str | None:
+    """A warning when the force contradicts the body mass: the median force over the middle
+    (:data:`PLATEAU_SPAN`) of the usable stances outside :data:`PLATEAU_BODY_WEIGHTS` body weights."""
+    inner = [rec.force[s.start + int(PLATEAU_SPAN[0] * (s.stop - s.start)):
+                       s.start + int(PLATEAU_SPAN[1] * (s.stop - s.start))] for s in found if s.reason is None]
+    inner = [x for x in inner if x.size]
+    if not inner:
+        return None
+    ratio = float(np.median(np.concatenate(inner))) / (mass_kg * g)
+    lo, hi = PLATEAU_BODY_WEIGHTS
+    if lo <= ratio <= hi:
+        return None
+    return (f"{rec.path}: the stance force's plateau (median over {100 * PLATEAU_SPAN[0]:.0f}-"
+            f"{100 * PLATEAU_SPAN[1]:.0f} % of the stance) is {ratio:.2f} body weights of {mass_kg:.1f} kg, "
+            f"outside the {lo:g}-{hi:g} of walking: the body mass or the force's scale is wrong, or this is no walk")
 
 
 def effective_mass_max(mass_kg: float, values: dict[str, float], source: str) -> float:
