@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from footsim.model.prescribed import Inputs
     from footsim.model.simulation import Result
 
-__all__ = ["simulate", "identify", "load_params"]
+__all__ = ["simulate", "identify", "identify_each", "load_params"]
 
 CONTRA_LOWPASS_HZ = 20.0
 """[Hz] the other plate's default low-pass: footsim.recordings.conditioning.CONTRA_LOWPASS_DEFAULT_HZ, written
@@ -237,6 +237,46 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     if out is not None:
         from_files.write(Path(out), done)
     return done
+
+
+def identify_each(recordings: list, out: str | Path, options: Any = None, **kwargs: Any) -> list[dict]:
+    """Identify each recording on its own (many subjects at once), in parallel, as
+    ``footsim identify --each`` does (:func:`footsim.studies.population.identify_each`).
+
+    Parameters
+    ----------
+    recordings : list of str or Path
+        The recordings, each fitted alone (its own stances jointly).
+    out : str or Path
+        The folder of population.csv, population.png and the per-recording results (fits/).
+    options : RecordingOptions or dict of str to RecordingOptions, optional
+        How to read the recordings (:class:`footsim.recordings.options.RecordingOptions`): one for
+        all, or one per recording.
+    **kwargs
+        ``processes``, ``workers`` or ``scheduler`` (where the fits run: default one process per
+        core), ``resume``, ``progress``, and the fit's arguments as in :func:`identify` (``params``,
+        ``fit``, ``bounds``, ``end_fraction``, ``intervals``, ``com``, ...).
+
+    Returns
+    -------
+    list of dict
+        population.csv's rows, one per recording and stance (a failed recording: one row, its error).
+
+    Raises
+    ------
+    footsim.errors.InputError
+        A bad argument, or a resume with other recordings or options than the interrupted run's.
+
+    Examples
+    --------
+    >>> from footsim.recordings.options import RecordingOptions
+    >>> rows = footsim.identify_each(["s01.csv", "s02.csv"], "out/pop", RecordingOptions(mass=72.6),
+    ...                              fit=["E", "zeta"], workers=2)                    # doctest: +SKIP
+    >>> rows[0]["zeta_1"], rows[0]["zeta_lo_1"], rows[0]["status"]                    # doctest: +SKIP
+    ('0.43', '0.39', 'ok')
+    """
+    from footsim.studies import population
+    return population.identify_each(recordings, out, options, **kwargs)
 
 
 def _with_mass_sd(options: dict[str, Any]) -> dict[str, Any]:

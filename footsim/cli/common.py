@@ -20,7 +20,7 @@ from typing import Callable
 from footsim.errors import DivergenceError, InputError, StaleBuildError
 
 
-FLAGS = {"source": "--inputs"}
+FLAGS = {"source": "--inputs", "zero": "--no-zero"}
 """The command line's flag for each library argument whose flag is not ``--`` and its name."""
 
 
@@ -50,6 +50,33 @@ def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
     rec.add_argument("--time-col", metavar="C", help="time column (name or 0-based index)")
     rec.add_argument("--force-col", metavar="C", help="vertical force of the prosthetic side (C3D: platform number)")
     rec.add_argument("--contra-col", metavar="C", help="vertical force of the other side (C3D: platform number)")
+    rec.add_argument("--no-zero", dest="zero", action="store_false", default=None,
+                     help="keep each plate's raw force (default: its zero offset, from its swing phases, is subtracted)")
+    rec.add_argument("--lowpass", type=frequency, metavar="HZ",
+                     help="zero-lag 4th-order Butterworth low-pass of the fitted force, cut-off [Hz] (default: none)")
+    rec.add_argument("--contra-lowpass", type=frequency, metavar="HZ",
+                     help="the same filter on the other plate's force, cut-off [Hz] (default 20; 0 or off: none)")
+    rec.add_argument("--resample", type=frequency, metavar="HZ",
+                     help="resample a time column with gaps or varying steps onto a uniform grid [Hz] "
+                          "(linear interpolation; default: such a column is refused)")
+
+
+def recording_options(args: argparse.Namespace):
+    """The RecordingOptions of :func:`add_recording_options`' flags (a 0 contra cut-off: no filter;
+    other zeros are refused by the options' check)."""
+    from footsim.recordings.options import RecordingOptions
+    return RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col,
+                            args.zero, args.lowpass, args.contra_lowpass, args.resample)
+
+
+def frequency(text: str) -> float:
+    """A frequency [Hz] from the command line; 'off' or 'none' is 0 (no filter)."""
+    if text.strip().lower() in ("off", "none"):
+        return 0.0
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{text!r}: not a frequency in Hz") from None
 
 
 def _expected(exc: BaseException) -> bool:

@@ -6,6 +6,7 @@
                      [--contra-lowpass [FILE=]HZ] [--resample [FILE=]HZ] [--params TOML] [--fit NAMES]
                      [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
                      [--com K] [--out DIR]
+                     [--each [--processes N | --workers N | --scheduler ADDR] [--resume]]
 
 Reads CSV (with or without header) and OpenSim .mot/.sto ground-reaction files, detects the
 stance phases of the prosthetic side, fits the simulated contact force to the measured one with
@@ -17,6 +18,12 @@ stance with its own heel-strike shift, duration change and touchdown velocity) a
 file and per stance. The per-file options take a plain value for every file, or FILE=VALUE for
 one (FILE as given on the command line, or its name); both may be repeated, e.g.
 ``a.mot b.csv --mass 72.6 --side a.mot=left``.
+
+``--each`` fits each file on its own instead (many subjects at once), in parallel: ``--processes N``
+(default one per core), ``--workers N`` (a Dask LocalCluster) or ``--scheduler tcp://HOST:PORT``;
+writes ``population.csv`` (a row per file and stance, a failed file a row with its error) and
+``population.png`` (footsim/studies/population.py). Ctrl-C exits 130 keeping what is done;
+``--resume`` continues without refitting it.
 
 Before the stances are detected each recording is conditioned (footsim/recordings/conditioning.py):
 each plate's zero offset, estimated from its swing phases, is subtracted (``--no-zero`` keeps the raw
@@ -185,10 +192,8 @@ def _main(args: argparse.Namespace) -> int:
     for name in ("processes", "workers", "scheduler", "resume"):
         if getattr(args, name):
             raise InputError(f"--{name}: only with --each (each file fitted on its own)")
-    from footsim.fitting import coordinates, from_files
-    job = from_files.prepare(_options(args), args.params, [n.strip() for n in args.fit.split(",") if n.strip()],
-                                 coordinates.parse_bounds(args.bounds), args.end_fraction, args.intervals,
-                                 args.com)
+    from footsim.fitting import from_files
+    job = from_files.prepare(_options(args), **_fit_arguments(args))
     from footsim.recordings.stance_file import describe
     for f in job.files:
         for warning in f["warnings"]:
@@ -215,16 +220,20 @@ def _main(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit_arguments(args: argparse.Namespace) -> dict:
+    """The keyword arguments of footsim.fitting.from_files.prepare (all but the files' options)."""
+    return {"params": args.params, "fit": [n.strip() for n in args.fit.split(",") if n.strip()],
+            "bounds": coordinates.parse_bounds(args.bounds), "end_fraction": args.end_fraction,
+            "intervals": args.intervals, "com": args.com}
+
+
 def _each(args: argparse.Namespace) -> int:
     """``--each``: every file fitted on its own into population.csv and population.png; 130 when interrupted."""
-    from footsim.fitting import coordinates
     from footsim.studies import population
     try:
         rows = population.identify_each(args.data, args.out, _options(args), processes=args.processes,
                                         workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-                                        params=args.params, fit=[n.strip() for n in args.fit.split(",") if n.strip()],
-                                        bounds=coordinates.parse_bounds(args.bounds), end_fraction=args.end_fraction,
-                                        intervals=args.intervals, com=args.com, flags=FLAGS)
+                                        flags=FLAGS, **_fit_arguments(args))
     except KeyboardInterrupt:
         done = len(list((Path(args.out) / population.FITS).glob("*.json")))
         print(f"\ninterrupted: {done} of {len(args.data)} files are saved in {args.out}; run the same command "

@@ -2,7 +2,8 @@
 
     footsim simulate [--case walk|impact|run|all] [--params FILE] [--set NAME=VALUE ...] [--out DIR]
     footsim simulate --inputs FILE [--stance K] [--mass KG] [--side left|right]
-                     [--time-col C] [--force-col C] [--contra-col C] [--params FILE] [--set ...] [--out DIR]
+                     [--time-col C] [--force-col C] [--contra-col C] [--no-zero] [--lowpass HZ]
+                     [--contra-lowpass HZ] [--resample HZ] [--params FILE] [--set ...] [--out DIR]
 
 A case prints the table of our numbers against the paper's; with --out it writes one CSV per case,
 summary.json and the PNG figures of the paper (Figs. 3a, 3b, 4a, 4b, 5, 6).
@@ -20,7 +21,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from footsim.cli.common import Parser, add_recording_options, flags
+from footsim.cli.common import Parser, add_recording_options, flags, recording_options
 from footsim.errors import InputError
 from footsim.model import output, params, simulation
 from footsim.model.paper import PEAK_FORCES_N, TARGETS
@@ -89,9 +90,7 @@ def _main(args: argparse.Namespace) -> int:
         if args.case is not None:
             raise InputError("footsim simulate: give --case or --inputs, not both")
         return stance(args, values)
-    from footsim.recordings.options import RecordingOptions
-    RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
-                     args.contra_col).refuse_without_recording("footsim simulate (a case)")
+    recording_options(args).refuse_without_recording("footsim simulate (a case)")
     case = args.case or "walk"
     cases = simulation.CASES if case == "all" else (case,)
     results = {c: simulation.simulate(c, values) for c in cases}
@@ -114,9 +113,7 @@ def _main(args: argparse.Namespace) -> int:
 def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     """--inputs FILE: one stance, its summary and outputs."""
     from footsim.recordings import stance_file
-    from footsim.recordings.options import RecordingOptions
-    options = RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col,
-                                             args.contra_col)
+    options = recording_options(args)
     st = stance_file.load(args.inputs, values, options)
     r = simulation.simulate_stance(st.name, st.values, st.inputs)
     for line in (*st.notes, *simulation.warnings(r)):

@@ -19,14 +19,14 @@ import copy
 import csv
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting import coordinates
-from footsim.recordings import readers
+from footsim.recordings import conditioning, readers
 from footsim.recordings.options import RecordingOptions
 
 if TYPE_CHECKING:
@@ -47,6 +47,8 @@ class FitJob:
     intervals: str
     preset: str
     com_harmonics: int = 0
+    leg_angle: str = "preset"     # "given column", "fitted" or "preset"
+    fixed: list = field(default_factory=list)   # fixed inputs with an uncertainty (fitting.fixed_inputs)
 
 
 class Identification:
@@ -117,36 +119,110 @@ class Identification:
 
 def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None = None, fit: list[str] | tuple = coordinates.FIT_DEFAULT,
             bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
-            intervals: str = "auto", com: int | str = 0) -> FitJob:
-    """Read and check the recordings and options (module docstring)."""
+            intervals: str = "auto", com: int | str = 0, leg_angle: str = "fit",
+            uncertain: dict[str, tuple[float, float]] | None = None) -> FitJob:
+    """Read and check the recordings and options (module docstring). ``leg_angle``: where no
+    recording gives it (``RecordingOptions.leg_angle_col``), "fit" (each stance's leg angle at
+    touchdown and toe-off fitted) or "preset" (the preset's theta1_start to theta1_end, assumed);
+    ``uncertain``: {parameter: (value, standard uncertainty)} of fixed parameters known only that
+    well (SI); each body mass has its own (``RecordingOptions.mass_sd``, else
+    :data:`footsim.fitting.fixed_inputs.MASS_SD_FRACTION`)."""
     if not files:
         raise InputError("give at least one recording")
+    if leg_angle not in ("fit", "preset"):
+        raise InputError(f"$leg_angle {leg_angle!r}: fit or preset")
     com_harmonics = com_mod.check_harmonics(com)
     if intervals not in ("auto", "profile", "wald"):
         raise InputError(f"$intervals {intervals!r}: choose auto, profile or wald")
     opts = {str(f): o.checked() for f, o in files.items()}
     overrides = coordinates.parse_bounds([f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in (bounds or {}).items()])
     ranges = coordinates.with_overrides(overrides)
-    recs = {f: readers.read_recording(f, o.time_col, o.force_col, o.contra_col, o.side) for f, o in opts.items()}
+    recs = {f: conditioning.read(f, o) for f, o in opts.items()}
     # the files first: a bad one is refused before the fitting modules load
     from footsim.fitting import stance_windows
     from footsim.model import params as params_mod
-    from footsim.recordings.stances import body_mass, effective_mass_max
+    from footsim.recordings.stances import body_mass, effective_mass_max, numbered, plateau_warning
     values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
               else params_mod.load(Path(params) if params else None))
     names = list(fit)
+    for name, (value, sd) in (uncertain or {}).items():
+        if name not in values or name in names or name == "M_max":
+            raise InputError(f"$uncertain {name}: not a fixed parameter of the preset"
+                             + (" (it is fitted)" if name in names else ""))
+        if not (math.isfinite(value) and math.isfinite(sd) and sd >= 0):
+            raise InputError(f"$uncertain {name}={value}:{sd}: give a finite value and a standard uncertainty >= 0")
+        values[name] = float(value)
     coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
     end = stance_windows.END_FRACTION if end_fraction is None else end_fraction
-    reports, stances = [], []
+    reports, stances, masses = [], [], []
     for f, rec in recs.items():
         mass, mass_source = body_mass(rec, opts[f].mass, values["g"])
         effective_mass_max(mass, values, f)
-        found, skipped = stance_windows.build(rec, values, mass, str(opts[f].stance or "all"), len(names), end)
+        found, skipped = _stances(rec, opts[f], values, mass, len(names), end)
         stances += found
-        reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped))
+        masses.append(mass)
+        plateau = plateau_warning(rec, numbered(rec.time, rec.force, rec.path)[0], mass, values["g"])
+        reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped, plateau))
     values["M_max"] = reports[0]["body_mass_kg"] - values["m_p"]
     preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
-    return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics)
+    given = [s.leg_time is not None for s in stances]
+    if any(given) and not all(given):
+        raise InputError("$leg_angle_col: give the leg-angle column for every recording or for none")
+    source = "given column" if all(given) else "fitted" if leg_angle == "fit" else "preset"
+    fixed = _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain or {})
+    return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics,
+                  source, fixed)
+
+
+def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int, end: float):
+    """The recording's stance windows (:func:`footsim.fitting.stance_windows.build`) with the
+    measured leg angle where ``o.leg_angle_col`` names it, and the stances left out."""
+    from footsim.fitting import stance_windows
+    found, skipped = stance_windows.build(rec, values, mass, str(o.stance or "all"), n_fitted, end)
+    if o.leg_angle_col is None:
+        return found, skipped
+    t, theta, _ = readers.read_leg_angle(rec.path, o.leg_angle_col, o.leg_angle_unit, o.time_col)
+    return [replace(s, leg_time=t - s.heel_strike_s, leg_angle=theta) for s in found], skipped
+
+
+def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) -> list:
+    """The fixed inputs with their uncertainty: each recording's body mass (its ``mass_sd``, else
+    1 % of a given mass and 2 % of an estimated one) and the ``uncertain`` parameters."""
+    from footsim.fitting.fixed_inputs import ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, FixedInput
+    files = list(recs)
+    base = [_stances(recs[f], opts[f], values, masses[j], len(names), end)[0] for j, f in enumerate(files)]
+
+    def moved_mass(j: int):
+        def move(d: float):
+            found = list(base)
+            found[j] = _stances(recs[files[j]], opts[files[j]], values, masses[j] + d, len(names), end)[0]
+            return [s for group in found for s in group], values
+        return move
+
+    out = []
+    for j, f in enumerate(files):
+        o = opts[f]
+        if o.mass_sd is not None:
+            sd, why = float(o.mass_sd), "given"
+        elif o.mass is not None:
+            sd, why = MASS_SD_FRACTION * masses[j], f"default: {100 * MASS_SD_FRACTION:g} % of a given mass"
+        else:
+            sd, why = (ESTIMATED_MASS_SD_FRACTION * masses[j],
+                       f"default: {100 * ESTIMATED_MASS_SD_FRACTION:g} % of a mass estimated from the recording")
+        name = "body_mass" if len(files) == 1 else f"body_mass[{Path(f).name}]"
+        out.append(FixedInput(name, masses[j], sd, "kg", why, moved_mass(j)))
+    everything = [s for group in base for s in group]
+    for name, (value, sd) in uncertain.items():
+        def move(d: float, name=name, value=value):
+            return everything, dict(values, **{name: value + d})
+        out.append(FixedInput(name, float(value), float(sd), _unit(name), "given", move))
+    return out
+
+
+def _unit(name: str) -> str:
+    """A parameter's SI unit (footsim.model.params)."""
+    from footsim.model import params as params_mod
+    return params_mod.units().get(name, "SI")
 
 
 def fit(job: FitJob, lib=None) -> Identification:
@@ -155,7 +231,8 @@ def fit(job: FitJob, lib=None) -> Identification:
     from footsim.fitting.results import json_safe
     from footsim.model.library import load
     result = identification.identify(job.stances, job.values, job.names, lib or load(), bounds=job.bounds,
-                                     intervals=job.intervals, com_harmonics=job.com_harmonics)
+                                     intervals=job.intervals, com_harmonics=job.com_harmonics,
+                                     fit_leg=job.leg_angle == "fitted", fixed=job.fixed)
     return Identification(result, json_safe(_report(job, result)))
 
 
@@ -170,10 +247,13 @@ def write(out: Path, done: Identification) -> list[Path]:
     return [Path(out) / n for n in names]
 
 
-def _file_report(rec, o: RecordingOptions, mass: float, mass_source: str, stances, skipped) -> dict:
+def _file_report(rec, o: RecordingOptions, mass: float, mass_source: str, stances, skipped,
+                 plateau: str | None) -> dict:
     """What identified.json says about one recording before the fit."""
     contra = rec.contra is not None
     return {
+        "conditioning": rec.conditioning,
+        "warnings": [*rec.notes, *([plateau] if plateau else [])],
         "recording": rec.path, "force_column": rec.force_label, "contra_column": rec.contra_label,
         "side": o.side or "right (default)", "body_mass_kg": mass, "body_mass_source": mass_source,
         "stances": [s.number for s in stances], "skipped_stances": skipped,
@@ -205,7 +285,12 @@ def _report(job: FitJob, result) -> dict:
         "search_ranges": {n: {"bounds": list(bounds[n][:2]), "space": "log" if bounds[n][2] else "linear",
                               "source": "--bounds" if n in job.bound_overrides else "default"}
                           for n in names},
-        "leg_angle": "theta1 linear from theta1_start at heel strike to theta1_end at toe-off",
+        "leg_angle": {"given column": "theta1 from the recording's leg-angle column, interpolated to the model's "
+                                      "stages", "fitted": "theta1 linear from touchdown to toe-off, both fitted per "
+                      "stance within [0, 30] deg and [-35, -10] deg (stances_used: leg_angle)",
+                      "preset": "theta1 linear from the preset's theta1_start at heel strike to theta1_end at "
+                                "toe-off (assumed: not in the intervals)"}[job.leg_angle],
+        "leg_angle_source": job.leg_angle,
         "touchdown": ("each stance starts at its heel strike with foot and body at its own fitted touchdown "
                       "velocity v0 (touchdown_velocity_m_s)" if "v0" not in names else
                       "every stance starts with the fitted v0"),

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from footsim.fitting import com as com_mod
+from footsim.fitting import fixed_inputs as fixed_mod
 from footsim.fitting.stance_windows import StanceWindow
 from footsim.fitting.intervals import Interval, Intervals
 
@@ -58,6 +59,9 @@ class FitResult:
     duration_ci_ms: np.ndarray | None = None
     touchdown_m_s: np.ndarray | None = None     # fitted touchdown velocity v0 of each stance [m/s]
     touchdown_ci_m_s: np.ndarray | None = None  # half width of its 95 % interval [m/s]
+    leg_angle_deg: np.ndarray | None = None     # (stances, 2) fitted leg angle at touchdown, toe-off [deg]
+    leg_angle_ci_deg: np.ndarray | None = None  # half widths of their 95 % intervals [deg]
+    leg_angle_bounds_deg: tuple = ()            # their ranges (touchdown, toe-off) [deg]
     com_m_s2: np.ndarray | None = None      # (stances, 2 K) centre-of-mass amplitudes [m/s^2] (footsim.fitting.com)
     com_ci_m_s2: np.ndarray | None = None   # half widths of their 95 % intervals [m/s^2]
     com_bounds_m_s2: list = field(default_factory=list)   # per stance: (lower, upper) arrays [m/s^2]
@@ -121,9 +125,21 @@ class FitResult:
                          f"{_interval(self.ci_correlated[k]):<28} {self.units[k]}{flag}")
         status = "converged" if self.converged else f"NOT converged ({self.message})"
         n_st = len(self.stances)
-        lines.append(f"RMSE {self.rmse_N:.3g} N, R^2 {self.r_squared:.4f}, {self.samples} samples in "
+        lines.append(f"RMSE {self.rmse_N:.3g} N, R^2 {self.r_squared:.4f}{_r2_flag(self.r_squared)}, "
+                     f"{self.samples} samples in "
                      f"{n_st} stance{'s' * (n_st != 1)}, {self.iterations} iterations, {status}, "
                      f"{self.wall_s:.2f} s")
+        for k, s in enumerate(self.stances):
+            lg = self.leg_angle_json(k)
+            if lg["source"] == "fitted":
+                lines.append(f"  {s.label}: leg angle fitted, {lg['touchdown_deg']:+.1f} deg at touchdown to "
+                             f"{lg['toe_off_deg']:+.1f} deg at toe-off (95 % +-{lg['touchdown_ci95_half_deg']:.1f}, "
+                             f"+-{lg['toe_off_ci95_half_deg']:.1f} deg)")
+            elif k == 0 or lg["source"] != self.leg_angle_json(k - 1)["source"]:
+                lines.append(f"  {s.label}: leg angle {lg['source']}"
+                             + (f" ({lg['touchdown_deg']:+.1f} deg at touchdown to {lg['toe_off_deg']:+.1f} deg at "
+                                "toe-off, assumed: not in the intervals)" if lg["source"] == "preset" else ""))
+        lines += self.fixed_table()
         if self.com_m_s2 is not None:
             for k, s in enumerate(self.stances):
                 c = self._com_json(k)
@@ -146,6 +162,63 @@ class FitResult:
                                      f"RMSE {q['rmse_N']:.3g} N, {q['samples']} samples")
         return "\n".join(lines)
 
+    def leg_angle_json(self, k: int) -> dict:
+        """Stance k's leg angle: where it comes from ("fitted", "given column" or "preset") and, unless
+        given, its values at touchdown and toe-off [deg]."""
+        s = self.stances[k]
+        if s.leg_time is not None:
+            return {"source": "given column", "theta1": "the recording's leg-angle column, interpolated to the "
+                                                        "model's RK4 stages"}
+        if self.leg_angle_deg is not None:
+            td, to = (float(a) for a in self.leg_angle_deg[k])
+            htd, hto = (float(a) for a in self.leg_angle_ci_deg[k])
+            return {"source": "fitted", "theta1": "linear from touchdown to toe-off, both fitted per stance",
+                    "touchdown_deg": td, "toe_off_deg": to, "touchdown_ci95_half_deg": htd,
+                    "toe_off_ci95_half_deg": hto,
+                    "bounds_deg": {"touchdown": list(self.leg_angle_bounds_deg[0]),
+                                   "toe_off": list(self.leg_angle_bounds_deg[1])}}
+        return {"source": "preset", "theta1": "linear from the preset's theta1_start to theta1_end (assumed)",
+                "touchdown_deg": math.degrees(self.values["theta1_start"]),
+                "toe_off_deg": math.degrees(self.values["theta1_end"])}
+
+    def fixed_contributions(self) -> dict:
+        """identified.json's ``fixed_inputs``: each fixed input with its uncertainty, and per fitted
+        parameter the shares of its squared 95 % half-width (Wald, in the fitting coordinate) from
+        the residual noise and from each input (summing to 1), and each input's effect on the
+        estimate (the parameter's shift per standard uncertainty of the input, its unit)."""
+        iv = self.intervals
+        n = len(self.names)
+        half, share = iv.shares(n)
+        table = {}
+        for i, name in enumerate(self.names):
+            scale = self.value[i] if self.log[i] else 1.0
+            row = {"half_width_z_with_fixed": float(half[i]) if np.isfinite(half[i]) else None,
+                   "share_residual_noise": _num(share[i, 0])}
+            for k, f in enumerate(iv.fixed):
+                row[f"share_{f.name}"] = _num(share[i, 1 + k])
+                row[f"effect_per_sd_{f.name}"] = float(iv.fixed_effects[i, k] * scale)
+            table[name] = row
+        return {"inputs": {f.name: f.json() for f in iv.fixed}, "by_parameter": table,
+                "shares": "of each fitted parameter's squared 95 % half-width in its fitting coordinate: the "
+                          "residual noise's (t quantile x standard error) and each fixed input's (1.96 x its "
+                          "linearised effect); they sum to 1",
+                "widening": "each input's 1.96 x effect is added in quadrature to the half-widths of ci95 and "
+                            "ci95_correlated_residuals (Wald, or each side of a profile interval)"}
+
+    def fixed_table(self) -> list[str]:
+        """The console lines of :meth:`fixed_contributions` (none without fixed inputs)."""
+        iv = self.intervals
+        if not iv.fixed:
+            return []
+        _, share = iv.shares(len(self.names))
+        heads = ["noise"] + [f.name for f in iv.fixed]
+        lines = ["share of each 95 % interval (squared half-width): " + ", ".join(
+            f"{f.name} {f.value:.4g} +- {f.sd:.3g} {f.unit} ({f.source})" for f in iv.fixed)]
+        lines.append(f"  {'parameter':<12} " + " ".join(f"{h:>12}" for h in heads))
+        for i, name in enumerate(self.names):
+            lines.append(f"  {name:<12} " + " ".join(f"{_pct(x):>12}" for x in share[i]))
+        return lines
+
     def _stance_json(self, k: int) -> dict:
         s = self.stances[k]
         mask = np.zeros(self.measured.size, dtype=bool)
@@ -167,6 +240,7 @@ class FitResult:
             v0, h = float(self.touchdown_m_s[k]), float(self.touchdown_ci_m_s[k])
             out["touchdown_velocity_m_s"] = v0
             out["touchdown_velocity_ci95_m_s"] = _around(v0, h, 0.0)
+        out["leg_angle"] = self.leg_angle_json(k)
         if self.com_m_s2 is not None:
             out["com_acceleration"] = self._com_json(k)
         return out
@@ -216,6 +290,7 @@ class FitResult:
             "covariance": _finite(self.covariance),
             "correlation": _finite(self.correlation),
             "rmse_N": self.rmse_N, "r_squared": self.r_squared,
+            "r_squared_below_zero": bool(self.r_squared < 0),
             "samples_used": self.samples,
             "recordings": self.per_file(),
             "stances_used": [self._stance_json(k) for k in range(len(self.stances))],
@@ -227,6 +302,7 @@ class FitResult:
             "residual_variance_inflation_ar1": iv.correlation_time,
             "effective_samples": iv.effective_samples,
             "profiled_parameters": iv.profiled,
+            "fixed_inputs": self.fixed_contributions(),
             "contact_smoothing": self.smoothing,
             "starts": self.starts,
             "warnings": self.warnings,
@@ -254,6 +330,14 @@ def json_safe(obj):
     return obj
 
 
+def _num(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %" if np.isfinite(x) else "-"
+
+
 def _interval(c: Interval) -> str:
     if not c.determined:
         return "not determined"
@@ -273,9 +357,23 @@ def r_squared(measured: np.ndarray, simulated: np.ndarray) -> float:
     return 1.0 - float(np.sum((simulated - measured) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
+def _r2_flag(r2: float) -> str:
+    """The table's mark of a fit worse than the measured force's mean."""
+    return " (BELOW 0: worse than the mean force)" if r2 < 0 else ""
+
+
+def r2_warning(r2: float) -> str | None:
+    """The warning of a fit whose R^2 is below 0, else None."""
+    if not r2 < 0:
+        return None
+    return (f"R^2 {r2:.3g} is below 0: the fitted force is further from the measured one than its mean is; the "
+            "fit is not usable (check the body mass, the plates and their offsets, and the stances)")
+
+
 def warnings_for(res: FitResult) -> list[str]:
-    """Warnings for parameters that the data do not pin down, and for what the inputs assumed."""
-    out = []
+    """Warnings for a fit worse than the mean, for parameters that the data do not pin down, and for
+    what the inputs assumed."""
+    out = [w for w in (r2_warning(res.r_squared),) if w]
     n = len(res.names)
     for i in range(n):
         for j in range(i + 1, n):
@@ -311,6 +409,23 @@ def warnings_for(res: FitResult) -> list[str]:
                 tol = 1e-3 * max(hi * 1e3, 1.0)
                 if abs(val - lo * 1e3) < tol or abs(val - hi * 1e3) < tol:
                     out.append(f"{s.label}: the {what} ended at its bound ({val:+.2f} ms)")
+    if res.leg_angle_deg is not None:
+        for k, s in enumerate(res.stances):
+            for j, what in enumerate(("touchdown", "toe-off")):
+                lo, hi = res.leg_angle_bounds_deg[j]
+                val = float(res.leg_angle_deg[k, j])
+                if min(val - lo, hi - val) < 1e-3:
+                    out.append(f"{s.label}: the fitted leg angle at {what} ended at its bound ({val:+.1f} deg, "
+                               f"range [{lo:g}, {hi:g}] deg): give the recording's leg angle ($leg_angle_col)")
+    iv = res.intervals
+    if iv.fixed:
+        _, share = iv.shares(len(res.names))
+        for i, name in enumerate(res.names):
+            for k, f in enumerate(iv.fixed):
+                if np.isfinite(share[i, 1 + k]) and share[i, 1 + k] > fixed_mod.DOMINANT_SHARE:
+                    out.append(f"{name}: the {f.name} ({f.value:.4g} +- {f.sd:.3g} {f.unit}, {f.source}) makes "
+                               f"{100 * share[i, 1 + k]:.0f} % of its 95 % interval: the estimate rests on it more "
+                               "than on the data (know it better, or fit it)")
     if res.com_m_s2 is not None:
         for k, s in enumerate(res.stances):
             lo, hi = res.com_bounds_m_s2[k]
