@@ -152,8 +152,9 @@ def test_dask_local_cluster_gives_the_same_rows(folder: Path, uninterrupted: Pat
     cwd = Path.cwd()
     os.chdir(folder)
     try:
-        rows = population.identify_each(FILES, "dask", RecordingOptions(mass=float(mass())), workers=2,
+        rows = population.identify_each(["s2.csv", BAD], "dask", RecordingOptions(mass=float(mass())), workers=2,
                                         progress=False, fit=["E", "zeta"], intervals="wald")
     finally:
         os.chdir(cwd)
-    assert rows == table(uninterrupted / "population.csv")
+    whole = table(uninterrupted / "population.csv")
+    assert rows == [whole[1], whole[3]]

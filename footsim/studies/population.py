@@ -206,7 +206,8 @@ def _check_fit(fit: Mapping[str, Any]) -> None:
     values = (params_mod.apply(given, source="params (a dict)") if isinstance(given, dict)
               else params_mod.load(Path(given) if given else None))
     bounds = fit.get("bounds") or {}
-    ranges = coordinates.with_overrides(coordinates.parse_bounds([f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in bounds.items()]))
+    items = [f"{n}={lo!r}:{hi!r}" for n, (lo, hi) in bounds.items()]
+    ranges = coordinates.with_overrides(coordinates.parse_bounds(items))
     coordinates.coordinates(list(fit.get("fit", coordinates.FIT_DEFAULT)),
                             dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
     com.check_harmonics(fit.get("com", 0))
@@ -455,6 +456,7 @@ def plot(path: Path, results: list[dict], names: list[str], units: list[str]) ->
     """Each parameter's estimates over the recordings, sorted, with their 95 % intervals: a panel each."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     from footsim.fitting import coordinates
     ok = [r for r in results if r["status"] == "ok"]
@@ -471,11 +473,13 @@ def plot(path: Path, results: list[dict], names: list[str], units: list[str]) ->
         ax.plot(x, [v for v, _ in found], "o", color="C0", ms=4, label="estimate, 95 % interval")
         if found:
             middle = sorted(v for v, _ in found)[len(found) // 2]
-            ax.axhline(middle, color="0.4", lw=0.8, ls="--", label=f"median {middle:.4g} {unit}")
+            ax.axhline(middle, color="0.4", lw=0.8, ls="--",
+                       label=f"median {middle:.4g}" + (f" {unit}" if unit != "-" else ""))
             ax.legend(loc="upper left", fontsize=8)
         if coordinates.BOUNDS.get(name, (0, 0, False))[2]:
             ax.set_yscale("log")
         ax.set_ylabel(f"{name} [{unit}]")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("recording, sorted by the estimate [-]")
     failed = len(results) - len(ok)
     fig.suptitle(f"{len(ok)} recording{'s' * (len(ok) != 1)} identified one by one"
