@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -158,3 +159,14 @@ def test_dask_local_cluster_gives_the_same_rows(folder: Path, uninterrupted: Pat
         os.chdir(cwd)
     whole = table(uninterrupted / "population.csv")
     assert rows == [whole[1], whole[3]]
+
+
+def test_unreachable_scheduler_is_one_line_and_no_folder(folder: Path) -> None:
+    with socket.socket() as s:      # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = each(folder, "nowhere", "--scheduler", f"tcp://127.0.0.1:{port}")
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith(f"error: --scheduler tcp://127.0.0.1:{port}: cannot reach the scheduler")
+    assert proc.stderr.count("\n") == 1
+    assert not (folder / "nowhere").exists()

@@ -29,12 +29,15 @@ import re
 import signal
 import sys
 import warnings
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from footsim.errors import InputError
 from footsim.recordings.options import RecordingOptions
+
+if TYPE_CHECKING:
+    from footsim.studies.survey.cluster import Dask
 
 META = "population.json"
 TABLE = "population.csv"
@@ -159,10 +162,20 @@ def identify_each(recordings: Iterable[str | Path], out: str | Path,
     out = Path(out)
     info = meta(paths, opts, fit)
     _check_folder(out, info, resume)
-    done = _done(out, len(paths))
+    done = _done(out, len(paths)) if resume else set()
     todo = [k for k in range(len(paths)) if k not in done]
-    if todo:
-        _run(out, paths, opts, fit, todo, len(paths), processes, workers, scheduler, progress)
+    from footsim.studies.survey.cluster import Dask
+    cluster = Dask(workers, scheduler) if todo and (workers or scheduler) else None   # reached, or InputError
+    try:
+        if not resume:
+            out.mkdir(parents=True, exist_ok=True)
+            _write_atomically(out / META, json.dumps(info, indent=2) + "\n")
+        if todo:
+            _run(out, [(k, paths[k], opts[paths[k]], dict(fit)) for k in todo], len(paths),
+                 _on_dask(cluster) if cluster else _in_processes(processes or os.cpu_count() or 1), progress)
+    finally:
+        if cluster:
+            cluster.close()
     return assemble(out, flags)
 
 
@@ -231,16 +244,14 @@ def meta(paths: list[str], options: Mapping[str, RecordingOptions], fit: Mapping
 
 
 def _check_folder(out: Path, info: dict, resume: bool) -> None:
-    """A new run needs a folder without a population run; a resume the same run's folder."""
+    """A new run needs a folder without a population run (nor results); a resume the same run's folder."""
     if out.exists() and not out.is_dir():
         raise InputError(f"$out {out}: exists and is not a folder")
     stored = out / META
     if not resume:
-        if stored.exists():
+        if stored.exists() or (out / FITS).exists():
             raise InputError(f"$out {out}: holds a run of identify_each already; continue it with $resume "
                              "or choose another $out")
-        out.mkdir(parents=True, exist_ok=True)
-        _write_atomically(stored, json.dumps(info, indent=2) + "\n")
         return
     if not stored.exists():
         raise InputError(f"$resume: {out} holds no run of identify_each ({META} is missing)")
@@ -260,7 +271,7 @@ def _changed(old: dict, new: dict) -> str | None:
         gone = [p for p in old.get("recordings", []) if p not in new["recordings"]]
         what = (f"{added[0]} is not one of them" if added else f"{gone[0]} is missing" if gone
                 else "they are in another order")
-        return f"$recordings differ from the interrupted run's: {what}"
+        return f"the recordings differ from the interrupted run's: {what}"
     for path in new["recordings"]:
         a, b = old.get("options", {}).get(path, {}), new["options"][path]
         for name in sorted(set(a) | set(b)):
@@ -302,17 +313,14 @@ def _write_atomically(path: Path, text: str) -> None:
         raise
 
 
-def _run(out: Path, paths: list[str], opts: dict[str, RecordingOptions], fit: Mapping[str, Any],
-         todo: list[int], total: int, processes: int | None, workers: int | None, scheduler: str | None,
+def _run(out: Path, tasks: list[tuple], total: int, where: Callable[[list[tuple]], Iterator[tuple[int, dict]]],
          progress: bool) -> None:
-    """Fit the recordings ``todo`` (indices), each result written as it arrives."""
+    """Run the tasks (index, path, options, fit arguments) ``where`` says, each result written as it arrives."""
     from tqdm import tqdm
     (out / FITS).mkdir(parents=True, exist_ok=True)
-    tasks = [(k, paths[k], opts[paths[k]], dict(fit)) for k in todo]
-    results = (_on_dask(tasks, workers, scheduler) if workers or scheduler
-               else _in_processes(tasks, processes or os.cpu_count() or 1))
+    results = where(tasks)
     try:
-        with tqdm(total=total, initial=total - len(todo), unit="file", file=sys.stderr, disable=not progress,
+        with tqdm(total=total, initial=total - len(tasks), unit="file", file=sys.stderr, disable=not progress,
                   dynamic_ncols=True) as bar:
             for index, result in results:
                 _write_atomically(_result_path(out, index), json.dumps(result, indent=1, allow_nan=False) + "\n")
@@ -332,33 +340,34 @@ def _quiet_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _in_processes(tasks: list[tuple], processes: int) -> Iterator[tuple[int, dict]]:
-    """The tasks here (one process) or in a pool of ``processes``, each result as it finishes."""
-    if processes == 1 or len(tasks) == 1:
-        yield from map(_task, tasks)
-        return
-    import multiprocessing
-    pool = multiprocessing.get_context("spawn").Pool(min(processes, len(tasks)), initializer=_quiet_interrupts)
-    try:
-        yield from pool.imap_unordered(_task, tasks)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
+def _in_processes(processes: int) -> Callable[[list[tuple]], Iterator[tuple[int, dict]]]:
+    """Run tasks here (one process) or in a pool of ``processes``, each result as it finishes."""
+    def run(tasks: list[tuple]) -> Iterator[tuple[int, dict]]:
+        if processes == 1 or len(tasks) == 1:
+            yield from map(_task, tasks)
+            return
+        import multiprocessing
+        pool = multiprocessing.get_context("spawn").Pool(min(processes, len(tasks)), initializer=_quiet_interrupts)
+        try:
+            yield from pool.imap_unordered(_task, tasks)
+            pool.close()
+        finally:
+            pool.terminate()
+            pool.join()
+    return run
 
 
-def _on_dask(tasks: list[tuple], workers: int | None, scheduler: str | None) -> Iterator[tuple[int, dict]]:
-    """The tasks on the survey's Dask cluster (a LocalCluster of ``workers`` or ``scheduler``'s)."""
-    from distributed import as_completed
-
-    from footsim.studies.survey.cluster import Dask
-    executor = Dask(workers, scheduler)
-    try:
-        futures = [executor.client.submit(_task, t, pure=False) for t in tasks]
-        for future in as_completed(futures):
-            yield future.result()
-    finally:
-        executor.close()
+def _on_dask(cluster: Dask) -> Callable[[list[tuple]], Iterator[tuple[int, dict]]]:
+    """Run tasks on the survey's Dask cluster (footsim.studies.survey.cluster), each result as it finishes."""
+    def run(tasks: list[tuple]) -> Iterator[tuple[int, dict]]:
+        from distributed import as_completed
+        futures = [cluster.client.submit(_task, t, pure=False) for t in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            cluster.client.cancel(futures)
+    return run
 
 
 # --- population.csv and population.png ------------------------------------------------------------
