@@ -1,16 +1,15 @@
-"""Figures as PNG files: the paper's Figs. 3a, 3b, 4a, 4b, 5 and 6 of the cases, and those of any stance."""
+"""Figures as PNG files (matplotlib's Agg canvas, no pyplot): the paper's Figs. 3a, 3b, 4a, 4b, 5 and 6 of the
+cases, and those of any stance."""
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from footsim.model.paper import PEAK_FORCES_N  # noqa: E402
-from footsim.model.simulation import Result  # noqa: E402
+from footsim.model.paper import PEAK_FORCES_N
+from footsim.model.simulation import Result
 
 FIGURES = (
     # (file, case, channel, scale, y label, title, paper's reference values and their label)
@@ -58,7 +57,9 @@ def write_stance_figures(folder: Path, r: Result, label: str) -> list[Path]:
 
 
 def _plot(path: Path, time, y, ylabel: str, title: str, label: str, refs=(), ref_label: str = "") -> Path:
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    fig = Figure(figsize=(6.4, 4.0), dpi=120)   # on the Agg canvas, without pyplot
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
     ax.plot(time, y, lw=1.5, label=label)
     for i, ref in enumerate(refs):
         ax.axhline(ref, ls="--", lw=1, color="0.4", label=ref_label if i == 0 else None)
@@ -69,5 +70,4 @@ def _plot(path: Path, time, y, ylabel: str, title: str, label: str, refs=(), ref
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
     return path

@@ -58,11 +58,13 @@ def _float(text: str) -> float:
 def read(path: Path, names: list[str]) -> Samples:
     """samples.csv of a survey that varied ``names``."""
     with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
+        reader = csv.reader(fh)
+        header = next(reader)
         rows = list(reader)
-    X = np.array([[float(r[n]) for n in names] for r in rows]).reshape(len(rows), len(names))
-    Y = {m: np.array([_float(r[m]) for r in rows]) for m in METRICS}
-    return Samples(list(names), X, Y, np.array([r["status"] for r in rows]), [r["message"] for r in rows])
+    cols = dict(zip(header, zip(*rows))) if rows else dict.fromkeys(header, ())
+    X = np.array([list(map(float, cols[n])) for n in names]).T.reshape(len(rows), len(names))
+    Y = {m: np.array(list(map(_float, cols[m]))) for m in METRICS}
+    return Samples(list(names), X, Y, np.array(cols["status"]), list(cols["message"]))
 
 
 def table(s: Samples) -> str:
@@ -78,17 +80,42 @@ def table(s: Samples) -> str:
     return "\n".join(lines)
 
 
+def _figure(width_in: float, height_in: float):
+    """A matplotlib Figure on the Agg canvas: no pyplot (its import and figure manager are not
+    needed to write a PNG)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _log_x(ax) -> None:
+    """A log x axis with matplotlib's ticks, its locators returning only those in view: matplotlib
+    makes a tick (two lines and a label) for every location a locator returns, and LogLocator
+    returns a decade beyond each end (about half of the scatter's drawing)."""
+    from matplotlib.ticker import LogLocator
+
+    class InView(LogLocator):
+        def __call__(self):
+            lo, hi = sorted(self.axis.get_view_interval())
+            locs = super().__call__()
+            return locs[(locs >= lo * (1 - 1e-9)) & (locs <= hi * (1 + 1e-9))]
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(InView(10.0))
+    ax.xaxis.set_minor_locator(InView(10.0, "auto"))
+
+
 def scatter(path: Path, s: Samples, varies: list[Vary]) -> None:
     """survey_scatter.png: each metric against each varied parameter (ok samples)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     units = params.units()
     d = len(varies)
     ncols = d * max(1, 4 // d)
     nrows = math.ceil(len(METRICS) * d / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.0 * ncols, 2.4 * nrows), squeeze=False)
+    fig = _figure(3.0 * ncols, 2.4 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     ok = s.status == "ok"
     marker = dict(ms=2.0 if ok.sum() < 2000 else 0.8, alpha=0.6 if ok.sum() < 2000 else 0.3, rasterized=True)
     for k, ax in enumerate(axes.flat):
@@ -98,7 +125,7 @@ def scatter(path: Path, s: Samples, varies: list[Vary]) -> None:
         m, j = METRICS[k // d], k % d
         ax.plot(s.X[ok, j], s.Y[m][ok], ".", color=f"C{k // d % 10}", **marker)
         if varies[j].log:
-            ax.set_xscale("log")
+            _log_x(ax)
         ax.set_xlabel(f"{varies[j].name} [{units.get(varies[j].name, '-')}]", fontsize=8)
         ax.set_ylabel(m, fontsize=8)
         ax.tick_params(labelsize=7)
@@ -108,7 +135,6 @@ def scatter(path: Path, s: Samples, varies: list[Vary]) -> None:
     fig.subplots_adjust(left=0.3 / ncols + 0.03, right=0.98, bottom=0.35 / nrows + 0.02, top=1 - 0.3 / nrows,
                         wspace=0.45, hspace=0.45)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def sensitivity(s: Samples, seed: int) -> dict[str, dict]:
@@ -139,15 +165,11 @@ def sensitivity(s: Samples, seed: int) -> dict[str, dict]:
 def write_sensitivity(out: Path, indices: dict[str, dict]) -> None:
     """sensitivity.json and sensitivity.png (S1 and ST per metric, bars with their 95 % intervals)."""
     (out / "sensitivity.json").write_text(json.dumps(indices, indent=2) + "\n")
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     names = list(next(iter(indices.values()))["S1"])
     ncols = 4
     nrows = math.ceil(len(indices) / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(max(3.2, 0.8 * len(names) + 1.6) * ncols, 2.8 * nrows),
-                             squeeze=False)
+    fig = _figure(max(3.2, 0.8 * len(names) + 1.6) * ncols, 2.8 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     x = np.arange(len(names))
     for ax, (m, r) in zip(axes.flat, indices.items()):
         ax.set_title(m, fontsize=9)
@@ -167,4 +189,3 @@ def write_sensitivity(out: Path, indices: dict[str, dict]) -> None:
     fig.suptitle("Sobol' indices: first order S1 and total ST (95 % intervals)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / "sensitivity.png", dpi=100)
-    plt.close(fig)
