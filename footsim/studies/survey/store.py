@@ -38,6 +38,8 @@ def columns(names: tuple[str, ...] | list[str]) -> list[str]:
 
 
 def _cell(value: object) -> str:
+    if type(value) is float:   # most cells
+        return "" if math.isnan(value) else repr(value)
     if isinstance(value, (bool, np.bool_)):
         return "true" if value else "false"
     if isinstance(value, str):
@@ -49,7 +51,7 @@ def _cell(value: object) -> str:
 def rows(job: Chunk, results: list[dict]) -> list[list[str]]:
     """A chunk's rows of samples.csv."""
     return [[str(job.start + i), *map(_cell, x), *(_cell(r[k]) for k in METRICS), r["status"], r["message"]]
-            for i, (x, r) in enumerate(zip(job.X, results))]
+            for i, (x, r) in enumerate(zip(job.X.tolist(), results))]
 
 
 def _write_atomically(path: Path, text: str) -> None:
