@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "identify", "identify_each", "load_params"]
 
-CONTRA_LOWPASS_HZ = 20.0
+CONTRA_LOWPASS_HZ = 30.0
 """[Hz] the other plate's default low-pass: footsim.recordings.conditioning.CONTRA_LOWPASS_DEFAULT_HZ, written
 here so that ``import footsim`` loads nothing (tests/test_conditioning.py checks they agree)."""
 
@@ -90,7 +90,7 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
         Of a recording, what is done to it before its stance is detected
         (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
         the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
-        None: none) and of the other plate's force (default 20 Hz; None: none); resample a time
+        None: none) and of the other plate's force (default 30 Hz; None: none); resample a time
         column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     **overrides
         Parameters by name (SI units), checked as in :func:`load_params`.
@@ -174,7 +174,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
         Per recording as above, what is done to it before fitting
         (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
         the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
-        None: none) and of the other plate's force (default 20 Hz; None: none); resample a time
+        None: none) and of the other plate's force (default 30 Hz; None: none); resample a time
         column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     bounds : dict, optional
         Search ranges {name: (lower, upper)} (SI) in place of the defaults

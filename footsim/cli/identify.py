@@ -3,7 +3,9 @@
     footsim identify FILE [FILE ...] [--mass [FILE=]KG] [--side [FILE=]left|right]
                      [--stance [FILE=]K|all] [--time-col [FILE=]C] [--force-col [FILE=]C]
                      [--contra-col [FILE=]C] [--no-zero [FILE]] [--lowpass [FILE=]HZ]
-                     [--contra-lowpass [FILE=]HZ] [--resample [FILE=]HZ] [--params TOML] [--fit NAMES]
+                     [--contra-lowpass [FILE=]HZ] [--resample [FILE=]HZ] [--leg-angle-col [FILE=]C]
+                     [--leg-angle-unit [FILE=]deg|rad] [--leg-angle fit|preset] [--uncertain NAME=VALUE:SD]
+                     [--params TOML] [--fit NAMES]
                      [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
                      [--com K] [--out DIR]
                      [--each [--processes N | --workers N | --scheduler ADDR] [--resume]]
@@ -27,8 +29,15 @@ writes ``population.csv`` (a row per file and stance, a failed file a row with i
 
 Before the stances are detected each recording is conditioned (footsim/recordings/conditioning.py):
 each plate's zero offset, estimated from its swing phases, is subtracted (``--no-zero`` keeps the raw
-force), the other plate's force is low-pass filtered at 20 Hz (``--contra-lowpass``), the fitted force
+force), the other plate's force is low-pass filtered at 30 Hz (``--contra-lowpass``), the fitted force
 only with ``--lowpass``; a time column with gaps or varying steps is refused unless ``--resample``.
+
+The leg angle theta1 comes from the recording's column (``--leg-angle-col``); without one each
+stance's leg angle at touchdown and at toe-off is fitted (``--leg-angle fit``, the default; theta1
+linear between them) or the preset's is assumed (``--leg-angle preset``). ``--mass 72.6:0.5`` gives
+the body mass's standard uncertainty (default 1 % of a given mass, 2 % of an estimated one) and
+``--uncertain m_p=1.2:0.2`` that of a fixed parameter: both widen the intervals, and the table says
+how much of each interval each one makes.
 
 ``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
 vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
@@ -50,7 +59,8 @@ from footsim.fitting import coordinates
 from footsim.recordings.options import RecordingOptions
 
 DEFAULT_OUT = "out/identify"
-PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col", "lowpass", "contra_lowpass", "resample")
+PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col", "lowpass", "contra_lowpass", "resample",
+            "leg_angle_col", "leg_angle_unit")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -59,7 +69,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("data", nargs="+", metavar="FILE",
                    help="CSV, OpenSim .mot/.sto or C3D files with time [s] and vertical GRF [N]")
     for flag, value, text in (
-            ("--mass", "KG", "body mass [kg]; without it estimated from whole strides"),
+            ("--mass", "KG[:SD]", "body mass [kg] and its standard uncertainty [kg] (default 1 %% of a given "
+                                  "mass); without it estimated from whole strides (2 %%)"),
             ("--side", "SIDE", "prosthetic side, left or right (default: right / first plate)"),
             ("--stance", "K", "stance number (1-based) or 'all' (default)"),
             ("--time-col", "C", "time column (name or 0-based index)"),
@@ -67,7 +78,7 @@ def parser() -> argparse.ArgumentParser:
             ("--contra-col", "C", "vertical force column of the other side"),
             ("--lowpass", "HZ", "zero-lag 4th-order Butterworth low-pass of the fitted force, cut-off [Hz] "
                                 "(default: none)"),
-            ("--contra-lowpass", "HZ", "the same filter on the other plate's force, cut-off [Hz] (default 20; "
+            ("--contra-lowpass", "HZ", "the same filter on the other plate's force, cut-off [Hz] (default 30; "
                                        "0 or off: none)"),
             ("--resample", "HZ", "resample a time column with gaps or varying steps onto a uniform grid [Hz] "
                                  "(linear interpolation; default: refused)")):
@@ -76,6 +87,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-zero", nargs="?", const="", action="append", default=[], metavar="FILE",
                    help="keep the raw force of every file, or of FILE (default: each plate's zero offset, from its "
                         "swing phases, is subtracted)")
+    p.add_argument("--leg-angle-col", action="append", default=[], metavar="[FILE=]C",
+                   help="leg angle theta1 column, the shank to the vertical (CSV / OpenSim; repeatable: VALUE for "
+                        "every file or FILE=VALUE for one)")
+    p.add_argument("--leg-angle-unit", action="append", default=[], metavar="[FILE=]deg|rad",
+                   help="its unit (default: by the column's name, _deg or _rad)")
+    p.add_argument("--leg-angle", choices=("fit", "preset"), default="fit",
+                   help="without --leg-angle-col: fit each stance's leg angle at touchdown (0 to 30 deg) and at "
+                        "toe-off (-35 to -10 deg) (default), or assume the preset's theta1_start to theta1_end")
+    p.add_argument("--uncertain", action="append", default=[], metavar="NAME=VALUE:SD",
+                   help="a fixed parameter's value and standard uncertainty, SI units (repeatable): widens the "
+                        "intervals")
     p.add_argument("--params", metavar="TOML", help="preset TOML, SI units (default: the paper's)")
     p.add_argument("--fit", default=",".join(coordinates.FIT_DEFAULT), metavar="NAMES",
                    help="comma-separated parameters to fit (default %(default)s)")
@@ -141,15 +163,39 @@ def per_file(option: str, items: list[str], files: list[str]) -> dict[str, str]:
 
 
 def _mass(text: str | None) -> float | None:
+    """--mass KG or KG:SD: the mass [kg]."""
     if text is None:
         return None
     try:
-        value = float(text)
+        value = float(text.partition(":")[0])
     except ValueError:
-        raise InputError(f"--mass {text!r}: not a number (kilograms)") from None
+        raise InputError(f"--mass {text!r}: not a number (kilograms, or KG:SD)") from None
     if not math.isfinite(value):
         raise InputError(f"--mass {text}: not a finite number")
     return value
+
+
+def _mass_sd(text: str | None) -> float | None:
+    """--mass KG:SD: the standard uncertainty [kg] (None without one)."""
+    if text is None or ":" not in text:
+        return None
+    try:
+        return float(text.partition(":")[2])
+    except ValueError:
+        raise InputError(f"--mass {text!r}: the uncertainty after ':' is not a number (kilograms)") from None
+
+
+def uncertain(items: list[str]) -> dict[str, tuple[float, float]]:
+    """--uncertain NAME=VALUE:SD items as {name: (value, sd)}."""
+    out = {}
+    for item in items:
+        name, _, rest = item.partition("=")
+        value, _, sd = rest.partition(":")
+        try:
+            out[name.strip()] = (float(value), float(sd))
+        except ValueError:
+            raise InputError(f"--uncertain {item!r}: give NAME=VALUE:SD (SI units)") from None
+    return out
 
 
 def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
@@ -163,7 +209,9 @@ def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
                                 given["time_col"][f], given["force_col"][f], given["contra_col"][f],
                                 False if raw[f] else None,
                                 *(_hz("--" + n.replace("_", "-"), given[n][f])
-                                  for n in ("lowpass", "contra_lowpass", "resample"))).checked()
+                                  for n in ("lowpass", "contra_lowpass", "resample")),
+                                mass_sd=_mass_sd(given["mass"][f]), leg_angle_col=given["leg_angle_col"][f],
+                                leg_angle_unit=given["leg_angle_unit"][f]).checked()
             for f in files}
 
 
@@ -224,7 +272,8 @@ def _fit_arguments(args: argparse.Namespace) -> dict:
     """The keyword arguments of footsim.fitting.from_files.prepare (all but the files' options)."""
     return {"params": args.params, "fit": [n.strip() for n in args.fit.split(",") if n.strip()],
             "bounds": coordinates.parse_bounds(args.bounds), "end_fraction": args.end_fraction,
-            "intervals": args.intervals, "com": args.com}
+            "intervals": args.intervals, "com": args.com, "leg_angle": args.leg_angle,
+            "uncertain": uncertain(args.uncertain)}
 
 
 def _each(args: argparse.Namespace) -> int:

@@ -46,7 +46,7 @@ ORDER = 4
 LOWPASS_DEFAULT_HZ: float | None = None
 """The fitted force is not filtered by default: the fit's noise model wants its white noise, and the
 impact's rise is where the parameters are (docs/identification.md, the measurements)."""
-CONTRA_LOWPASS_DEFAULT_HZ = 20.0
+CONTRA_LOWPASS_DEFAULT_HZ = 30.0
 """The other plate's force only sets M(t), whose content lies below ~10 Hz (docs/identification.md)."""
 UNTOUCHED_RANGE_N = 50.0
 """[N] a plate whose running median varies by less than this carries no foot (only offset and noise)."""
