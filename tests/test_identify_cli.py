@@ -292,7 +292,7 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
     b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [other.time, other.force]))
     out = tmp_path / "o"
     run = cli(a, b, "--mass", f"{mass:.4f}", "--side", "b.mot=left", "--fit", "zeta",
-              "--bounds", "zeta=0.05:1.5", "--out", out)
+              "--bounds", "zeta=0.05:1.5", "--leg-angle", "preset", "--out", out)
     assert run.returncode == 0, run.stderr
     assert f"{a}: R^2" in run.stdout and f"{b}: R^2" in run.stdout
     report = json.loads((out / "identified.json").read_text())

@@ -13,7 +13,10 @@ interval is where the profile chi-square (the other parameters re-optimised) sta
 threshold, or the bound where it never gets there. Allowing for correlated residuals (AR(1)
 with the residuals' lag-1 correlation ``rho``), each parameter's variance is the least-squares
 sandwich under that noise, and the ``m`` samples count as ``n_eff = m (1 - rho) / (1 + rho)``
-independent ones: when ``n_eff <= n_z + 1`` nothing is determined that way.
+independent ones: when ``n_eff <= n_z + 1`` nothing is determined that way. The fixed inputs'
+uncertainty (:mod:`footsim.fitting.fixed_inputs`: the body mass, m_p, ...) widens both kinds: each
+input's linearised effect ``1.96 |dz|`` is added in quadrature to the half-width, a Wald one's or
+each side of a profile one's (in the fitting coordinate: relative for log-coordinates).
 """
 from __future__ import annotations
 
@@ -23,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, special
+
+from footsim.fitting import fixed_inputs as fixed_mod
 
 LINEAR_TOLERANCE = 0.2
 """The Wald interval stands when the chi-square rise at its ends is within 20 % of the threshold."""
@@ -67,6 +72,20 @@ class Intervals:
     effective_samples: float      # m / tau
     profiled: list[str]
     inflation: np.ndarray | None = None   # per fitted parameter: AR(1) variance / independent-residual variance
+    fixed: tuple = ()                     # the fixed inputs with an uncertainty (fixed_inputs.FixedInput)
+    fixed_effects: np.ndarray | None = None   # (n_z, inputs): each coordinate's shift per input's sd
+
+    def fixed_half(self, i: int) -> float:
+        """The fixed inputs' part of coordinate i's 95 % half-width, ``1.96 sqrt(sum_k D_ik^2)``."""
+        if self.fixed_effects is None or not self.fixed_effects.shape[1]:
+            return 0.0
+        return fixed_mod.NORMAL_975 * float(np.sqrt(np.sum(self.fixed_effects[i] ** 2)))
+
+    def shares(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Of the first ``n`` coordinates (the fitted parameters): the Wald half-width with the fixed
+        inputs, and the shares of its square, noise first (:func:`footsim.fitting.fixed_inputs.shares`)."""
+        effect = self.fixed_effects[:n] if self.fixed_effects is not None else np.zeros((n, 0))
+        return fixed_mod.shares(self.quantile * self.std_z[:n], effect)
 
 
 def covariance(Jw: np.ndarray, s2: float) -> np.ndarray:
@@ -114,10 +133,10 @@ def ar1_inflation(Jw: np.ndarray, sizes: list[int], rho: float, cov: np.ndarray,
     return np.maximum(out, 1.0)
 
 
-def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Intervals:
+def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed: tuple | list = ()) -> Intervals:
     """The intervals of the fitted parameters of ``problem`` at its optimum ``z``; ``mode``: "auto"
     (Wald where it holds, else profile), "profile" (always profile) or "wald" (never profile; cut
-    at the bounds)."""
+    at the bounds); ``fixed``: the fixed inputs whose uncertainty widens them (module docstring)."""
     if mode not in ("auto", "profile", "wald"):
         raise ValueError(f"interval mode {mode!r}: auto, profile or wald")
     Jw = problem.jacobian(z)   # first: the residuals then come from the same run (cached)
@@ -127,6 +146,8 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
     s2 = float(r @ r) / dof
     full = covariance(Jw, s2)
     std = np.sqrt(np.abs(np.diag(full)))
+    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed))
+    f_half = fixed_mod.NORMAL_975 * np.sqrt(np.sum(effects ** 2, axis=1))
     q = float(special.stdtrit(dof, 0.975))   # Student's t quantile (scipy.stats.t.ppf's own)
     sizes = [s.tau.size for s in problem.stances]
     rho1 = lag1(r, sizes)
@@ -157,14 +178,15 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2) -> Int
         need, ends = needs[i], all_ends.get(i, {})
         for kind, thr in thresholds[i].items():
             if need[kind]:
-                out[kind].append(_from_profile(c, ends[thr], kind))
+                out[kind].append(_from_profile(c, ends[thr], kind, float(z[i]), float(f_half[i])))
             else:
-                out[kind].append(_wald(c, float(z[i]), math.sqrt(thr) * std[i], kind))
+                out[kind].append(_wald(c, float(z[i]), math.hypot(math.sqrt(thr) * std[i], f_half[i]), kind))
         if not correlated:
             out["correlated"].append(out["white"][-1] if tau == 1.0 else Interval(
                 None, None, "none", f"not determined allowing for the correlated residuals: they count as "
                                     f"{n_eff:.3g} independent samples for {nz} fitted coordinates"))
-    return Intervals(out["white"], out["correlated"], full, std, s2, q, rho1, tau, n_eff, profiled, inflation[:n])
+    return Intervals(out["white"], out["correlated"], full, std, s2, q, rho1, tau, n_eff, profiled, inflation[:n],
+                     tuple(fixed), effects)
 
 
 def _wald(coord, z: float, half: float, kind: str) -> Interval:
@@ -181,9 +203,16 @@ def _wald(coord, z: float, half: float, kind: str) -> Interval:
     return Interval(coord.value(lo), coord.value(hi), "wald", note)
 
 
-def _from_profile(coord, ends: dict[int, tuple[float, bool]], kind: str) -> Interval:
-    """An interval from the two profile ends (z, reached the threshold?)."""
+def _from_profile(coord, ends: dict[int, tuple[float, bool]], kind: str, z: float = 0.0,
+                  fixed_half: float = 0.0) -> Interval:
+    """An interval from the two profile ends (z, reached the threshold?), each end that was reached
+    moved out by the fixed inputs' half-width ``fixed_half`` in quadrature to its distance from ``z``
+    (and cut at the bound)."""
     (z_lo, got_lo), (z_hi, got_hi) = ends[-1], ends[+1]
+    if fixed_half > 0:
+        zl, zh = coord.z_bounds()
+        z_lo = max(z - math.hypot(z - z_lo, fixed_half), zl) if got_lo else z_lo
+        z_hi = min(z + math.hypot(z_hi - z, fixed_half), zh) if got_hi else z_hi
     lo_v, hi_v = coord.value(z_lo), coord.value(z_hi)
     unit = f" {coord.unit}" if coord.unit != "-" else ""
     what = "allowing for the correlated residuals, " if kind == "correlated" else ""

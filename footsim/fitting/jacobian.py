@@ -12,8 +12,10 @@ The columns (the layout of ``z``: :mod:`footsim.fitting.unknowns`):
 - the heel-strike shift: exact, the difference of the force at the ends of each sample's
   interval; with a measured weight share, which keeps to the recording's clock, forward
   differences (:func:`shift_column`);
-- the duration change, the touchdown velocity and the centre-of-mass amplitudes: forward
-  differences (:func:`duration_column`, :func:`touchdown_column`, :func:`com_column`).
+- the duration change, the touchdown velocity, the leg angles at touchdown and toe-off and the
+  centre-of-mass amplitudes: forward differences (:func:`duration_column`,
+  :func:`touchdown_column`, :func:`leg_column`, :func:`com_column`; the leg angle is a stage
+  input of the runner, not a parameter, so ``footsim_run_sens`` has no column for it).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from footsim.fitting.unknowns import DURATION, NUISANCE_UNIT_S, SHIFT, TOUCHDOWN, V0_UNIT
+from footsim.fitting.unknowns import DURATION, LEG_UNIT_RAD, NUISANCE_UNIT_S, SHIFT, TOUCHDOWN, V0_UNIT
 
 if TYPE_CHECKING:
     from footsim.fitting.problem import FitProblem, StanceAt, StanceRun
@@ -32,6 +34,8 @@ DURATION_FD_S = 5e-5
 """[s] forward-difference step of the duration columns."""
 SHIFT_FD_S = 5e-6
 """[s] forward-difference step of the shift column of a stance with a measured weight share."""
+LEG_FD_DEG = 1e-4
+"""[deg] forward-difference step of the leg angles' columns."""
 COM_FD = 1e-4
 """[m/s^2] forward-difference step of the centre-of-mass amplitudes' columns."""
 
@@ -53,6 +57,9 @@ def stance_rows(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray
         J[:, layout.index(k, DURATION)] = duration_column(problem, at, f)
     if layout.fit_v0:
         J[:, layout.index(k, TOUCHDOWN)] = touchdown_column(problem, at, run, f)
+    if layout.fit_leg:
+        for end in (0, 1):
+            J[:, layout.leg_index(k, end)] = leg_column(problem, at, run, f, end)
     for j in range(layout.com_terms):
         J[:, layout.com_index(k, j)] = com_column(problem, at, run, f, j)
     return J
@@ -75,12 +82,10 @@ def exact_columns(problem: FitProblem, at: StanceAt, run: StanceRun, z: np.ndarr
 def parameter_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray, z: np.ndarray,
                      i: int) -> np.ndarray:
     """Parameter i's column by a forward difference of the plain runner (the stance's own
-    touchdown velocity kept)."""
+    touchdown velocity and leg angles kept)."""
     zp = z.copy()
     zp[i] += FD_STEP
-    values = problem.parameters(zp)
-    if problem.unknowns.fit_v0:
-        values = problem.with_v0(values, at.values["v0"])
+    values = problem.own(problem.parameters(zp), at)
     fp = run.grid.mean(problem.run(at.moved(values=values)).F)
     return (fp - f) / FD_STEP
 
@@ -104,6 +109,14 @@ def touchdown_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.nd
     """The stance's touchdown velocity's column (per 0.1 m/s), by a forward difference."""
     faster = problem.with_v0(at.values, at.values["v0"] + FD_STEP * V0_UNIT)
     return (run.grid.mean(problem.run(at.moved(values=faster)).F) - f) / FD_STEP
+
+
+def leg_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray, end: int) -> np.ndarray:
+    """The column of the stance's leg angle at touchdown (``end`` 0) or toe-off (1), per degree,
+    by a forward difference."""
+    name = ("theta1_start", "theta1_end")[end]
+    turned = dict(at.values, **{name: at.values[name] + LEG_FD_DEG * LEG_UNIT_RAD})
+    return (run.grid.mean(problem.run(at.moved(values=turned)).F) - f) / LEG_FD_DEG
 
 
 def com_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray, j: int) -> np.ndarray:

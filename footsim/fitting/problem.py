@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting.coordinates import Coordinate, coordinates
 from footsim.fitting.interval_means import SampleIntervals, sample_width
@@ -100,6 +101,10 @@ class FitProblem:
     com_harmonics : int
         Harmonics K of the centre-of-mass extension (:mod:`footsim.fitting.com`): 2 K amplitudes per
         stance; 0, the paper's model, by default.
+    fit_leg : bool
+        Fit each stance's leg angle at touchdown and at toe-off (theta1 linear between them,
+        :mod:`footsim.fitting.unknowns`) in place of the preset's ``theta1_start``, ``theta1_end``;
+        stances with a measured leg angle (``StanceWindow.leg_time``) keep theirs.
 
     Raises
     ------
@@ -116,15 +121,22 @@ class FitProblem:
     def __init__(self, stances: list[StanceWindow], values: dict[str, float], names: list[str],
                  lib: Library | None = None, *, nuisance: bool = True, smooth: bool = True,
                  bounds: dict[str, tuple[float, float, bool]] | None = None, exact: bool = True,
-                 com_harmonics: int = 0) -> None:
+                 com_harmonics: int = 0, fit_leg: bool = False) -> None:
         self.lib = lib or load()
+        self._options = dict(nuisance=nuisance, smooth=smooth, bounds=bounds, exact=exact,
+                             com_harmonics=com_harmonics, fit_leg=fit_leg)
         self.values = dict(values)
         self.values.setdefault("v_impact", self.values["v0"])
         self.v_impact_tracks_v0 = "v_impact" not in values
         self.coords: list[Coordinate] = coordinates(list(names), self.values, bounds)
         self.names = [c.name for c in self.coords]
         self.stances = stances
-        self.unknowns = Unknowns.of(self.names, stances, nuisance, com_harmonics)
+        if fit_leg and any(n in ("theta1_start", "theta1_end") for n in self.names):
+            raise InputError("$leg_angle 'fit' fits each stance's theta1_start and theta1_end: do not fit them "
+                             "as shared parameters too")
+        if fit_leg and any(s.leg_time is not None for s in stances):
+            raise InputError("$leg_angle 'fit': the leg angle is measured (a leg-angle column); fit it or give it")
+        self.unknowns = Unknowns.of(self.names, stances, nuisance, com_harmonics, fit_leg)
         self.rolling = params.CHOICES["rolling"][int(self.values.get("rolling", 0))]
         self.sharp_mode = simulation.mode(self.values)
         self.smooth = smooth and self.sharp_mode == "tangent" and self.rolling == "exact"
@@ -145,7 +157,7 @@ class FitProblem:
         self.measured = np.concatenate([s.force for s in stances])
         self.widths = [sample_width(s) for s in stances]
         self._p_index = [(i, n) for i, n in enumerate(manifest.parameters) if n in self.values and n != "H_ref"]
-        self._geometry_fitted = any(n in ("theta1_start", "theta1_end") for n in self.names)
+        self._geometry_fitted = self.unknowns.fit_leg or any(n in ("theta1_start", "theta1_end") for n in self.names)
         self._base = [self._model(s, self.values, s.duration_s) for s in stances]
         self.com_start = np.array([self._com_static(s) for s in stances]).reshape(len(stances),
                                                                                   self.unknowns.com_terms)
@@ -169,6 +181,14 @@ class FitProblem:
         if self.v_impact_tracks_v0 and "v_impact" not in self.names:
             out["v_impact"] = v0
         return out
+
+    def own(self, v: dict[str, float], at: StanceAt) -> dict[str, float]:
+        """``v`` with what stance ``at`` has of its own: its touchdown velocity and leg angles."""
+        if self.unknowns.fit_v0:
+            v = self.with_v0(v, at.values["v0"])
+        if self.unknowns.fit_leg:
+            v = dict(v, theta1_start=at.values["theta1_start"], theta1_end=at.values["theta1_end"])
+        return v
 
     def mass_given(self, s: StanceWindow) -> bool:
         """The stance's body mass is known and sets M_max (M_max not fitted)."""
@@ -197,8 +217,12 @@ class FitProblem:
         shifts, dTs = self.unknowns.nuisance_s(z)
         v0s = self.touchdown_velocities(z)
         coms = self.unknowns.com_amplitudes(z)
+        legs = self.unknowns.leg_angles_rad(z) if self.unknowns.fit_leg else None
         for k, s in enumerate(self.stances):
-            yield StanceAt(k, s, self.with_v0(v, float(v0s[k])), shifts[k], dTs[k], coms[k])
+            vk = self.with_v0(v, float(v0s[k]))
+            if legs is not None:
+                vk.update(theta1_start=float(legs[k, 0]), theta1_end=float(legs[k, 1]))
+            yield StanceAt(k, s, vk, shifts[k], dTs[k], coms[k])
 
     # --- one stance's simulation ---------------------------------------------------------
 
@@ -381,7 +405,13 @@ class FitProblem:
     def start(self, z_params: np.ndarray) -> np.ndarray:
         """A full z from the parameters' coordinates (no shift, no duration change, the preset's v0,
         the centre-of-mass amplitudes of the quasi-static force)."""
-        return self.unknowns.start(z_params, self.values["v0"], self.com_start)
+        return self.unknowns.start(z_params, self.values["v0"], self.com_start,
+                                   (self.values["theta1_start"], self.values["theta1_end"]))
+
+    def moved(self, stances: list[StanceWindow], values: dict[str, float]) -> FitProblem:
+        """The same problem (names, options, layout of ``z``) over other stances and values: a
+        fixed input moved (:mod:`footsim.fitting.fixed_inputs`)."""
+        return FitProblem(stances, values, self.names, self.lib, **self._options)
 
     def copy(self) -> FitProblem:
         """An independent problem (own cache and counters) for another thread."""

@@ -62,6 +62,13 @@ class StanceWindow:
     share_completed: np.ndarray | None = None  # where in share_time the template stands in (scaled to T)
     share_unclipped: np.ndarray | None = None  # 1 - F_contra / BW at share_time, not clipped at 0 (the
                                                # centre-of-mass extension's static share)
+    leg_time: np.ndarray | None = None   # the measured leg angle: time after the heel strike [s] ...
+    leg_angle: np.ndarray | None = None  # ... and theta1 [rad] (None: linear, theta1_start to theta1_end)
+
+    @property
+    def leg_angle_source(self) -> str:
+        """'given column' where the recording has the leg angle, else 'model' (the fit says which)."""
+        return "given column" if self.leg_time is not None else "model"
 
     @property
     def mass_source(self) -> str:
@@ -98,10 +105,20 @@ class StanceWindow:
         to the model's. ``com``: the amplitudes [m/s^2] of the centre-of-mass extension
         (:mod:`footsim.fitting.com`), which adds a(t) / g to the unclipped share on the model's clock."""
         inp = contralateral.inputs(self.share_table, T, theta1_start, theta1_end, shift)
-        if com is None or not np.any(com):
-            return inp
-        t, w = self.weight_share(T, shift, unclipped=True)
-        return prescribed.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
+        if com is not None and np.any(com):
+            t, w = self.weight_share(T, shift, unclipped=True)
+            inp = prescribed.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
+        if self.leg_time is not None:
+            inp = measured_leg_angle(inp, self.leg_time - shift, self.leg_angle)
+        return inp
+
+
+def measured_leg_angle(inp: prescribed.Inputs, t: np.ndarray, theta1: np.ndarray) -> prescribed.Inputs:
+    """``inp`` with its leg angle from the table ``t`` (after the model's start [s]), ``theta1``
+    [rad], on the union of both time grids within ``inp``'s span (held at its ends beyond the table)."""
+    inside = (t > inp.time[0]) & (t < inp.time[-1])
+    time = np.union1d(inp.time, t[inside])
+    return prescribed.Inputs(time, np.interp(time, inp.time, inp.weight_share), np.interp(time, t, theta1))
 
 
 def noise_sigma(force: np.ndarray) -> float:

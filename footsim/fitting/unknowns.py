@@ -8,7 +8,9 @@ stance's nuisances.
 ``z`` holds the fitted parameters' coordinates (:mod:`footsim.fitting.coordinates`), then per stance
 the shift of the model's start and the change of its duration (both in ms: :data:`NUISANCE_UNIT_S`),
 its touchdown velocity ``v0`` (in 0.1 m/s: :data:`V0_UNIT`; unless ``v0`` is a fitted parameter,
-shared by all stances), then, with K > 0 harmonics, its 2 K amplitudes of the centre-of-mass
+shared by all stances), then, with ``fit_leg``, its leg angle at touchdown and at toe-off (in
+degrees: :data:`LEG_UNIT_RAD`, within :data:`LEG_TOUCHDOWN_DEG` and :data:`LEG_TOE_OFF_DEG`;
+theta1 linear between them), then, with K > 0 harmonics, its 2 K amplitudes of the centre-of-mass
 extension (m/s^2, :mod:`footsim.fitting.com`). Without nuisances (``nuisance=False``, or a stance
 without room for them) a stance has only its amplitudes.
 """
@@ -26,6 +28,11 @@ V0_UNIT = 0.1
 """[m/s] the touchdown velocities are fitted in units of 0.1 m/s ..."""
 V0_MAX = 1.0
 """[m/s] ... within [0, 1 m/s] (walking heels touch down at 0.05-0.5 m/s)."""
+LEG_UNIT_RAD = np.pi / 180.0
+"""[rad] the leg angles at touchdown and toe-off are fitted in degrees ..."""
+LEG_TOUCHDOWN_DEG = (0.0, 30.0)
+LEG_TOE_OFF_DEG = (-35.0, -10.0)
+"""... within these physical ranges [deg] (the shank to the vertical, the model's sign)."""
 SHIFT, DURATION, TOUCHDOWN = 0, 1, 2
 """The nuisances of a stance, in their order in ``z``."""
 
@@ -46,6 +53,8 @@ class Unknowns:
         Each stance has its touchdown velocity too (only with ``nuisance``).
     com_terms : int
         Centre-of-mass amplitudes per stance (2 per harmonic).
+    fit_leg : bool
+        Each stance has its leg angle at touchdown and at toe-off.
     """
 
     n_params: int
@@ -53,19 +62,27 @@ class Unknowns:
     nuisance: bool
     fit_v0: bool
     com_terms: int
+    fit_leg: bool = False
 
     @classmethod
-    def of(cls, names: list[str], stances: list[StanceWindow], nuisance: bool, com_harmonics: int) -> Unknowns:
+    def of(cls, names: list[str], stances: list[StanceWindow], nuisance: bool, com_harmonics: int,
+           fit_leg: bool = False) -> Unknowns:
         """The layout of a fit of ``names`` to ``stances``: nuisances when asked for and every stance
         has room for them (positive shift and duration bounds), touchdown velocities per stance
-        unless ``v0`` is among ``names``."""
+        unless ``v0`` is among ``names``, leg angles per stance with ``fit_leg``."""
         nuisance = nuisance and all(s.shift_bound_s > 0 and s.duration_bound_s > 0 for s in stances)
-        return cls(len(names), len(stances), nuisance, nuisance and "v0" not in names, 2 * int(com_harmonics))
+        return cls(len(names), len(stances), nuisance, nuisance and "v0" not in names, 2 * int(com_harmonics),
+                   bool(fit_leg))
+
+    @property
+    def leg_offset(self) -> int:
+        """The position of the leg angle at touchdown in a stance's block (toe-off: the next)."""
+        return (3 if self.fit_v0 else 2) if self.nuisance else 0
 
     @property
     def com_offset(self) -> int:
         """The position of the first centre-of-mass amplitude in a stance's block."""
-        return (3 if self.fit_v0 else 2) if self.nuisance else 0
+        return self.leg_offset + (2 if self.fit_leg else 0)
 
     @property
     def per_stance(self) -> int:
@@ -80,6 +97,19 @@ class Unknowns:
     def index(self, k: int, what: int) -> int:
         """The z index of stance k's :data:`SHIFT`, :data:`DURATION` or :data:`TOUCHDOWN`."""
         return self.n_params + self.per_stance * k + what
+
+    def leg_index(self, k: int, end: int) -> int:
+        """The z index of stance k's leg angle at touchdown (``end`` 0) or toe-off (1)."""
+        return self.n_params + self.per_stance * k + self.leg_offset + end
+
+    def leg_angles_rad(self, z: np.ndarray) -> np.ndarray:
+        """(stances, 2): each stance's leg angle at touchdown and toe-off [rad] at ``z`` (with ``fit_leg``)."""
+        return self.leg_entries(z) * LEG_UNIT_RAD
+
+    def leg_entries(self, z: np.ndarray) -> np.ndarray:
+        """(stances, 2): the leg-angle entries of ``z`` (or of anything laid out like it) in degrees."""
+        rest = np.asarray(z[self.n_params:], dtype=float).reshape(self.n_stances, self.per_stance)
+        return rest[:, self.leg_offset:self.leg_offset + 2]
 
     def com_index(self, k: int, j: int) -> int:
         """The z index of stance k's centre-of-mass amplitude j (0-based)."""
@@ -118,15 +148,22 @@ class Unknowns:
                 b += [(-s.shift_bound_s / u, s.shift_bound_s / u), (-s.duration_bound_s / u, up / u)]
                 if self.fit_v0:
                     b.append((0.0, V0_MAX / V0_UNIT))
+            if self.fit_leg:
+                b += [LEG_TOUCHDOWN_DEG, LEG_TOE_OFF_DEG]
             b += list(zip(lo, hi))
         arr = np.array(b)
         return arr[:, 0], arr[:, 1]
 
-    def start(self, z_params: np.ndarray, v0: float, com: np.ndarray) -> np.ndarray:
+    def start(self, z_params: np.ndarray, v0: float, com: np.ndarray,
+              leg_rad: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """A full ``z`` from the parameters' coordinates: no shift, no duration change, touchdown
-        at ``v0`` [m/s] (at most :data:`V0_MAX`), the amplitudes ``com`` (stances, com_terms)."""
+        at ``v0`` [m/s] (at most :data:`V0_MAX`), the leg angles ``leg_rad`` (touchdown, toe-off
+        [rad], clipped to their ranges), the amplitudes ``com`` (stances, com_terms)."""
         rest = np.zeros((self.n_stances, self.per_stance))
         if self.fit_v0:
             rest[:, TOUCHDOWN] = min(v0, V0_MAX) / V0_UNIT
+        if self.fit_leg:
+            for j, (lo, hi) in enumerate((LEG_TOUCHDOWN_DEG, LEG_TOE_OFF_DEG)):
+                rest[:, self.leg_offset + j] = np.clip(leg_rad[j] / LEG_UNIT_RAD, lo + 0.5, hi - 0.5)
         rest[:, self.com_offset:] = com
         return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel()))

@@ -1,0 +1,160 @@
+"""Identification you can trust (issue 18): the leg angle as an input (fitted per stance, or a
+recording's column) and the fixed inputs' uncertainty (body mass, m_p) in the intervals."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import footsim
+from footsim.errors import InputError
+from footsim.fitting import identification, stance_windows
+from footsim.fitting.fixed_inputs import NORMAL_975
+from footsim.fitting.problem import FitProblem
+from footsim.fitting.stance_windows import StanceWindow
+from footsim.model import params, simulation
+from footsim.recordings.recording import Recording
+
+FIT = ["E", "K_T", "K_theta", "zeta"]
+TOUCHDOWN_DEG, TOE_OFF_DEG = 8.0, -22.0   # the preset's: 18.9 deg to -22.3 deg
+
+
+def running(noise: float = 0.005, seed: int = 1, T: float = 0.26, rate: float = 500.0):
+    """A running stance of the preset's foot (full weight from touchdown to toe-off) with the leg
+    angle turning from 8 to -22 deg: time, force, the other plate (the other foot's stances 50 ms
+    before and after, 1 % of body weight noise), the leg angle [rad] and the true values."""
+    v = params.load(None)
+    v.update(theta1_start=math.radians(TOUCHDOWN_DEG), theta1_end=math.radians(TOE_OFF_DEG))
+    rng = np.random.default_rng(seed)
+    step = 1.0 / rate
+    t = np.arange(int((T + 0.7) / step)) * step
+    hs = 0.35 + rng.uniform(0.0, step)
+    inside = (t > hs - step / 2) & (t <= hs + T)
+    tau = t[inside] - hs
+    st = StanceWindow(1, hs, T, np.flatnonzero(inside), tau, np.zeros(tau.size), 1.0, np.array([-0.1, T + 0.1]),
+                      np.ones(2), sample_interval_s=step)
+    force = np.zeros_like(t)
+    force[inside] = FitProblem([st], v, ["E"], nuisance=False, smooth=False).force(np.zeros(1))
+    force += noise * float(np.max(force)) * rng.standard_normal(t.size)
+    weight = simulation.body_weight(v)
+    contra = 0.01 * weight * rng.standard_normal(t.size)
+    for start in (hs - 0.05 - 0.2, hs + T + 0.05):   # the other foot's stances, 50 ms of flight between
+        inside_other = (t >= start) & (t <= start + 0.2)
+        contra[inside_other] += 2.0 * weight * np.sin(np.pi * (t[inside_other] - start) / 0.2)
+    theta = np.radians(np.interp(t - hs, [0.0, T], [TOUCHDOWN_DEG, TOE_OFF_DEG]))
+    return t, force, contra, theta, v
+
+
+def _fit(t, force, contra, v, mass, leg_angles, fit_leg):
+    values = dict(v)
+    if leg_angles is not None:
+        values.update(theta1_start=leg_angles[0], theta1_end=leg_angles[1])
+    rec = Recording("running", t, force, contra, "force", "contra")
+    stances, _ = stance_windows.build(rec, values, mass, "all", len(FIT))
+    return identification.identify(stances, values, FIT, scan_points=4, n_starts=1, fit_leg=fit_leg)
+
+
+def _inside(res, truth) -> dict[str, bool]:
+    return {n: res.ci[i].determined and res.ci[i].low <= truth[n] <= res.ci[i].high for i, n in enumerate(res.names)}
+
+
+def test_the_leg_angle_fitted_per_stance_recovers_a_running_foot():
+    """With the preset's leg angle the running stance's stiffnesses are far off and outside their
+    intervals; with the leg angle at touchdown and toe-off fitted they are close, inside, and the
+    leg angle itself is found."""
+    t, force, contra, _, v = running()
+    mass = v["M_max"] + v["m_p"]
+    truth = {n: v[n] for n in FIT}
+    preset = params.load(None)
+    assumed = _fit(t, force, contra, v, mass, (preset["theta1_start"], preset["theta1_end"]), False)
+    err = {n: assumed.value[i] / truth[n] - 1 for i, n in enumerate(FIT)}
+    assert err["E"] > 0.5 and err["K_theta"] < -0.3 and not any(_inside(assumed, truth).values())
+    fitted = _fit(t, force, contra, v, mass, (preset["theta1_start"], preset["theta1_end"]), True)
+    for i, n in enumerate(FIT):
+        assert abs(fitted.value[i] / truth[n] - 1) < 0.15, n
+    assert all(_inside(fitted, truth).values())
+    td, to = fitted.leg_angle_deg[0]
+    h_td, h_to = fitted.leg_angle_ci_deg[0]
+    assert abs(td - TOUCHDOWN_DEG) < max(h_td, 1.0) and abs(to - TOE_OFF_DEG) < max(h_to, 1.0)
+    assert fitted.leg_angle_json(0)["source"] == "fitted" and assumed.leg_angle_json(0)["source"] == "preset"
+
+
+def _write(path: Path, t, force, contra, theta, unit="deg") -> Path:
+    legs = np.degrees(theta) if unit == "deg" else theta
+    rows = [f"time,force_R,force_L,leg_{unit}"] + [f"{a:.6f},{b:.4f},{c:.4f},{d:.6f}"
+                                                     for a, b, c, d in zip(t, force, contra, legs)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_a_leg_angle_column_is_the_model_input(tmp_path):
+    """The recording's leg angle (degrees by its name, or radians by the option) drives the model:
+    the stiffnesses come out close to the truth, and identified.json says where the angle came from."""
+    t, force, contra, theta, v = running()
+    mass = v["M_max"] + v["m_p"]
+    path = _write(tmp_path / "run.csv", t, force, contra, theta)
+    ident = footsim.identify(path, fit=FIT, mass=mass, leg_angle_col="leg_deg", out=tmp_path / "o")
+    for n in FIT:
+        assert abs(ident.values[n] / v[n] - 1) < 0.15, n
+        lo, hi = ident.intervals[n]
+        assert lo <= v[n] <= hi, n
+    report = json.loads((tmp_path / "o" / "identified.json").read_text())
+    assert report["leg_angle_source"] == "given column"
+    assert report["stances_used"][0]["leg_angle"]["source"] == "given column"
+    rad = _write(tmp_path / "rad.csv", t, force, contra, theta, unit="rad")
+    with pytest.raises(InputError, match="leg_angle_unit"):
+        footsim.identify(rad, fit=FIT, mass=mass, leg_angle_col="leg_rad", leg_angle_unit="deg")
+
+
+def test_body_mass_off_by_5_percent_with_its_uncertainty(tmp_path):
+    """A body mass 5 % high, stated with a 5 % standard uncertainty: the intervals hold the truth,
+    and the report says the mass dominates them."""
+    t, force, contra, theta, v = running()
+    mass = v["M_max"] + v["m_p"]
+    path = _write(tmp_path / "run.csv", t, force, contra, theta)
+    ident = footsim.identify(path, fit=FIT, mass=(1.05 * mass, 0.05 * mass), leg_angle_col="leg_deg")
+    fixed = ident.to_dict()["fixed_inputs"]
+    assert fixed["inputs"]["body_mass"] == {"value": pytest.approx(1.05 * mass), "standard_uncertainty":
+                                            pytest.approx(0.05 * mass), "unit": "kg", "source": "given"}
+    dominated = [n for n, row in fixed["by_parameter"].items() if row["share_body_mass"] > 0.5]
+    for n in FIT:
+        ci = ident.intervals[n]
+        assert (ci is not None and ci[0] <= v[n] <= ci[1]) or n in dominated, n
+    assert dominated and all(any(w.startswith(f"{n}: the body_mass") for w in ident.result.warnings)
+                             for n in dominated)
+
+
+def test_the_contribution_table_sums_to_one_and_widens_the_wald_half_width():
+    """Per fitted parameter the shares (noise, each fixed input) of the squared half-width sum to
+    1, and a Wald interval's half-width in its coordinate is the noise's and the inputs' in
+    quadrature; an input without uncertainty adds nothing."""
+    t, force, contra, _, v = running()
+    mass = v["M_max"] + v["m_p"]
+    rec = Recording("running", t, force, contra, "force", "contra")
+    stances, _ = stance_windows.build(rec, v, mass, "all", 2)
+    from footsim.fitting.fixed_inputs import FixedInput
+    fixed = [FixedInput("m_p", v["m_p"], 0.2, "kg", "given", lambda d: (stances, dict(v, m_p=v["m_p"] + d))),
+             FixedInput("g", v["g"], 0.0, "m/s^2", "given", lambda d: (stances, dict(v, g=v["g"] + d)))]
+    res = identification.identify(stances, v, ["K_T", "zeta"], scan_points=4, n_starts=1, intervals="wald",
+                                  fixed=fixed)
+    iv = res.intervals
+    half, share = iv.shares(2)
+    assert np.allclose(share.sum(axis=1), 1.0) and np.all(share[:, 2] == 0.0) and np.all(share[:, 1] > 0)
+    for i, c in enumerate(res.ci):
+        if c.note is None:   # not cut at a bound
+            z_lo, z_hi = (math.log(x / v[res.names[i]]) if res.log[i] else x for x in (c.low, c.high))
+            assert (z_hi - z_lo) / 2 == pytest.approx(math.hypot(iv.quantile * iv.std_z[i],
+                                                                 NORMAL_975 * iv.fixed_effects[i, 0]), rel=1e-9)
+    json_shares = res.fixed_contributions()["by_parameter"]["K_T"]
+    assert sum(v for k, v in json_shares.items() if k.startswith("share_")) == pytest.approx(1.0)
+
+
+def test_a_short_running_stance_is_accepted():
+    """Running contacts of 0.15 s are detected (stances down to 0.1 s)."""
+    t, force, contra, theta, v = running(T=0.15)
+    rec = Recording("short", t, force, contra, "force", "contra")
+    stances, _ = stance_windows.build(rec, v, v["M_max"] + v["m_p"], "all", 4)
+    assert len(stances) == 1 and abs(stances[0].duration_s - 0.15) < 0.01
