@@ -174,6 +174,17 @@ def test_broken_time_columns_are_refused_with_their_line(tmp_path: Path, kind: s
     assert not (tmp_path / "o").exists()
 
 
+def test_rounded_or_jittered_time_stamps_are_uniform() -> None:
+    """1/120 s written to the millisecond steps 8 and 9 ms; stamps jittered by +-1.3 ms around a
+    10 ms clock (the bundled treadmill file) average out over 50 steps; a 2 % change of the rate does not."""
+    assert conditioning.time_problem(np.round(np.arange(600) / 120.0, 3), 1e-3) is None
+    clock = np.arange(3000) / 100.0
+    assert conditioning.time_problem(clock + np.random.default_rng(0).uniform(-1.3e-3, 1.3e-3, clock.size)) is None
+    slower = np.concatenate([clock[:1500], clock[1500] + 1.02 * (clock[1500:] - clock[1500])])
+    k, what = conditioning.time_problem(slower)
+    assert "the sampling rate varies" in what and 1500 <= k <= 1550
+
+
 def test_resample_instead(tmp_path: Path) -> None:
     rec, _ = synthetic()
     t = np.array(rec.time)
