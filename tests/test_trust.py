@@ -16,6 +16,7 @@ from footsim.fitting.fixed_inputs import NORMAL_975
 from footsim.fitting.problem import FitProblem
 from footsim.fitting.stance_windows import StanceWindow
 from footsim.model import params, simulation
+from footsim.recordings import readers
 from footsim.recordings.recording import Recording
 
 FIT = ["E", "K_T", "K_theta", "zeta"]
@@ -105,8 +106,12 @@ def test_a_leg_angle_column_is_the_model_input(tmp_path):
     assert report["leg_angle_source"] == "given column"
     assert report["stances_used"][0]["leg_angle"]["source"] == "given column"
     rad = _write(tmp_path / "rad.csv", t, force, contra, theta, unit="rad")
-    with pytest.raises(InputError, match="leg_angle_unit"):
-        footsim.identify(rad, fit=FIT, mass=mass, leg_angle_col="leg_rad", leg_angle_unit="deg")
+    assert np.allclose(readers.read_leg_angle(rad, "leg_rad")[1], theta, atol=1e-6)
+    with pytest.raises(InputError, match="leg_angle_unit"):   # degrees read as radians
+        footsim.identify(path, fit=FIT, mass=mass, leg_angle_col="leg_deg", leg_angle_unit="rad")
+    (tmp_path / "bare.csv").write_text(path.read_text().replace("leg_deg", "leg"))
+    with pytest.raises(InputError, match="leg_angle_unit"):   # a name without its unit
+        footsim.identify(tmp_path / "bare.csv", fit=FIT, mass=mass, leg_angle_col="leg")
 
 
 def test_body_mass_off_by_5_percent_with_its_uncertainty(tmp_path):
