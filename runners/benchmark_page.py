@@ -226,6 +226,10 @@ def render(parts: dict[str, Any], machine: dict) -> str:
              f"`{COMMAND}` (`runners/benchmark.py`) measured every figure on this page and rewrites the page at "
              "every run; the numbers in full go to `out/benchmark.json`. No test is timed. " + _machine(machine), ""]
     lines += _targets(parts)
+    for name in [n for n in parts if n not in drawn]:   # a section this page has no layout for: a row per figure
+        drawn[name] = lambda r, name=name: [f"## {name}", "", *_table(
+            ["figure", "measured", "target"],
+            [[n, _value(v, u), "" if t is None else f"< {_value(t, u)}"] for n, v, u, t in _figures(r)])]
     for name, draw in drawn.items():
         if isinstance(parts.get(name), str):
             lines += ["", f"## {name}", "", f"Not measured: the section failed ({parts[name]})."]
