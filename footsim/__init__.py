@@ -25,10 +25,6 @@ if TYPE_CHECKING:
 
 __all__ = ["simulate", "identify", "identify_each", "load_params"]
 
-CONTRA_LOWPASS_HZ = 30.0
-"""[Hz] the other plate's default low-pass: footsim.recordings.conditioning.CONTRA_LOWPASS_DEFAULT_HZ, written
-here so that ``import footsim`` loads nothing (tests/test_conditioning.py checks they agree)."""
-
 
 def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, float]:
     """A preset's parameters with overrides by name.
@@ -64,7 +60,7 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> dict[str, f
 def simulate(source: str | Path | Inputs, params: str | Path | dict | None = None, *, stance: int | None = None,
              mass: float | None = None, side: str | None = None, time_col: str | None = None,
              force_col: str | None = None, contra_col: str | None = None, zero: bool = True,
-             lowpass: float | None = None, contra_lowpass: float | None = CONTRA_LOWPASS_HZ,
+             lowpass: float | None = None, contra_lowpass: float | None = None,
              resample: float | None = None, **overrides: Any) -> Result:
     """Simulate one stance of the foot.
 
@@ -90,7 +86,7 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
         Of a recording, what is done to it before its stance is detected
         (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
         the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
-        None: none) and of the other plate's force (default 30 Hz; None: none); resample a time
+        None: none) and of the other plate's force (default None: none); resample a time
         column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     **overrides
         Parameters by name (SI units), checked as in :func:`load_params`.
@@ -144,7 +140,7 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
 def identify(recordings: str | Path | list, params: str | Path | dict | None = None, *,
              fit: str | list[str] | None = None, mass: Any = None, side: Any = None,
              stance: Any = "all", time_col: Any = None, force_col: Any = None, contra_col: Any = None,
-             zero: Any = True, lowpass: Any = None, contra_lowpass: Any = CONTRA_LOWPASS_HZ, resample: Any = None,
+             zero: Any = True, lowpass: Any = None, contra_lowpass: Any = None, resample: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
              intervals: str = "auto", com: int = 0, leg_angle_col: Any = None, leg_angle_unit: Any = None,
              leg_angle: str = "fit", uncertain: dict[str, tuple[float, float]] | None = None,
@@ -174,7 +170,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
         Per recording as above, what is done to it before fitting
         (:mod:`footsim.recordings.conditioning`): subtract each plate's zero offset (default True);
         the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
-        None: none) and of the other plate's force (default 30 Hz; None: none); resample a time
+        None: none) and of the other plate's force (default None: none); resample a time
         column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
     bounds : dict, optional
         Search ranges {name: (lower, upper)} (SI) in place of the defaults
@@ -226,7 +222,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
            "contra_col": contra_col, "leg_angle_col": leg_angle_col, "leg_angle_unit": leg_angle_unit}
     from footsim.recordings.options import RecordingOptions
     cond = {"zero": zero, "lowpass": lowpass, "contra_lowpass": contra_lowpass, "resample": resample}
-    defaults = {"zero": True, "lowpass": None, "contra_lowpass": CONTRA_LOWPASS_HZ, "resample": None}
+    defaults = {"zero": True, "lowpass": None, "contra_lowpass": None, "resample": None}
     files = {f: RecordingOptions(**_with_mass_sd({k: _for_file(v, f, None) for k, v in per.items()}),
                                  **_conditioning(**{k: _for_file(v, f, defaults[k]) for k, v in cond.items()})
                                  ).checked() for f in paths}
@@ -291,11 +287,10 @@ def _with_mass_sd(options: dict[str, Any]) -> dict[str, Any]:
 
 
 def _conditioning(zero: Any, lowpass: Any, contra_lowpass: Any, resample: Any) -> dict[str, Any]:
-    """RecordingOptions' conditioning fields from the API's keyword arguments: the defaults as None
-    (not given: a case refuses given options), a contra cut-off of None as 0 (no filter)."""
+    """RecordingOptions' conditioning fields from the API's keyword arguments: zero=True (the default)
+    as None, not given (a case refuses given options)."""
     return {"zero": None if zero is True else zero, "lowpass": lowpass, "resample": resample,
-            "contra_lowpass": (None if contra_lowpass == CONTRA_LOWPASS_HZ
-                               else 0.0 if contra_lowpass is None else contra_lowpass)}
+            "contra_lowpass": contra_lowpass}
 
 
 def _for_file(value: Any, path: str, default: Any) -> Any:

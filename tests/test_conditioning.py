@@ -125,8 +125,9 @@ def test_filters_are_reported_and_checked() -> None:
     filters = out.conditioning["filters"]
     assert filters["force"]["cutoff_Hz"] == 50.0 and filters["force"]["source"] == "given"
     assert "sosfiltfilt" in filters["force"]["type"]
-    assert filters["contra"]["cutoff_Hz"] == conditioning.CONTRA_LOWPASS_DEFAULT_HZ == footsim.CONTRA_LOWPASS_HZ
-    assert filters["contra"]["source"] == "default"
+    assert filters["contra"] is None and conditioning.CONTRA_LOWPASS_DEFAULT_HZ is None
+    given = conditioning.condition(rec, RecordingOptions(contra_lowpass=30.0)).conditioning["filters"]["contra"]
+    assert given["cutoff_Hz"] == 30.0 and given["source"] == "given"
     assert conditioning.condition(rec, RecordingOptions(contra_lowpass=0)).conditioning["filters"]["contra"] is None
     assert conditioning.condition(rec, RecordingOptions()).conditioning["filters"]["force"] is None
     with pytest.raises(InputError) as info:
@@ -251,9 +252,9 @@ def test_api_keyword_arguments(tmp_path: Path) -> None:
     zeroed = footsim.simulate(str(path), stance=1, mass=mass)
     raw = footsim.simulate(str(path), stance=1, mass=mass, zero=False, lowpass=100.0, contra_lowpass=None)
     assert zeroed.summary != raw.summary
-    assert footsim._conditioning(True, None, footsim.CONTRA_LOWPASS_HZ, None) == {
+    assert footsim._conditioning(True, None, None, None) == {
         "zero": None, "lowpass": None, "contra_lowpass": None, "resample": None}
-    assert footsim._conditioning(False, 50.0, None, 500.0) == {
-        "zero": False, "lowpass": 50.0, "contra_lowpass": 0.0, "resample": 500.0}
+    assert footsim._conditioning(False, 50.0, 30.0, 500.0) == {
+        "zero": False, "lowpass": 50.0, "contra_lowpass": 30.0, "resample": 500.0}
     with pytest.raises(InputError, match=r"\$zero|zero"):
         footsim.simulate("walk", zero=False)

@@ -55,7 +55,7 @@ def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
     rec.add_argument("--lowpass", type=frequency, metavar="HZ",
                      help="zero-lag 4th-order Butterworth low-pass of the fitted force, cut-off [Hz] (default: none)")
     rec.add_argument("--contra-lowpass", type=frequency, metavar="HZ",
-                     help="the same filter on the other plate's force, cut-off [Hz] (default 30; 0 or off: none)")
+                     help="the same filter on the other plate's force, cut-off [Hz] (default: none)")
     rec.add_argument("--resample", type=frequency, metavar="HZ",
                      help="resample a time column with gaps or varying steps onto a uniform grid [Hz] "
                           "(linear interpolation; default: such a column is refused)")

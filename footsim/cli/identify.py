@@ -29,8 +29,8 @@ writes ``population.csv`` (a row per file and stance, a failed file a row with i
 
 Before the stances are detected each recording is conditioned (footsim/recordings/conditioning.py):
 each plate's zero offset, estimated from its swing phases, is subtracted (``--no-zero`` keeps the raw
-force), the other plate's force is low-pass filtered at 30 Hz (``--contra-lowpass``), the fitted force
-only with ``--lowpass``; a time column with gaps or varying steps is refused unless ``--resample``.
+force); the fitted force and the other plate's are low-pass filtered only with ``--lowpass`` and
+``--contra-lowpass``; a time column with gaps or varying steps is refused unless ``--resample``.
 
 The leg angle theta1 comes from the recording's column (``--leg-angle-col``); without one each
 stance's leg angle at touchdown and at toe-off is fitted (``--leg-angle fit``, the default; theta1
@@ -78,7 +78,7 @@ def parser() -> argparse.ArgumentParser:
             ("--contra-col", "C", "vertical force column of the other side"),
             ("--lowpass", "HZ", "zero-lag 4th-order Butterworth low-pass of the fitted force, cut-off [Hz] "
                                 "(default: none)"),
-            ("--contra-lowpass", "HZ", "the same filter on the other plate's force, cut-off [Hz] (default 30; "
+            ("--contra-lowpass", "HZ", "the same filter on the other plate's force, cut-off [Hz] (default: none; "
                                        "0 or off: none)"),
             ("--resample", "HZ", "resample a time column with gaps or varying steps onto a uniform grid [Hz] "
                                  "(linear interpolation; default: refused)")):

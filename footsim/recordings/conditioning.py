@@ -17,8 +17,8 @@ In this order (docs/identification.md, "What footsim does to a recording before 
    the other foot's force: the recording is used without an other plate (a warning).
 3. **Low-pass filters.** A zero-lag Butterworth low-pass of order :data:`ORDER` (scipy.signal
    ``butter(output="sos")`` run forwards and backwards by ``sosfiltfilt``): ``lowpass`` HZ on the
-   fitted force (default :data:`LOWPASS_DEFAULT_HZ`: none), ``contra_lowpass`` HZ on the other plate
-   (default :data:`CONTRA_LOWPASS_DEFAULT_HZ`; 0: none).
+   fitted force and ``contra_lowpass`` HZ on the other plate (0: none); by default neither
+   (:data:`LOWPASS_DEFAULT_HZ`, :data:`CONTRA_LOWPASS_DEFAULT_HZ`).
 """
 from __future__ import annotations
 
@@ -46,8 +46,10 @@ ORDER = 4
 LOWPASS_DEFAULT_HZ: float | None = None
 """The fitted force is not filtered by default: the fit's noise model wants its white noise, and the
 impact's rise is where the parameters are (docs/identification.md, the measurements)."""
-CONTRA_LOWPASS_DEFAULT_HZ = 30.0
-"""The other plate's force only sets M(t), whose content lies below ~10 Hz (docs/identification.md)."""
+CONTRA_LOWPASS_DEFAULT_HZ: float | None = None
+"""The other plate's force is not filtered by default either: 20-30 Hz changed the fitted values by
+less than the seeds scatter, 8 Hz biased them by 10-80 %, and the filter's overshoot where the other
+foot leaves its plate lifts w(t) above 1 (docs/identification.md, the measurements)."""
 UNTOUCHED_RANGE_N = 50.0
 """[N] a plate whose running median varies by less than this carries no foot (only offset and noise)."""
 UNLOADED_BAND_FRACTION = 0.02
@@ -229,6 +231,8 @@ def _contra_cutoff(rec: Recording, o: RecordingOptions, notes: list[str]) -> flo
     """The other plate's cut-off [Hz]: given (0: none) or the default where the sampling allows it."""
     if o.contra_lowpass is not None:
         return float(o.contra_lowpass) or None
+    if CONTRA_LOWPASS_DEFAULT_HZ is None:
+        return None
     rate = 1.0 / float(np.median(np.diff(rec.time)))
     if CONTRA_LOWPASS_DEFAULT_HZ >= rate / 2:
         notes.append(f"{rec.contra_label} not filtered: the default cut-off {CONTRA_LOWPASS_DEFAULT_HZ:g} Hz is not "
