@@ -230,7 +230,7 @@ def test_identify_c3d_equals_mot(tmp_path: Path) -> None:
     reports = {}
     for path in (two_plates(tmp_path / "walk.c3d", rec), write_mot(tmp_path / "walk.mot", rec)):
         out = tmp_path / path.suffix[1:]
-        run = cli(path, "--mass", f"{mass:.3f}", "--fit", "K_T,zeta", "--out", out)
+        run = cli(path, "--mass", f"{mass:.3f}", "--fit", "K_T,zeta", "--leg-angle", "preset", "--out", out)
         assert run.returncode == 0, run.stderr
         reports[path.suffix] = json.loads((out / "identified.json").read_text())
     c3d, mot = reports[".c3d"], reports[".mot"]
