@@ -24,14 +24,15 @@ import sys
 import time
 from pathlib import Path
 
-from footsim.cli.common import Parser, add_recording_options, flags
+from footsim.cli.common import Parser, add_recording_options, flags, recording_options
 from footsim.errors import InputError
 from footsim.model import params, simulation
 from footsim.recordings.options import RecordingOptions
 from footsim.studies.survey import chunks, cluster, report, sampling, store
 from footsim.studies.survey import stance as stance_mod
 
-RECORDING = ("stance", "mass", "side", "time_col", "force_col", "contra_col")
+RECORDING = ("stance", "mass", "side", "time_col", "force_col", "contra_col", "zero", "lowpass", "contra_lowpass",
+             "resample")
 """The options of a force-plate recording (RecordingOptions)."""
 DESCRIPTION = """Survey a stance over ranges of parameters: one row per sample in DIR/samples.csv,
 the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivity.json, .png)."""
@@ -82,7 +83,7 @@ def _method(args: argparse.Namespace) -> str:
 
 
 def _stance(args: argparse.Namespace, values: dict[str, float]) -> tuple[stance_mod.SurveyStance, dict[str, float]]:
-    options = RecordingOptions(**{k: getattr(args, k) for k in RECORDING})
+    options = recording_options(args)
     if args.inputs is not None:
         return stance_mod.of_file(args.inputs, values, options)
     options.refuse_without_recording("footsim survey (a case)")
