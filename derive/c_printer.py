@@ -22,8 +22,9 @@ footsim/csrc/lanes.h), so that a batch of stances runs the very operations of th
 """
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 
@@ -39,6 +40,10 @@ _CALL1 = {ca.OP_SQRT: "sqrt", ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SIN: "si
 _COMPARE = {ca.OP_LT: "<", ca.OP_LE: "<=", ca.OP_EQ: "==", ca.OP_NE: "!="}
 SELECT = -1
 """Pseudo-operation: CasADi's if_else(c, a, b), read from if_else_zero(c, a) + if_else_zero(!c, b)."""
+ROW = -2
+"""Pseudo-operation of the scalar print: a chain of selects among invariants, read from a table."""
+TABLE = -3
+"""Pseudo-operation of the scalar print: the row pointer of a table, chosen once by its conditions."""
 
 
 @dataclass
@@ -53,6 +58,7 @@ class _Value:
     invariant: bool = False
     name: str = ""                     # the local's name (empty: a literal)
     position: float = 0.0              # where it is defined in the printed body
+    slot: int = 0                      # ROW: its offset in the table; TABLE: the table's offset in d
 
 
 def literal(v: float) -> str:
@@ -260,6 +266,14 @@ class Printer:
         r = lambda i, call=False: self._ref(d[i], fl, in_call=call)  # noqa: E731
         if op == ca.OP_INPUT:
             return f"{self.f.name_in(v.source[0])}[{v.source[1]}]"
+        if op == ROW:
+            return f"{self.values[d[0]].name}[{v.slot}]"
+        if op == TABLE:
+            choice = str(len(d))
+            for i in reversed(range(len(d))):
+                choice = f"{self._cond(d[i], fl)} ? {i} : ({choice})"
+            base, rows = v.source
+            return f"d + {base} + {rows} * ({choice})"
         if op == SELECT:
             return fl.select(self._cond(d[0], fl), r(1, True), r(2, True))
         if op == ca.OP_IF_ELSE_ZERO:
@@ -288,6 +302,8 @@ class Printer:
             if not v.name:
                 continue
             ctype = fl.boolean if v.is_bool else fl.real
+            if v.op == TABLE:
+                ctype = f"{fl.real} *restrict"
             code = loads[k] if loads and k in loads else self._code(k, fl)
             if not v.is_bool and v.deps and all(self.values[d].op == ca.OP_CONST for d in v.deps):
                 code = fl.arg(code, True)   # an operation on literals alone is a scalar: broadcast it
@@ -320,19 +336,77 @@ class Printer:
             parts += self._body(everything, fl) + self._store(fl) + ["}"]
             return "\n".join(parts) + "\n"
         d = self.derived()
+        tab, entries = self._tabled()
+        everything = tab._needed({v for _, _, v in self.outputs})
         inv_in = sorted(self._invariant_inputs)
         var_in = [i for i in plain if i not in self._invariant_inputs]
-        invariant_values = {k for k in everything if self.values[k].invariant}
-        prep = self._needed(set(d), invariant_values) & invariant_values
+        invariant_values = {k for k in self._needed({v for _, _, v in self.outputs}) if self.values[k].invariant}
+        leaves = {k for _, k in entries if tab.values[k].name}
+        prep = tab._needed(set(d) | leaves, invariant_values) & invariant_values
         parts.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'], fl)} {{")
-        parts += self._body(prep, fl) + [f"  d[{j}] = {self.values[k].name};" for j, k in enumerate(d)] + ["}"]
-        parts.append(self._fast(name, var_in, d, everything, fl))
+        parts += tab._body(prep, fl) + [f"  d[{j}] = {self.values[k].name};" for j, k in enumerate(d)]
+        parts += [f"  d[{j}] = {tab._ref(k, fl)};" for j, k in entries] + ["}"]
+        parts.append(tab._fast(name, var_in, d, everything, fl))
         call_prep = ", ".join([f.name_in(i) for i in inv_in] + ["d"])
         call_fast = ", ".join([f.name_in(i) for i in var_in] + ["d"] + [f.name_out(i) for i in range(f.n_out())])
         parts.append(f"void {self._signature(name, plain, [], True, [], fl)} {{")
-        parts += [f"  double d[{max(len(d), 1)}];", f"  {name}_prepare({call_prep});",
+        parts += [f"  double d[{self.nd()}];", f"  {name}_prepare({call_prep});",
                   f"  {name}_fast({call_fast});", "}"]
         return "\n".join(parts) + "\n"
+
+    def nd(self) -> int:
+        """Length of the derived vector ``d`` of the scalar step: :meth:`derived`, then the tables."""
+        return max(len(self.derived()) + len(self._tabled()[1]), 1)
+
+    def _tabled(self) -> tuple["Printer", list[tuple[int, int]]]:
+        """The graph of the scalar print, with every chain of selects among invariant values,
+        select(c1, a1, select(c2, a2, ... an)), as a ROW of a table: per set of conditions, one
+        TABLE value picks once the row of the branch taken (``d + base + m i``, i the first
+        condition that holds, m the table's width), and each chain reads its entry there (an arc's
+        constants: its centre, radius, Hertz stiffness, ...). The same values as the selects, bit
+        for bit; the lanes print keeps the selects (branch-free). Returns the graph and the table
+        entries (index into d, the value written there by ``_prepare``), after :meth:`derived`."""
+        if getattr(self, "_tabled_cache", None) is not None:
+            return self._tabled_cache
+        values = [replace(v) for v in self.values]
+        chains: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {}
+        for k, v in enumerate(values):
+            if v.op != SELECT or v.invariant or not self._invariant_inputs:
+                continue
+            conds, leaves, cur = [], [], k
+            while values[cur].op == SELECT and not values[cur].invariant and values[values[cur].deps[1]].invariant:
+                conds.append(values[cur].deps[0])
+                leaves.append(values[cur].deps[1])
+                cur = values[cur].deps[2]
+            if conds and values[cur].invariant:
+                chains[k] = (tuple(conds), (*leaves, cur))
+        tab = copy.copy(self)
+        tab.values = values
+        tables: dict[tuple[int, ...], int] = {}
+        for k, (conds, _) in chains.items():
+            if conds not in tables:
+                tables[conds] = len(values)
+                values.append(_Value(TABLE, conds, name=f"t{k}", position=k - 0.25))
+            values[k].op, values[k].deps = ROW, (tables[conds],)
+        needed = tab._needed({v for _, _, v in self.outputs})
+        base, entries = len(self.derived()), []
+        written: dict[tuple[tuple[int, ...], ...], int] = {}   # the same rows: the same table in d
+        for conds, t in tables.items():
+            rows = [k for k in sorted(chains) if chains[k][0] == conds and k in needed]
+            if not rows or t not in needed:
+                continue
+            distinct = tuple(dict.fromkeys(chains[k][1] for k in rows))
+            for k in rows:
+                values[k].slot = distinct.index(chains[k][1])
+            values[t].position = min(values[k].position for k in rows) - 0.25
+            if distinct not in written:
+                written[distinct] = base
+                for i in range(len(conds) + 1):
+                    entries += [(base + i * len(distinct) + j, leaves[i]) for j, leaves in enumerate(distinct)]
+                base += len(distinct) * (len(conds) + 1)
+            values[t].source = (written[distinct], len(distinct))
+        self._tabled_cache = (tab, entries)
+        return self._tabled_cache
 
     def _fast(self, name: str, var_in: list[int], d: list[int], everything: set[int], fl: Scalar) -> str:
         fast = {k for k in everything if not self.values[k].invariant} | set(d)
@@ -378,7 +452,7 @@ class Printer:
         if self._invariant_inputs:
             inv_in = sorted(self._invariant_inputs)
             var_in = [i for i in plain if i not in self._invariant_inputs]
-            lines.insert(1, f"#define {name.upper()}_ND {max(len(self.derived()), 1)}")
+            lines.insert(1, f"#define {name.upper()}_ND {self.nd()}")
             lines.append(f"void {self._signature(name + '_prepare', inv_in, [], False, ['d'], fl, '')};")
             lines.append(f"void {self._signature(name + '_fast', var_in, ['d'], True, [], fl, '')};")
         return "\n".join(lines) + "\n"
@@ -394,7 +468,7 @@ def module(printers: list[Printer], name: str) -> tuple[str, str]:
     guard = name.upper() + "_H"
     head = [f"/* {name}.h: generated by derive (make derive); do not edit. */", f"#ifndef {guard}",
             f"#define {guard}", "#ifdef __cplusplus", 'extern "C" {', "#endif"]
-    nd = max([len(p.derived()) for p in printers] + [1])
+    nd = max([p.nd() for p in printers if p.invariant] + [1])
     head.append(f"#define {name.upper()}_ND_MAX {nd}  /* the longest derived vector d */\n")
     head += [p.declarations() for p in printers]
     head += ["#ifdef __cplusplus", "}", "#endif", f"#endif /* {guard} */", ""]
