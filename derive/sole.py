@@ -52,6 +52,9 @@ class Contact:
     smooth: bool = False
     arcs: bool = True    # False: sphere mode (no junctions to blend over)
     sharp: bool = False  # the Hertz stiffness switches with the arc at a junction (mode sharp)
+    angle: sp.Expr | None = None   # the foot angle of the tangent point, which ``lever`` and ``height`` are of
+    lever: sp.Expr | None = None   # the lever arm e in closed form (tangent point: cx cos - cy sin)
+    height: sp.Expr | None = None  # the ankle height in closed form (tangent point: R - cx sin - cy cos)
 
     def select(self, per_arc: list[sp.Expr]) -> sp.Expr:
         """The value of the active arc out of one value per arc."""
@@ -104,8 +107,11 @@ def tangent_contact(theta: sp.Expr, heel_side: tuple[sp.Basic, ...] | None = Non
     conds = (*(heel_side_conditions(theta) if heel_side is None else heel_side), sp.true)
     cx, cy, R, index = (sp.Piecewise(*zip(column, conds))
                         for column in zip(*[(a[0], a[1], a[2], sp.Integer(i)) for i, a in enumerate(arcs, start=1)]))
-    return Contact(cx - R * sp.sin(theta), cy - R * sp.cos(theta), R, index, conds,
-                   ground_normal_angle(theta), smooth, sharp=sharp)
+    sin, cos = sp.sin(theta), sp.cos(theta)
+    # e = x cos - y sin and the height -(x sin + y cos) of the point (cx - R sin, cy - R cos), with
+    # R (sin^2 + cos^2) = R applied: the radius drops out of e, and enters the height alone
+    return Contact(cx - R * sin, cy - R * cos, R, index, conds, ground_normal_angle(theta), smooth, sharp=sharp,
+                   angle=theta, lever=cx * cos - cy * sin, height=R - cx * sin - cy * cos)
 
 
 def sphere_contact(theta: sp.Expr, n: sp.Expr) -> Contact:
@@ -150,11 +156,15 @@ def lever_arm(c: Contact, theta: sp.Expr) -> sp.Expr:
     """Eq. 7: e = (x_c - y_c tan(theta)) cos(theta), the horizontal ankle-to-contact distance,
     written x_c cos(theta) - y_c sin(theta) (tan(theta) cos(theta) = sin(theta), also defined at
     theta = 90 deg)."""
+    if c.lever is not None and theta == c.angle:
+        return c.lever
     return c.x * sp.cos(theta) - c.y * sp.sin(theta)
 
 
 def ankle_height(c: Contact, theta: sp.Expr) -> sp.Expr:
     """Height of the ankle above the ground: the sole's support function at ``theta``."""
+    if c.height is not None and theta == c.angle:
+        return c.height
     return -to_ground(c.x, c.y, theta)[1]
 
 
