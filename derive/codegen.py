@@ -75,7 +75,7 @@ def _translator(s: Symbols, theta2: ca.SX) -> Translator:
     mapping.update({sym: s.u[i] for i, sym in enumerate(dynamics.INPUTS)})
     mapping.update({sym: s.p[i] for i, sym in enumerate(parameters.vector())})
     mapping[dynamics.THETA2] = theta2
-    return Translator(mapping)
+    return Translator(mapping, frozenset(parameters.vector()))
 
 
 def _limit(step: ca.SX, bound: float = MAX_NEWTON_STEP) -> ca.SX:

@@ -24,8 +24,19 @@ _RELATIONS: dict[type, Callable] = {
 class Translator:
     """Translate SymPy expressions over ``symbols`` into CasADi expressions over ``values``."""
 
-    def __init__(self, mapping: dict[sp.Symbol, ca.SX]):
+    def __init__(self, mapping: dict[sp.Symbol, ca.SX], constants: frozenset[sp.Symbol] = frozenset()):
         self._memo: dict[sp.Basic, ca.SX] = dict(mapping)
+        self._constants = constants
+
+    def _split(self, e: sp.Basic, op: Callable) -> ca.SX:
+        """A sum (product) as the part of ``constants`` alone (one value of the constants, hoisted
+        out of a step by derive.c_printer) and the part that varies, each folded on its own, then
+        combined: one operation per varying term (factor), and the varying part the same value in
+        every expression that shares it (the Hertz force of each arc, K_H times one product)."""
+        fixed = [self(a) for a in e.args if a.free_symbols <= self._constants]
+        varying = [self(a) for a in e.args if not a.free_symbols <= self._constants]
+        parts = [_fold(x, op) for x in (fixed, varying) if x]
+        return _fold(parts, op)
 
     def bind(self, symbol: sp.Symbol, value: ca.SX) -> None:
         """Give ``symbol`` a CasADi value (before translating expressions that hold it)."""
@@ -52,11 +63,11 @@ class Translator:
             return self(e.translated())
         if hasattr(e, "casadi"):       # ... or its own CasADi operation
             return e.casadi(*[self(a) for a in e.args])
-        args = [self(a) for a in e.args]
         if isinstance(e, sp.Add):
-            return _fold(args, lambda a, b: a + b)
+            return self._split(e, lambda a, b: a + b)
         if isinstance(e, sp.Mul):
-            return _fold(args, lambda a, b: a * b)
+            return self._split(e, lambda a, b: a * b)
+        args = [self(a) for a in e.args]
         if isinstance(e, sp.Pow):
             return _power(e, args)
         if isinstance(e, sp.Max):
