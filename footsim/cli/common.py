@@ -20,7 +20,7 @@ from typing import Callable
 from footsim.errors import DivergenceError, InputError, StaleBuildError
 
 
-FLAGS = {"source": "--inputs", "zero": "--no-zero"}
+FLAGS = {"source": "--inputs", "zero": "--no-zero", "mass_sd": "--mass KG:SD"}
 """The command line's flag for each library argument whose flag is not ``--`` and its name."""
 
 

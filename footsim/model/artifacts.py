@@ -11,7 +11,6 @@ import json
 import os
 import subprocess
 import sys
-from importlib import metadata
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent
@@ -53,6 +52,7 @@ def sources_hash(derive_dir: Path = DERIVE_DIR) -> str:
 
 def tool_versions() -> dict[str, str | None]:
     """Installed versions of SymPy and CasADi (None where not installed), without importing them."""
+    from importlib import metadata   # here: it imports email and socket, which no other start-up needs
     out: dict[str, str | None] = {}
     for name in TOOLS:
         try:

@@ -14,7 +14,6 @@ not be the local run's), and a scheduler not reached within :data:`CONNECT_TIMEO
 """
 from __future__ import annotations
 
-import logging
 from typing import Iterable, Iterator
 
 from footsim.errors import InputError
@@ -51,6 +50,7 @@ class Dask:
         import distributed
         self.cluster = None
         if workers:
+            import logging
             self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                                     dashboard_address=None, silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)

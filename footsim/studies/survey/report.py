@@ -137,6 +137,12 @@ def scatter(path: Path, s: Samples, varies: list[Vary]) -> None:
     fig.savefig(path, dpi=100)
 
 
+SALIB_SEED_ZERO = 2**32
+"""What seed 0 is passed to SALib as: its sobol.analyze takes a seed of 0 for none (``if seed:``) and
+bootstraps the confidence intervals from NumPy's unseeded global generator, so that two runs of one
+survey with --seed 0 (the default) gave different intervals."""
+
+
 def sensitivity(s: Samples, seed: int) -> dict[str, dict]:
     """First-order and total Sobol' indices of every metric, with 95 % confidence half-widths."""
     c = s.counts()
@@ -157,7 +163,7 @@ def sensitivity(s: Samples, seed: int) -> dict[str, dict]:
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            r = sobol.analyze(problem, y, calc_second_order=True, seed=seed)
+            r = sobol.analyze(problem, y, calc_second_order=True, seed=seed or SALIB_SEED_ZERO)
         out[m] = {k: {n: float(v) for n, v in zip(s.names, r[k])} for k in ("S1", "ST", "S1_conf", "ST_conf")}
     return out
 
