@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 from footsim.errors import InputError
 from footsim.recordings.options import RecordingOptions
+from footsim.studies.survey.store import write_atomically
 
 if TYPE_CHECKING:
     from footsim.studies.survey.cluster import Dask
@@ -169,7 +170,7 @@ def identify_each(recordings: Iterable[str | Path], out: str | Path,
     try:
         if not resume:
             out.mkdir(parents=True, exist_ok=True)
-            _write_atomically(out / META, json.dumps(info, indent=2) + "\n")
+            write_atomically(out / META, json.dumps(info, indent=2) + "\n")
         if todo:
             _run(out, [(k, paths[k], opts[paths[k]], dict(fit)) for k in todo], len(paths),
                  _on_dask(cluster) if cluster else _in_processes(processes or os.cpu_count() or 1), progress)
@@ -299,20 +300,6 @@ def _done(out: Path, count: int) -> set[int]:
     return {int(p.stem) for p in folder.glob("[0-9]*.json") if int(p.stem) < count}
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """``path`` holds ``text`` entirely or is untouched (written aside, fsynced, renamed)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with tmp.open("w", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def _run(out: Path, tasks: list[tuple], total: int, where: Callable[[list[tuple]], Iterator[tuple[int, dict]]],
          progress: bool) -> None:
     """Run the tasks (index, path, options, fit arguments) ``where`` says, each result written as it arrives."""
@@ -323,7 +310,7 @@ def _run(out: Path, tasks: list[tuple], total: int, where: Callable[[list[tuple]
         with tqdm(total=total, initial=total - len(tasks), unit="file", file=sys.stderr, disable=not progress,
                   dynamic_ncols=True) as bar:
             for index, result in results:
-                _write_atomically(_result_path(out, index), json.dumps(result, indent=1, allow_nan=False) + "\n")
+                write_atomically(_result_path(out, index), json.dumps(result, indent=1, allow_nan=False) + "\n")
                 bar.update(1)
     finally:
         results.close()   # stops the workers at once when interrupted
@@ -456,7 +443,7 @@ def assemble(out: str | Path, flags: Mapping[str, str] | None = None) -> list[di
     writer = csv.DictWriter(buf, header, lineterminator="\n")
     writer.writeheader()
     writer.writerows(table)
-    _write_atomically(out / TABLE, buf.getvalue())
+    write_atomically(out / TABLE, buf.getvalue())
     plot(out / FIGURE, results, names, units)
     return table
 

@@ -54,7 +54,7 @@ def rows(job: Chunk, results: list[dict]) -> list[list[str]]:
             for i, (x, r) in enumerate(zip(job.X.tolist(), results))]
 
 
-def _write_atomically(path: Path, text: str) -> None:
+def write_atomically(path: Path, text: str) -> None:
     """``path`` holds ``text`` entirely or is untouched (a crash leaves at most a hidden .tmp file)."""
     tmp = path.with_name(f".{path.name}.tmp")
     try:
@@ -130,7 +130,7 @@ class Folder:
         """Open the folder, writing survey.json if it is a new survey."""
         (path / CHUNKS).mkdir(parents=True, exist_ok=True)
         if not (path / META).exists():
-            _write_atomically(path / META, json.dumps(meta, indent=2) + "\n")
+            write_atomically(path / META, json.dumps(meta, indent=2) + "\n")
         return cls(path, list(meta["columns"]))
 
     def done(self) -> set[int]:
@@ -148,7 +148,7 @@ class Folder:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.header)
         w.writerows(rows(job, results))
-        _write_atomically(self._chunk(job.index), buf.getvalue())
+        write_atomically(self._chunk(job.index), buf.getvalue())
 
     def assemble(self, n_chunks: int, n_rows: int) -> None:
         """samples.csv from the chunks in order (checked complete), then chunks/ removed."""
@@ -163,5 +163,5 @@ class Folder:
             raise RuntimeError(f"{self.chunks}: {len(parts) - 1} rows, expected {n_rows}")
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerows(parts)
-        _write_atomically(self.samples, buf.getvalue())
+        write_atomically(self.samples, buf.getvalue())
         shutil.rmtree(self.chunks)
