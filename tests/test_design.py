@@ -95,12 +95,16 @@ def test_constraints_default_and_overrides():
     default = labels(design_goals.parse_constraints([], {"walk": 1.0}, 0.24))
     assert default == {"walk.theta2": (-7.0, 10.0), "walk.body": (None, 10.0), "walk.foot": (None, 5.0),
                        **{f"{c}.on_sole": (None, 0.5) for c in design_goals.CASES},
-                       **{f"{c}.eq6": (None, 1e-6) for c in design_goals.CASES}, "sole_length": (-10.0, 10.0)}
+                       **{f"{c}.eq6": (None, 1e-6) for c in design_goals.CASES}, "sole_length": (-10.0, 10.0),
+                       "impact.peak": (None, 0.0), "run.peak": (None, 0.0)}
     both = labels(design_goals.parse_constraints(["theta2=-5:8", "run.foot=:6", "body=off", "impact.foot=1:"],
                                                  {"walk": 0.5, "run": 0.5}, 0.24))
     assert both["walk.theta2"] == both["run.theta2"] == (-5.0, 8.0)
     assert both["walk.foot"] == (None, 5.0) and both["run.foot"] == (None, 6.0) and both["impact.foot"] == (1.0, None)
     assert "walk.body" not in both and "run.body" not in both and "impact.theta2" not in both
+    assert both["impact.peak"] == (None, 0.0) and "walk.peak" not in both and "run.peak" not in both
+    everything = labels(design_goals.parse_constraints([], {"walk": 1.0, "impact": 1.0, "run": 1.0}, 0.24))
+    assert not any(label.endswith(".peak") for label in everything)
 
 
 @pytest.mark.parametrize("item, fragment", [
@@ -141,6 +145,44 @@ def test_search_does_not_lose_the_preset(preset):
     (f0, g0), = problem.evaluate(np.atleast_2d(space.start()))
     assert np.all(g0 <= 0) and outcome.feasible and outcome.objective_N <= f0
     assert outcome.iterations == 2 and outcome.stances > 0
+
+
+WALK_ONLY_DESIGN = {"arc1_R": 0.0727, "arc2_R": 0.225, "arc3_R": 0.0549, "arc2_cx": 0.0302, "E": 25.2e6,
+                    "K_T": 1.506e6, "K_theta": 300.0}
+"""The walk-only optimum the default design found before the other cases were constrained
+(docs/design.md): walk 555 N, impact 962 N (the preset's 628 N)."""
+
+
+def test_a_design_that_raises_another_case_is_infeasible_by_default(preset):
+    """The default objective (the walk) may not buy its peak with the impact case's or the run's."""
+    space = design_space.default_space(preset)
+    objective = {"walk": 1.0}
+    problem = design.DesignProblem(space, objective, design_goals.parse_constraints(
+        [], objective, design_space.sole_length(preset)))
+    z = np.array([v.z(WALK_ONLY_DESIGN[v.name]) for v in space.variables])
+    (f, g), = problem.evaluate(np.atleast_2d(z))
+    s = {c: simulation.simulate(c, space.values(z)).summary for c in ("walk", "impact")}
+    assert f == s["walk"]["peak_contact_force_N"] < problem.reference["walk"]["peak_contact_force_N"] - 50
+    assert s["impact"]["peak_contact_force_N"] > problem.reference["impact"]["peak_contact_force_N"] + 100
+    assert np.any(g > 0)
+    impact = next(c for c in problem.constraints if c.label == "impact.peak")
+    assert not impact.satisfied(space.values(z), s, problem.reference)
+    assert impact.satisfied(preset, problem.reference, problem.reference)
+
+
+def test_theta2_above_its_range_is_reported_infeasible(tmp_path):
+    """The preset's walk turns the ankle from -0.1 to 4.1 deg: with theta2=-7:2 (and K_theta held
+    near the preset's, which keeps that maximum) no design meets the range, on its HIGH side."""
+    from footsim.cli import design as command
+    out = tmp_path / "out"
+    status = command.main(["--vary", "K_theta=735:740", "--constraint", "theta2=-7:2", "--maxiter", "1",
+                           "--popsize", "2", "--out", str(out)])
+    report = json.loads((out / "design.json").read_text())
+    theta2 = next(c for c in report["constraints"] if (c["case"], c["name"]) == ("walk", "theta2"))
+    low, high = theta2["after"]["value"]
+    assert low > -7 and high > 2            # within on the low side, beyond on the high side
+    assert status == 1 and report["feasible"] is False and theta2["after"]["satisfied"] is False
+    assert "walk.theta2" in report["active_constraints"]
 
 
 def test_preset_file_round_trip(tmp_path):
@@ -185,6 +227,18 @@ def test_report_is_consistent(designed):
     assert sole["after"]["value"] == pytest.approx(1e3 * (design_space.sole_length(after)
                                                           - design_space.sole_length(params.load())))
     assert report["iterations"] == 3 and report["evaluations"]["stances"] > 0
+    assert set(report["active_constraints"]) == {
+        f"{c['case']}.{c['name']}" if c["case"] else c["name"] for c in report["constraints"][:-1] if c["after"]["active"]}
+
+
+def test_default_design_keeps_the_other_cases_at_or_below_the_preset(designed):
+    out, _ = designed
+    report = json.loads((out / "design.json").read_text())
+    assert report["objective"]["after"] < report["objective"]["before"]
+    for case in ("impact", "run"):
+        assert report["after"][case]["peak_contact_force_N"] <= report["before"][case]["peak_contact_force_N"]
+        peak = next(c for c in report["constraints"] if (c["case"], c["name"]) == (case, "peak"))
+        assert peak["upper"] == 0.0 and peak["after"]["satisfied"] and peak["before"]["value"] == 0.0
     assert report["search_wall_time_s"] > 0 and math.isfinite(report["search_wall_time_s"])
 
 

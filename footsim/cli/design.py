@@ -6,8 +6,9 @@
 
 Default: vary arc1_R, arc2_R, arc3_R (the radii), arc2_cx (the mid-foot arc's offset) and E, K_T,
 K_theta; minimise the walk's peak contact force; constraints theta2=-7:10 [deg], body=:10 and
-foot=:5 [mm], on_sole, eq6=:1e-6 [N m] on the walk (and the objective's cases), sole_length=-10:10
-[mm]. Writes DIR/design.toml (a preset for footsim simulate --params), design.json (before and after),
+foot=:5 [mm] on the walk (and the objective's cases), on_sole and eq6=:1e-6 [N m] on every case,
+peak=:0 [N] (the peak contact force at or below the preset's) on the cases the objective does not
+weigh (impact and run), sole_length=-10:10 [mm]. Writes DIR/design.toml (a preset for footsim simulate --params), design.json (before and after),
 design_sole.png and design_force.png. Exit status 1 if no design met the constraints.
 """
 from __future__ import annotations
@@ -126,7 +127,9 @@ def summary(report: dict) -> str:
         label = f"{c['case']}.{c['name']}" if c["case"] else c["name"]
         value = c["after"]["value"]
         shown = "" if isinstance(value, dict) else f" {json.dumps(value)}"
-        lines.append(f"  {label:18s} {'ok' if c['after']['satisfied'] else 'VIOLATED'}{shown}")
+        state = ("ok" if c["after"]["satisfied"] else "VIOLATED") + (", active" if c["after"].get("active") else "")
+        lines.append(f"  {label:18s} {state}{shown}")
+    lines.append(f"active (binding) constraints: {', '.join(report['active_constraints']) or 'none'}")
     lines.append(f"{report['iterations']} generations, {report['evaluations']['stances']} stances in "
                  f"{report['evaluations']['batch_calls']} batch calls; search {report['search_wall_time_s']:.1f} s, "
                  f"all {report['wall_time_s']:.1f} s")

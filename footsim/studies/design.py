@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
+from footsim.errors import InputError
 from footsim.model import batch, params, simulation
 from footsim.model.simulation import Result
 from footsim.studies.design_goals import Constraint, cases_to_run
@@ -56,16 +57,26 @@ class DesignProblem:
                  threads: int | None = None):
         self.space, self.objective, self.constraints, self.threads = space, objective, constraints, threads
         self.cases = cases_to_run(objective, constraints)
+        self.reference = self._reference()
         self.stances = 0
         self.batch_calls = 0
         self._last: dict[bytes, tuple[float, np.ndarray]] = {}
+
+    def _reference(self) -> dict[str, dict]:
+        """The preset's (``space.base``) summaries of the cases run, which ``peak`` is relative to."""
+        out = {c: batch.summaries(c, [self.space.base], threads=self.threads)[0] for c in self.cases}
+        for case, s in out.items():
+            if s["status"] != "ok":
+                raise InputError(f"the preset's {case} case did not complete ({s['message']}): "
+                                 "no design can be compared with it")
+        return out
 
     def objective_of(self, summaries: dict[str, dict]) -> float:
         """[N] The weighted sum of the objective's peak contact forces."""
         return sum(w * summaries[c]["peak_contact_force_N"] for c, w in self.objective.items())
 
     def margins_of(self, values: dict[str, float], summaries: dict[str, dict]) -> np.ndarray:
-        return np.array([m for c in self.constraints for m in c.margins(values, summaries, SLACK)])
+        return np.array([m for c in self.constraints for m in c.margins(values, summaries, self.reference, SLACK)])
 
     def evaluate(self, Z: np.ndarray) -> list[tuple[float, np.ndarray]]:
         """(objective [N], margins) of each row of ``Z`` (S, N): one batch call per case for the
@@ -123,7 +134,8 @@ def simulate_all(values: dict[str, float]) -> dict[str, Result]:
 def report(problem: DesignProblem, outcome: Outcome, designs: dict[str, dict[str, float]],
            results: dict[str, dict[str, Result]], settings: dict) -> dict:
     """design.json: ``before`` and ``after`` as summary.json holds them, the objective, the design
-    variables, the constraints (value and whether each holds), and what the search cost."""
+    variables, the constraints (value, whether each holds and whether it binds), the labels of those
+    active at the design (``active_constraints``), and what the search cost."""
     summaries = {k: {c: r.summary for c, r in res.items()} for k, res in results.items()}
     return {
         **summaries,
@@ -135,8 +147,10 @@ def report(problem: DesignProblem, outcome: Outcome, designs: dict[str, dict[str
                       for v in problem.space.variables},
         "sole": {k: {"length_m": sole_length(d), "ankle_height_m": ankle_height(d),
                      **{n: d[n] for n in d if n.startswith("arc")}} for k, d in designs.items()},
-        "constraints": [_constraint_record(c, designs, summaries) for c in problem.constraints]
+        "constraints": [_constraint_record(c, designs, summaries, problem.reference) for c in problem.constraints]
                        + [_bounds_record(problem.space, designs)],
+        "active_constraints": [c.label for c in problem.constraints
+                               if c.active(designs["after"], summaries["after"], problem.reference)],
         "feasible": outcome.feasible,
         "method": {"name": "scipy.optimize.differential_evolution", "vectorized": True,
                    "constraints": "NonlinearConstraint (feasibility rules)", **settings, "message": outcome.message},
@@ -151,11 +165,13 @@ def _at_bound(v: DesignVariable, value: float) -> bool:
     return min(v.z(value) - lo, hi - v.z(value)) <= 1e-6 * (hi - lo)
 
 
-def _constraint_record(c: Constraint, designs: dict[str, dict[str, float]], summaries: dict[str, dict]) -> dict:
-    records = {k: c.record(designs[k], summaries[k]) for k in designs}
+def _constraint_record(c: Constraint, designs: dict[str, dict[str, float]], summaries: dict[str, dict],
+                       reference: dict[str, dict]) -> dict:
+    records = {k: c.record(designs[k], summaries[k], reference) for k in designs}
     first = next(iter(records.values()))
     return {**{k: first[k] for k in ("case", "name", "about", "unit", "lower", "upper")},
-            **{k: {"value": r["value"], "satisfied": r["satisfied"]} for k, r in records.items()}}
+            **{k: {"value": r["value"], "satisfied": r["satisfied"], "active": r["active"]}
+               for k, r in records.items()}}
 
 
 def _bounds_record(space: Space, designs: dict[str, dict[str, float]]) -> dict:
