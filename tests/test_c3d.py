@@ -40,17 +40,24 @@ def synthetic() -> tuple[Recording, float]:
 
 
 def write_c3d(path: Path, channels: dict[str, np.ndarray], platforms: list[tuple[int, list[int]]],
-              units: str = "N", scale: float = 1.0, gen_scale: float = 1.0, group: bool = True) -> Path:
+              units: str = "N", scale: float = 1.0, gen_scale: float = 1.0, group: bool = True,
+              markers: dict[str, np.ndarray] | None = None, first_frame: int = 1) -> Path:
     """A C3D file with these analog channels (physical values, stored as value / (scale gen_scale))
     and force platforms given as (TYPE, 1-based channel numbers); without ``group`` no FORCE_PLATFORM
-    parameters at all."""
+    parameters at all. ``markers``: label to (frames, 3) positions [mm] (default one marker HEEL at
+    (1, 1, 1)); ``first_frame``: the header's first frame (1-based)."""
     c3d = ezc3d.c3d()
     p = c3d["parameters"]
     samples = len(next(iter(channels.values())))
     frames = samples // int(RATE / POINT_RATE)
+    markers = markers or {"HEEL": np.ones((frames, 3))}
     p["POINT"]["RATE"]["value"] = np.array([POINT_RATE])
-    p["POINT"]["LABELS"]["value"] = ["HEEL"]
-    c3d["data"]["points"] = np.ones((4, 1, frames))
+    p["POINT"]["LABELS"]["value"] = list(markers)
+    p["POINT"]["UNITS"]["value"] = ["mm"]
+    points = np.ones((4, len(markers), frames))
+    points[:3] = np.stack([m.T for m in markers.values()], 1)
+    c3d["data"]["points"] = points
+    c3d["header"]["points"]["first_frame"] = first_frame - 1  # ezc3d counts from 0
     p["ANALOG"]["RATE"]["value"] = np.array([RATE])
     p["ANALOG"]["LABELS"]["value"] = list(channels)
     p["ANALOG"]["SCALE"]["value"] = np.full(len(channels), scale)
@@ -327,3 +334,123 @@ def test_offsets_and_an_untouched_plate(tmp_path: Path) -> None:
     zeroed = conditioning.read(str(path), RecordingOptions())
     assert not raw.conditioning["offsets"]["force"]["subtracted"]
     np.testing.assert_allclose(raw.force - zeroed.force, f["conditioning"]["offsets"]["force"]["value_N"])
+
+
+# --- the first frame (issue 17) ---------------------------------------------------------------------
+
+
+def test_a_first_frame_other_than_1_starts_the_clock_there(tmp_path: Path) -> None:
+    """Frame 101 at 100 Hz starts at 1.0 s (frame f at (f - 1) / rate): the times, the stances' edges
+    and the markers' times all move by 1.0 s, the forces not at all."""
+    from footsim.recordings.stances import numbered
+    rec, _ = synthetic()
+    first = read_recording(two_plates(tmp_path / "first.c3d", rec))
+    late = read_recording(two_plates(tmp_path / "late.c3d", rec, first_frame=101))
+    assert first.time[0] == 0.0 and late.time[0] == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(late.time, first.time + 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(late.force, first.force)
+    edges = [[(s.heel_strike_s, s.toe_off_s) for s in numbered(r.time, r.force)[0]] for r in (first, late)]
+    assert len(edges[1]) == len(edges[0]) >= 1
+    np.testing.assert_allclose(np.array(edges[1]), np.array(edges[0]) + 1.0, rtol=0, atol=1e-9)
+    path = shank_file(tmp_path / "shank.c3d", rec, first_frame=101)
+    from footsim.recordings.c3d import read_shank
+    assert read_shank(str(path), "KNEE,ANKLE").time[0] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_first_frame_beyond_16_bits_from_trial_actual_start_field(tmp_path: Path) -> None:
+    """The header holds 16 bits; TRIAL:ACTUAL_START_FIELD (low, high word) holds frame 70001: 700 s at 100 Hz."""
+    rec, _ = synthetic()
+    path = two_plates(tmp_path / "long.c3d", rec)
+    c3d = ezc3d.c3d(str(path))
+    c3d.add_parameter("TRIAL", "ACTUAL_START_FIELD", [70001 % 65536, 70001 // 65536])
+    c3d.write(str(path))
+    assert read_recording(path).time[0] == pytest.approx(700.0, abs=1e-9)
+
+
+# --- the shank markers: the leg angle theta1 (issue 18) ---------------------------------------------
+
+SHANK_MM = 420.0
+
+
+def shank_theta(time: np.ndarray) -> np.ndarray:
+    """The known leg angle [rad] at the times [s] from the first frame: +20 deg (the ankle ahead of the
+    knee) falling by 33 deg/s, to -25 deg at the recording's end."""
+    return np.radians(20.0 - 33.0 * time)
+
+
+def shank_file(path: Path, rec: Recording, forward: tuple[float, float] = (1.0, 0.0), first_frame: int = 1,
+               gap: slice | None = None, gap_value: float = np.nan) -> Path:
+    """Two plates and markers KNEE, ANKLE at the point rate: the ankle 80 mm above the floor walking at
+    1.2 m/s along ``forward`` (horizontal), the shank at :func:`shank_theta` to the vertical, some
+    lateral lean; ``gap``: frames where the knee marker is ``gap_value`` (NaN or 0: missing)."""
+    frames = rec.time.size // int(RATE / POINT_RATE)
+    t = np.arange(frames) / POINT_RATE
+    f = np.array([*forward, 0.0]) / np.hypot(*forward)
+    side = np.cross([0.0, 0.0, 1.0], f)
+    theta = shank_theta(t)
+    ankle = np.array([300.0, 200.0, 80.0]) + np.outer(1200.0 * t, f)
+    knee = ankle + SHANK_MM * (np.outer(-np.sin(theta), f) + np.outer(np.cos(theta), [0.0, 0.0, 1.0])) + 30 * side
+    if gap is not None:
+        knee[gap] = gap_value
+    channels = plate_channels(rec.force, 1) | plate_channels(rec.contra, 2)
+    return write_c3d(path, channels, [(2, [1, 2, 3, 4, 5, 6]), (2, [7, 8, 9, 10, 11, 12])],
+                     markers={"HEEL": ankle - 50.0 * f, "KNEE": knee, "ANKLE": ankle}, first_frame=first_frame)
+
+
+@pytest.mark.parametrize("forward", [(1.0, 0.0), (-1.0, 0.0), (0.0, -1.0)])
+def test_the_shank_markers_give_the_known_angle_in_either_walking_direction(tmp_path: Path, forward) -> None:
+    from footsim.recordings.c3d import read_shank
+    rec, _ = synthetic()
+    leg = read_shank(str(shank_file(tmp_path / "walk.c3d", rec, forward)), "knee,Ankle")
+    assert leg.source == "markers KNEE, ANKLE" and leg.kind == "markers" and leg.gaps == () and leg.notes == ()
+    assert leg.time.size == rec.time.size // 10
+    np.testing.assert_allclose(leg.theta1, shank_theta(leg.time), rtol=0, atol=1e-5)  # float32 positions
+    assert leg.theta1[0] > 0 > leg.theta1[-1]  # heel strike: the ankle ahead of the knee, as the preset's +18.9 deg
+
+
+def test_marker_gaps_bridged_up_to_50_ms_and_longer_ones_refused_in_a_stance(tmp_path: Path) -> None:
+    """30 ms of NaN (3 frames) and 40 ms of zeros are bridged (the angle is linear, so exactly); 150 ms
+    of NaN in the stance is a gap: identify's stance across it is refused naming the argument."""
+    from footsim.fitting import from_files
+    from footsim.recordings.c3d import read_shank
+    from footsim.recordings.options import RecordingOptions
+    rec, mass = synthetic()
+    short = shank_file(tmp_path / "short.c3d", rec, gap=slice(40, 43))
+    zeros = shank_file(tmp_path / "zeros.c3d", rec, gap=slice(60, 64), gap_value=0.0)
+    for path in (short, zeros):
+        leg = read_shank(str(path), "KNEE,ANKLE")
+        assert leg.gaps == () and leg.time.size == rec.time.size // 10 and len(leg.notes) == 1
+        np.testing.assert_allclose(leg.theta1, shank_theta(leg.time), rtol=0, atol=1e-5)
+    long = shank_file(tmp_path / "long.c3d", rec, gap=slice(40, 55))
+    leg = read_shank(str(long), "KNEE,ANKLE")
+    assert leg.gaps == (pytest.approx((0.39, 0.55)),) and leg.time.size == rec.time.size // 10 - 15
+    with pytest.raises(InputError) as info:
+        from_files.prepare({str(long): RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE")}, fit=["zeta"])
+    assert "shank_markers" in str(info.value) and "missing from 0.390 to 0.550 s" in str(info.value)
+
+
+def test_identify_takes_the_leg_angle_from_the_shank_markers(tmp_path: Path) -> None:
+    from footsim.fitting import from_files
+    from footsim.recordings.options import RecordingOptions
+    rec, mass = synthetic()
+    path = str(shank_file(tmp_path / "walk.c3d", rec, (-1.0, 0.0)))
+    job = from_files.prepare({path: RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE")}, fit=["zeta"])
+    assert job.leg_angle == "markers" and job.files[0]["leg_angle_from"] == "markers KNEE, ANKLE"
+    for s in job.stances:
+        inputs = s.inputs(s.duration_s, 0.0, 0.0)
+        np.testing.assert_allclose(inputs.theta1, shank_theta(inputs.time + s.heel_strike_s), rtol=0, atol=1e-5)
+
+
+@pytest.mark.parametrize(("markers", "message"), [
+    ("KNEE,HIP", "shank_markers KNEE,HIP: no marker 'HIP'; markers: HEEL, KNEE, ANKLE"),
+    ("KNEE", "shank_markers 'KNEE': give the knee and the ankle marker, KNEE,ANKLE"),
+    ("ANKLE,KNEE", "shank_markers ANKLE,KNEE: ANKLE is below KNEE; give the knee marker first, KNEE,ANKLE"),
+])
+def test_bad_shank_markers_are_one_line_naming_the_argument(tmp_path: Path, markers: str, message: str) -> None:
+    from footsim.recordings.c3d import read_shank
+    rec, _ = synthetic()
+    path = shank_file(tmp_path / "walk.c3d", rec)
+    with pytest.raises(InputError) as info:
+        read_shank(str(path), markers)
+    assert "\n" not in str(info.value) and str(info.value) == f"{path}: {message}"
+    assert info.value.render({}).startswith(f"{path}: --shank-markers ")

@@ -4,7 +4,8 @@
                      [--stance [FILE=]K|all] [--time-col [FILE=]C] [--force-col [FILE=]C]
                      [--contra-col [FILE=]C] [--no-zero [FILE]] [--lowpass [FILE=]HZ]
                      [--contra-lowpass [FILE=]HZ] [--resample [FILE=]HZ] [--leg-angle-col [FILE=]C]
-                     [--leg-angle-unit [FILE=]deg|rad] [--leg-angle fit|preset] [--uncertain NAME=VALUE:SD]
+                     [--leg-angle-unit [FILE=]deg|rad] [--shank-markers [FILE=]KNEE,ANKLE]
+                     [--leg-angle fit|preset] [--uncertain NAME=VALUE:SD]
                      [--params TOML] [--fit NAMES]
                      [--bounds NAME=LO:HI] [--end-fraction F] [--intervals auto|profile|wald]
                      [--com K] [--out DIR]
@@ -32,7 +33,8 @@ each plate's zero offset, estimated from its swing phases, is subtracted (``--no
 force); the fitted force and the other plate's are low-pass filtered only with ``--lowpass`` and
 ``--contra-lowpass``; a time column with gaps or varying steps is refused unless ``--resample``.
 
-The leg angle theta1 comes from the recording's column (``--leg-angle-col``); without one each
+The leg angle theta1 comes from the recording's column (``--leg-angle-col``) or a C3D file's knee
+and ankle markers (``--shank-markers``); without one each
 stance's leg angle at touchdown and at toe-off is fitted (``--leg-angle fit``, the default; theta1
 linear between them) or the preset's is assumed (``--leg-angle preset``). ``--mass 72.6:0.5`` gives
 the body mass's standard uncertainty (default 1 % of a given mass, 2 % of an estimated one) and
@@ -60,7 +62,7 @@ from footsim.recordings.options import RecordingOptions
 
 DEFAULT_OUT = "out/identify"
 PER_FILE = ("mass", "side", "stance", "time_col", "force_col", "contra_col", "lowpass", "contra_lowpass", "resample",
-            "leg_angle_col", "leg_angle_unit")
+            "leg_angle_col", "leg_angle_unit", "shank_markers")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -92,8 +94,11 @@ def parser() -> argparse.ArgumentParser:
                         "every file or FILE=VALUE for one)")
     p.add_argument("--leg-angle-unit", action="append", default=[], metavar="[FILE=]deg|rad",
                    help="its unit (default: by the column's name, _deg or _rad)")
+    p.add_argument("--shank-markers", action="append", default=[], metavar="[FILE=]KNEE,ANKLE",
+                   help="leg angle theta1 from a C3D file's knee and ankle markers: the shank to the vertical in the "
+                        "sagittal plane (repeatable: VALUE for every file or FILE=VALUE for one)")
     p.add_argument("--leg-angle", choices=("fit", "preset"), default="fit",
-                   help="without --leg-angle-col: fit each stance's leg angle at touchdown (0 to 30 deg) and at "
+                   help="without --leg-angle-col or --shank-markers: fit each stance's leg angle at touchdown (0 to 30 deg) and at "
                         "toe-off (-35 to -10 deg) (default), or assume the preset's theta1_start to theta1_end")
     p.add_argument("--uncertain", action="append", default=[], metavar="NAME=VALUE:SD",
                    help="a fixed parameter's value and standard uncertainty, SI units (repeatable): widens the "
@@ -211,7 +216,8 @@ def _options(args: argparse.Namespace) -> dict[str, RecordingOptions]:
                                 *(_hz("--" + n.replace("_", "-"), given[n][f])
                                   for n in ("lowpass", "contra_lowpass", "resample")),
                                 mass_sd=_mass_sd(given["mass"][f]), leg_angle_col=given["leg_angle_col"][f],
-                                leg_angle_unit=given["leg_angle_unit"][f]).checked()
+                                leg_angle_unit=given["leg_angle_unit"][f],
+                                shank_markers=given["shank_markers"][f]).checked()
             for f in files}
 
 
@@ -248,7 +254,8 @@ def _main(args: argparse.Namespace) -> int:
             print(f"warning: {warning}")
         print(f"{f['recording']}: force {f['force_column']!r}"
               + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")
-              + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})")
+              + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})"
+              + (f"; leg angle from the {f['leg_angle_from']}" if f.get("leg_angle_from") else ""))
         print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
               f"from the {f['effective_mass_from']}"
               + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))

@@ -26,11 +26,14 @@ from typing import TYPE_CHECKING
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting import coordinates
-from footsim.recordings import conditioning, readers
+from footsim.recordings import conditioning
 from footsim.recordings.options import RecordingOptions
 
 if TYPE_CHECKING:
     from footsim.fitting.results import FitResult
+
+LEG_SOURCES = {"column": "given column", "markers": "markers"}
+"""identified.json's leg_angle_source of a measured leg angle, by :attr:`LegAngle.kind`."""
 
 
 @dataclass
@@ -167,8 +170,11 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     preset = "a dict" if isinstance(params, dict) else str(params) if params else "paper (embedded)"
     given = [s.leg_time is not None for s in stances]
     if any(given) and not all(given):
-        raise InputError("$leg_angle_col: give the leg-angle column for every recording or for none")
-    source = "given column" if all(given) else "fitted" if leg_angle == "fit" else "preset"
+        raise InputError("$leg_angle_col: give the leg-angle column (or $shank_markers) for every recording or "
+                         "for none")
+    kinds = {recs[f].leg.kind for f in recs if recs[f].leg is not None}
+    source = (" and ".join(LEG_SOURCES[k] for k in sorted(kinds)) if all(given) else
+              "fitted" if leg_angle == "fit" else "preset")
     fixed = _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain or {})
     return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics,
                   source, fixed)
@@ -176,13 +182,18 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
 
 def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int, end: float):
     """The recording's stance windows (:func:`footsim.fitting.stance_windows.build`) with the
-    measured leg angle where ``o.leg_angle_col`` names it, and the stances left out."""
+    measured leg angle where the recording has one (``rec.leg``: ``o.leg_angle_col`` or
+    ``o.shank_markers``; a stance it does not cover is an InputError), and the stances left out."""
     from footsim.fitting import stance_windows
     found, skipped = stance_windows.build(rec, values, mass, str(o.stance or "all"), n_fitted, end)
-    if o.leg_angle_col is None:
+    if rec.leg is None:
         return found, skipped
-    t, theta, _ = readers.read_leg_angle(rec.path, o.leg_angle_col, o.leg_angle_unit, o.time_col)
-    return [replace(s, leg_time=t - s.heel_strike_s, leg_angle=theta) for s in found], skipped
+    out = []
+    for s in found:
+        t, theta = rec.leg.over(s.heel_strike_s - s.shift_bound_s, s.heel_strike_s + s.duration_s,
+                                f"{rec.path}, stance {s.number}")
+        out.append(replace(s, leg_time=t - s.heel_strike_s, leg_angle=theta))
+    return out, skipped
 
 
 def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) -> list:
@@ -256,6 +267,7 @@ def _file_report(rec, o: RecordingOptions, mass: float, mass_source: str, stance
         "warnings": [*rec.notes, *([plateau] if plateau else [])],
         "recording": rec.path, "force_column": rec.force_label, "contra_column": rec.contra_label,
         "side": o.side or "right (default)", "body_mass_kg": mass, "body_mass_source": mass_source,
+        "leg_angle_from": rec.leg.source if rec.leg is not None else None,
         "stances": [s.number for s in stances], "skipped_stances": skipped,
         "effective_mass_from": ("contralateral force" if contra else "walking template")
         + (" (completed from the walking template where the other plate missed the foot)"
@@ -286,7 +298,12 @@ def _report(job: FitJob, result) -> dict:
                               "source": "--bounds" if n in job.bound_overrides else "default"}
                           for n in names},
         "leg_angle": {"given column": "theta1 from the recording's leg-angle column, interpolated to the model's "
-                                      "stages", "fitted": "theta1 linear from touchdown to toe-off, both fitted per "
+                                      "stages",
+                      "markers": "theta1 from the C3D file's knee and ankle markers (the shank to the vertical in "
+                                 "the sagittal plane), interpolated to the model's stages",
+                      "given column and markers": "theta1 from each recording's leg-angle column or shank "
+                                                  "markers, interpolated to the model's stages",
+                      "fitted": "theta1 linear from touchdown to toe-off, both fitted per "
                       "stance within [0, 30] deg and [-35, -10] deg (stances_used: leg_angle)",
                       "preset": "theta1 linear from the preset's theta1_start at heel strike to theta1_end at "
                                 "toe-off (assumed: not in the intervals)"}[job.leg_angle],

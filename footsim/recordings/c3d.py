@@ -4,13 +4,22 @@
 
 Platforms are chosen by number (1-based, the order of FORCE_PLATFORM); by default platform 1 is
 the prosthetic side and the other foot the first other platform (2). The time base is the analog
-rate. The vertical force is the force normal to the platform, in the platform's own frame, from its
+rate, from the first frame on: frame f (1-based, the header's or TRIAL:ACTUAL_START_FIELD's first
+frame and on) starts at (f - 1) / the point rate, as Vicon and Qualisys count it. The vertical force is the force normal to the platform, in the platform's own frame, from its
 analog channels as ezc3d scales them (ANALOG:SCALE, OFFSET, GEN_SCALE), converted to N from
 ANALOG:UNITS (N, nt, newton(s), daN, kN, lbf, any case); a mostly negative force (force on the plate)
 is negated and its label gets a '-', as in the CSV reader. Platform types 1, 2 and 3 are read. C3D
 gives a platform no side, so ``side`` cannot choose one. A body mass the file stores
 (:data:`MASS_PARAMETERS`, e.g. SUBJECT:WEIGHT or PROCESSING:Bodymass) is the recording's
 ``stored_mass_kg``.
+
+    leg = footsim.recordings.c3d.read_shank("trial.c3d", "LKNE,LANK")   # theta1 from two markers
+
+:func:`read_shank` gives the leg angle theta1 from a knee and an ankle marker (the shank to the
+vertical in the sagittal plane, the model's sign): the vertical is the prosthetic platform's normal
+(FORCE_PLATFORM:CORNERS, pointing to the markers' side), the walking direction the markers'
+horizontal progression over the trial; gaps of up to :data:`MAX_GAP_S` are bridged, longer ones
+leave the angle unknown there (a stance across one is refused).
 """
 
 from __future__ import annotations
@@ -21,7 +30,7 @@ import ezc3d
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, frozen, oriented
+from footsim.recordings.recording import MIN_SAMPLES, LegAngle, Recording, check_unit, frozen, oriented
 
 # rows of FORCE_PLATFORM:CHANNEL (0-based) whose sum is the vertical force, by FORCE_PLATFORM:TYPE:
 # 1 (Fx Fy Fz X Y Tz) and 2 (Fx Fy Fz Mx My Mz): Fz; 3 (Kistler fx12 fx34 fy14 fy23 fz1..fz4): fz1..fz4
@@ -32,6 +41,15 @@ MASS_PARAMETERS = (("SUBJECT", "WEIGHT"), ("SUBJECT", "MASS"), ("SUBJECT", "BODY
                    ("PROCESSING", "WEIGHT"), ("PROCESSING", "MASS"))
 """Where files store the body mass [kg] (GROUP, PARAMETER; matched in any case), the first found is used."""
 _EZC3D_ERRORS = (OSError, RuntimeError, ValueError, IndexError)  # how ezc3d reports a bad file
+FRAME_WORD = 65536
+"""The header's first frame is one 16-bit word; TRIAL:ACTUAL_START_FIELD holds later ones in two (low, high)."""
+MAX_GAP_S = 0.05
+"""[s] a marker gap up to this long (between the known frames either side) is bridged: theta1 linear
+across it; a longer one leaves theta1 unknown there."""
+MIN_PROGRESSION_M = 0.1
+"""[m] the markers must progress at least this far horizontally over the trial to give the walking direction."""
+METRES_PER = {"MM": 1e-3, "CM": 1e-2, "M": 1.0}
+"""POINT:UNITS (upper case; none given: mm)."""
 
 
 def read(
@@ -116,8 +134,22 @@ def _number(path: str, spec: str, count: int, role: str) -> int:
     return number
 
 
+def first_frame(c3d: ezc3d.c3d) -> int:
+    """The file's first frame, 0-based: TRIAL:ACTUAL_START_FIELD (two 16-bit words, low first, 1-based)
+    where the file has it (a first frame beyond the header's 16 bits), else the header's (ezc3d's, 0-based)."""
+    groups = {g.upper(): g for g in c3d["parameters"]}
+    trial = c3d["parameters"].get(groups.get("TRIAL", ""), {})
+    field = trial.get("ACTUAL_START_FIELD") if isinstance(trial, dict) else None
+    words = np.ravel(field["value"]) if isinstance(field, dict) and "value" in field else np.array([])
+    if words.size == 2:
+        start = (int(words[0]) & 0xFFFF) + FRAME_WORD * (int(words[1]) & 0xFFFF)
+        if start >= 1:
+            return start - 1
+    return int(c3d["header"]["points"]["first_frame"])
+
+
 def _time(path: str, c3d: ezc3d.c3d) -> np.ndarray:
-    """Sample times [s] of the analog channels, from the first frame on."""
+    """Sample times [s] of the analog channels, from the first frame on (module docstring)."""
     analogs = c3d["header"]["analogs"]
     rate = float(analogs["frame_rate"])
     samples = c3d["data"]["analogs"].shape[2]
@@ -125,7 +157,9 @@ def _time(path: str, c3d: ezc3d.c3d) -> np.ndarray:
         raise InputError(f"{path}: analog rate {rate:g} Hz; expected a positive rate")
     if samples < MIN_SAMPLES:
         raise InputError(f"{path}: only {samples} analog samples, need at least {MIN_SAMPLES}")
-    return (analogs["first_frame"] + np.arange(samples)) / rate
+    point_rate = float(c3d["header"]["points"]["frame_rate"])
+    start = first_frame(c3d) / point_rate if point_rate > 0 else analogs["first_frame"] / rate
+    return start + np.arange(samples) / rate
 
 
 def _vertical(path: str, c3d: ezc3d.c3d, number: int, time: np.ndarray) -> np.ndarray:
@@ -163,3 +197,121 @@ def _newtons_per_unit(path: str, c3d: ezc3d.c3d, number: int, index: list[int]) 
         return NEWTONS_PER[named[0].upper()]
     raise InputError(f"{path}: platform {number}: force in {', '.join(named)!r} (ANALOG:UNITS); "
                      "expected N, daN, kN or lbf")
+
+
+def read_shank(path: str, markers: str, platform: str | None = None) -> LegAngle:
+    """The leg angle theta1 [rad] from the knee and ankle markers ``markers`` ('KNEE,ANKLE', POINT:LABELS,
+    matched in any case, also after a 'Subject:' prefix), at the point rate from the first frame on.
+
+    theta1 is the angle of the shank (ankle to knee) to the vertical in the sagittal plane, positive
+    with the ankle ahead of the knee (heel strike), negative with the knee ahead (toe-off), as the
+    model's theta1: ``atan2(-s . forward, s . up)``, ``s = knee - ankle``. ``up`` is the normal of
+    platform ``platform`` (the prosthetic side's, default 1; FORCE_PLATFORM:CORNERS), on the markers'
+    side; ``forward`` the horizontal direction of the markers' mean from the first to the last frame
+    where both are present. A frame where a marker is missing (NaN, all zeros, or a negative residual)
+    is a gap: up to :data:`MAX_GAP_S` between the known frames either side it is bridged (theta1
+    linear, a note); a longer one is a gap of the :class:`LegAngle` (a stance across it is refused).
+    """
+    c3d = _open(path)
+    spec = str(markers)
+    names = [n.strip() for n in spec.split(",")]
+    if len(names) != 2 or not all(names):
+        raise InputError(f"{path}: $shank_markers {spec!r}: give the knee and the ankle marker, KNEE,ANKLE")
+    labels = [str(label).strip() for label in c3d["parameters"]["POINT"]["LABELS"]["value"]]
+    knee_i, ankle_i = (_marker(path, labels, name, spec) for name in names)
+    rate = float(c3d["header"]["points"]["frame_rate"])
+    if not rate > 0:
+        raise InputError(f"{path}: $shank_markers: point rate {rate:g} Hz; expected a positive rate")
+    points = np.asarray(c3d["data"]["points"], dtype=float)
+    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=float)
+    knee, ankle = points[:3, knee_i, :].T, points[:3, ankle_i, :].T
+    present = _present(knee, residuals[0, knee_i]) & _present(ankle, residuals[0, ankle_i])
+    time = (first_frame(c3d) + np.arange(knee.shape[0])) / rate
+    source = f"markers {labels[knee_i]}, {labels[ankle_i]}"
+    if np.count_nonzero(present) < MIN_SAMPLES:
+        raise InputError(f"{path}: $shank_markers {spec}: both markers present in {np.count_nonzero(present)} "
+                         f"frames, need at least {MIN_SAMPLES}")
+    number = _number(path, platform, _platform_count(path, c3d), "force") if platform else 1
+    up = _up(path, c3d, number, (knee[present] + ankle[present]) / 2, spec)
+    shank = knee - ankle
+    if np.median(shank[present] @ up) <= 0:
+        raise InputError(f"{path}: $shank_markers {spec}: {labels[knee_i]} is below {labels[ankle_i]}; "
+                         "give the knee marker first, KNEE,ANKLE")
+    forward = _forward(path, c3d, (knee + ankle)[present] / 2, up, spec)
+    theta = np.arctan2(-(shank @ forward), shank @ up)
+    return _bridged(time, theta, present, source)
+
+
+def _marker(path: str, labels: list[str], name: str, spec: str) -> int:
+    """The index of marker ``name`` in POINT:LABELS: exact, else in any case, else after a 'Subject:' prefix."""
+    for match in (lambda label: label == name, lambda label: label.lower() == name.lower(),
+                  lambda label: label.rpartition(":")[2].lower() == name.lower()):
+        found = [i for i, label in enumerate(labels) if match(label)]
+        if len(found) == 1:
+            return found[0]
+        if len(found) > 1:
+            raise InputError(f"{path}: $shank_markers {spec}: {name!r} names {len(found)} markers "
+                             f"({', '.join(labels[i] for i in found)})")
+    shown = ", ".join(labels[:30]) + (", ..." if len(labels) > 30 else "")
+    raise InputError(f"{path}: $shank_markers {spec}: no marker {name!r}; markers: {shown or 'none'}")
+
+
+def _present(xyz: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """Frames where a marker (frames, 3) is known: finite, not all zeros, residual not negative."""
+    finite = np.all(np.isfinite(xyz), axis=1)
+    return finite & np.any(np.nan_to_num(xyz) != 0.0, axis=1) & ~(residual < 0)
+
+
+def _metres(c3d: ezc3d.c3d) -> float:
+    """Metres per unit of the marker positions (POINT:UNITS; none given: mm)."""
+    units = c3d["parameters"]["POINT"].get("UNITS", {}).get("value", [])
+    unit = str(units[0]).strip().upper() if len(units) else "MM"
+    return METRES_PER.get(unit, 1e-3)
+
+
+def _up(path: str, c3d: ezc3d.c3d, number: int, markers: np.ndarray, spec: str) -> np.ndarray:
+    """The lab's vertical: the unit normal of platform ``number``'s corners, on the markers' side."""
+    corners = np.asarray(c3d["parameters"]["FORCE_PLATFORM"]["CORNERS"]["value"], dtype=float)
+    if corners.size < 12 * number:
+        raise InputError(f"{path}: $shank_markers {spec}: FORCE_PLATFORM:CORNERS does not give platform "
+                         f"{number}'s plane, so the vertical is not known")
+    c = corners.reshape(3, 4, -1)[:, :, number - 1].T  # (4 corners, xyz)
+    normal = np.cross(c[2] - c[0], c[3] - c[1])
+    size = float(np.linalg.norm(normal))
+    if not size > 1e-9 * max(float(np.max(np.abs(c))), 1.0) ** 2:
+        raise InputError(f"{path}: $shank_markers {spec}: the corners of platform {number} "
+                         "(FORCE_PLATFORM:CORNERS) span no plane, so the vertical is not known")
+    up = normal / size
+    return up if np.median((markers - c.mean(axis=0)) @ up) > 0 else -up
+
+
+def _forward(path: str, c3d: ezc3d.c3d, middle: np.ndarray, up: np.ndarray, spec: str) -> np.ndarray:
+    """The walking direction: the horizontal part of the markers' progression, first to last frame."""
+    step = middle[-1] - middle[0]
+    step = step - (step @ up) * up
+    length = float(np.linalg.norm(step)) * _metres(c3d)
+    if length < MIN_PROGRESSION_M:
+        raise InputError(f"{path}: $shank_markers {spec}: the markers progress {length:.3g} m over the trial, "
+                         f"less than {MIN_PROGRESSION_M:g} m, so the walking direction is not known (a treadmill?)")
+    return step / np.linalg.norm(step)
+
+
+def _bridged(time: np.ndarray, theta: np.ndarray, present: np.ndarray, source: str) -> LegAngle:
+    """theta1 at the known frames, gaps up to :data:`MAX_GAP_S` bridged linearly, longer ones listed."""
+    known = present.copy()
+    gaps, notes, bridged = [], [], 0
+    edges = np.flatnonzero(np.diff(np.concatenate(([1], present.astype(np.int8), [1]))))
+    for i0, i1 in zip(edges[::2], edges[1::2]):  # frames i0 .. i1 - 1 missing
+        if i0 == 0 or i1 == present.size:
+            continue  # before the first or after the last known frame: the table is shorter
+        before, after = float(time[i0 - 1]), float(time[i1])
+        if after - before <= MAX_GAP_S + 1e-9:
+            theta[i0:i1] = np.interp(time[i0:i1], [before, after], [theta[i0 - 1], theta[i1]])
+            known[i0:i1] = True
+            bridged += 1
+        else:
+            gaps.append((before, after))
+    if bridged:
+        notes.append(f"{source}: {bridged} gap{'s' * (bridged != 1)} of at most {1e3 * MAX_GAP_S:g} ms bridged "
+                     "(theta1 linear across)")
+    return LegAngle(frozen(time[known]), frozen(theta[known]), source, "shank_markers", tuple(gaps), tuple(notes))

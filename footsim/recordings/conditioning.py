@@ -219,11 +219,16 @@ def condition(rec: Recording, options: RecordingOptions) -> Recording:
 
 
 def read(path: str, options: RecordingOptions) -> Recording:
-    """Read ``path`` (:func:`footsim.recordings.readers.read_recording`) and :func:`condition` it."""
+    """Read ``path`` (:func:`footsim.recordings.readers.read_recording`), with the measured leg angle
+    ``options`` ask for (:func:`footsim.recordings.readers.leg_angle`: its own time base, not
+    conditioned), and :func:`condition` it."""
     from footsim.recordings import readers
     o = options
     rec = readers.read_recording(path, o.time_col, o.force_col, o.contra_col, o.side,
                                  regular=o.resample is None)
+    leg = readers.leg_angle(path, o)
+    if leg is not None:
+        rec = dataclasses.replace(rec, leg=leg, notes=(*rec.notes, *leg.notes))
     return condition(rec, o)
 
 

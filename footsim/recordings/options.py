@@ -51,6 +51,9 @@ class RecordingOptions:
         The column of the leg angle theta1 (CSV / OpenSim; None: no measured leg angle).
     leg_angle_unit : str or None
         'deg' or 'rad' (None: by the column's name, ``_deg`` or ``_rad``).
+    shank_markers : str or None
+        'KNEE,ANKLE': the C3D markers whose shank gives the leg angle theta1
+        (:func:`footsim.recordings.c3d.read_shank`; None: no measured leg angle).
 
     The conditioning and its defaults: :mod:`footsim.recordings.conditioning`.
     """
@@ -68,6 +71,7 @@ class RecordingOptions:
     mass_sd: float | None = None
     leg_angle_col: str | None = None
     leg_angle_unit: str | None = None
+    shank_markers: str | None = None
 
     def given(self) -> tuple[str, ...]:
         """The names of the options that are set."""
@@ -96,6 +100,10 @@ class RecordingOptions:
             raise InputError(f"$mass uncertainty {self.mass_sd}: give a standard uncertainty >= 0 kg")
         if self.leg_angle_unit is not None and self.leg_angle_unit not in ("deg", "rad"):
             raise InputError(f"$leg_angle_unit {self.leg_angle_unit!r}: deg or rad")
+        if self.shank_markers is not None and self.leg_angle_col is not None:
+            raise InputError("$shank_markers and $leg_angle_col both give the leg angle: give one")
+        if self.shank_markers is not None and self.leg_angle_unit is not None:
+            raise InputError("$leg_angle_unit: the unit of a leg-angle column ($leg_angle_col), not of $shank_markers")
         if self.zero is not None and not isinstance(self.zero, bool):
             raise InputError(f"$zero {self.zero!r}: give True or False")
         return dataclasses.replace(self, stance=stance)

@@ -15,8 +15,8 @@ import numpy as np
 
 from footsim.errors import InputError
 from footsim.recordings import conditioning
-from footsim.recordings.options import SIDES
-from footsim.recordings.recording import MIN_SAMPLES, Recording, check_unit, frozen, oriented
+from footsim.recordings.options import SIDES, RecordingOptions
+from footsim.recordings.recording import MIN_SAMPLES, LegAngle, Recording, check_unit, frozen, oriented
 
 MAX_MEDIAN_STEP_S = 0.1  # above: milliseconds or frame numbers
 SNIFF_ROWS = 100
@@ -451,3 +451,20 @@ def read_leg_angle(path: str | Path, column: str, unit: str | None = None, time_
                          f"read as {unit}; a shank in stance stays within +-{np.degrees(MAX_LEG_ANGLE_RAD):.0f} deg "
                          "(wrong $leg_angle_unit?)")
     return _values(name, table, time_i), theta, label
+
+
+def leg_angle(path: str | Path, options: RecordingOptions) -> LegAngle | None:
+    """The measured leg angle ``options`` ask for: a C3D file's shank markers (``shank_markers``,
+    :func:`footsim.recordings.c3d.read_shank`, on the prosthetic platform ``force_col``'s vertical) or
+    a CSV / OpenSim column (``leg_angle_col``, :func:`read_leg_angle`); None without either."""
+    name, o = str(path), options
+    if o.shank_markers is not None:
+        if Path(name).suffix.lower() != C3D_SUFFIX:
+            raise InputError(f"{name}: $shank_markers names markers of a C3D file; give a CSV or OpenSim file's "
+                             "leg angle with $leg_angle_col")
+        from footsim.recordings import c3d
+        return c3d.read_shank(name, o.shank_markers, o.force_col)
+    if o.leg_angle_col is None:
+        return None
+    time, theta, label = read_leg_angle(name, o.leg_angle_col, o.leg_angle_unit, o.time_col)
+    return LegAngle(frozen(time), frozen(theta), f"column {label!r}")
