@@ -1,10 +1,10 @@
-# footsim: make derive | demo (both presets' tables) | test | bench | fmu | docs. The first use creates .venv and installs footsim into it.
+# footsim: make derive | demo (both presets' tables) | test | bench | fmu | docs | studio. The first use creates .venv and installs footsim into it.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 export PYTHONHASHSEED := 0
 
-.PHONY: derive demo test bench fmu docs clean
+.PHONY: derive demo test bench fmu docs studio clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ bench: derive
 
 fmu: derive
 	$(PY) -m footsim.cli fmu --out build/footsim.fmu
+
+studio: derive
+	$(PY) -m footsim.cli serve
 
 docs: derive
 	$(PY) -m sphinx -W --keep-going -b html docs build/docs

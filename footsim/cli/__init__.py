@@ -6,6 +6,7 @@
     footsim design --maxiter 50                   # footsim/cli/design.py
     footsim fmu --out build/footsim.fmu           # footsim/cli/fmu.py
     footsim bench                                 # footsim/cli/bench.py (a checkout's runners/benchmark.py)
+    footsim serve --port 8050                     # footsim/cli/serve.py (the studio, footsim.studio)
 
     from footsim.cli import main
     main(["simulate", "--case", "walk"])          # as the command line: exits with the status
@@ -33,6 +34,7 @@ COMMANDS = {
     "design": "the sole's arcs and stiffnesses of the lowest peak force",
     "fmu": "the model as an FMI 2.0 Co-Simulation FMU",
     "bench": "the checkout's benchmark (runners/benchmark.py, make bench)",
+    "serve": "the studio: design a foot in the browser, re-simulated as you edit",
 }
 """Each subcommand (the module footsim.cli.NAME) and its line in ``footsim --help``."""
 

@@ -1,0 +1,92 @@
+"""The stance as an animation (Bokeh): the sole outline turned by the foot angle theta1 + theta2 and
+sunk by the sole's deformation q1, the shank at the leg angle theta1, the contact point and the
+contact force as a vector, the ankle angle theta2 written beside it.
+
+    a = animation.Animation()
+    a.show(result, k)          # frame k of FRAMES (the step k * (n - 1) / (FRAMES - 1))
+    a.time(result, k)          # [s] the time of frame k, for the plots' cursor
+    a.figure                   # the Bokeh figure
+
+Ground frame: the ankle stays above x = 0 at its height H(theta) - q1 (H the sole's support
+function: the rigid sole's depth below the ankle at that foot angle), the ground is y = 0.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from bokeh.models import ColumnDataSource, Label
+from bokeh.plotting import figure
+
+from footsim.model.simulation import Result
+from footsim.studio.sole_drawing import outline
+
+FRAMES = 121
+SHANK_M = 0.25
+"""[m] The drawn length of the shank above the ankle."""
+FORCE_SCALE = 1e-4
+"""[m/N] The force vector's drawn length: 0.1 m per 1000 N."""
+
+
+def step(r: Result, k: int) -> int:
+    """The RK4 step of frame ``k``."""
+    return round(k * (len(r.time) - 1) / (FRAMES - 1))
+
+
+def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
+    """The drawn geometry [mm] of frame ``k``: sole, shank, ankle, contact point, force vector."""
+    i = step(r, k)
+    c = r.channels
+    th1, th2, q1, force = (float(c[n][i]) for n in ("theta1_rad", "theta2_rad", "q1_m", "contact_force_N"))
+    theta = th1 + th2
+    x, y = outline(r.values)
+    cos, sin = math.cos(theta), math.sin(theta)
+    gx, gy = x * cos - y * sin, x * sin + y * cos       # foot frame to ground frame, about the ankle
+    ankle_y = -float(np.min(gy)) - q1
+    cx = float(c["lever_arm_m"][i])
+    mm = 1e3
+    return {
+        "sole": {"x": list(mm * gx), "y": list(mm * (gy + ankle_y))},
+        "shank": {"x": [0.0, -mm * SHANK_M * math.sin(th1)], "y": [mm * ankle_y, mm * (ankle_y + SHANK_M * math.cos(th1))]},
+        "ankle": {"x": [0.0], "y": [mm * ankle_y]},
+        "contact": {"x": [mm * cx], "y": [-mm * q1]},
+        "force": {"x0": [mm * cx], "y0": [-mm * q1], "x1": [mm * cx], "y1": [mm * (FORCE_SCALE * force - q1)]},
+        "text": {"t": [r.time[i]], "theta2": [math.degrees(th2)], "force": [force]},
+    }
+
+
+class Animation:
+    """The animated figure and its sources."""
+
+    def __init__(self, width: int = 430, height: int = 330) -> None:
+        self.sources = {name: ColumnDataSource({"x": [], "y": []}) for name in ("sole", "shank", "ankle", "contact")}
+        self.sources["force"] = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []})
+        fig = figure(title="the stance", width=width, height=height, x_range=(-160, 200), y_range=(-30, 300),
+                     match_aspect=True, x_axis_label="x [mm] (forward)", y_axis_label="y [mm] (up)",
+                     tools="", toolbar_location=None, name="animation")
+        fig.line([-500, 500], [0, 0], color="#333", line_width=1.5)
+        fig.line("x", "y", source=self.sources["sole"], line_width=2.5, color="#1f77b4")
+        fig.line("x", "y", source=self.sources["shank"], line_width=6, color="#999", line_cap="round")
+        fig.scatter("x", "y", source=self.sources["ankle"], marker="circle", size=10, color="#333")
+        fig.scatter("x", "y", source=self.sources["contact"], marker="circle", size=8, color="#d62728")
+        fig.segment("x0", "y0", "x1", "y1", source=self.sources["force"], line_width=3, color="#d62728")
+        self.label = Label(x=10, y=10, x_units="screen", y_units="screen", text="", text_font_size="9pt")
+        fig.add_layout(self.label)
+        self.figure = fig
+
+    def show(self, r: Result | None, k: int) -> None:
+        """Draw frame ``k`` of the stance (nothing for None)."""
+        if r is None:
+            return
+        f = frame(r, k)
+        for name, data in f.items():
+            if name in self.sources:
+                self.sources[name].data = data
+        t = f["text"]
+        self.label.text = (f"t = {t['t'][0]:.3f} s   theta2 = {t['theta2'][0]:+.2f} deg   "
+                           f"F_C = {t['force'][0]:.0f} N")
+
+    @staticmethod
+    def time(r: Result | None, k: int) -> float:
+        """[s] The time of frame ``k``."""
+        return 0.0 if r is None else float(r.time[step(r, k)])

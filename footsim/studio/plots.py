@@ -1,0 +1,99 @@
+"""The live plots against time (Bokeh): contact force, ankle angle theta2, displacements q1 and q3,
+effective mass; the design solid, each baseline dashed, a time cursor linked to the animation.
+
+    p = plots.Plots()
+    p.show(result)                          # the design in view
+    p.show_baselines([r1, None, r3])        # pinned designs (None: no result for this case)
+    p.cursor(0.2)                           # [s] the time cursor on every plot
+    p.figures                               # the Bokeh figures, to lay out
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from bokeh.models import ColumnDataSource, Span
+from bokeh.palettes import Category10_10
+from bokeh.plotting import figure
+
+from footsim.model.simulation import Result
+
+TIME_LABEL = "time since heel strike [s]"
+EVERY = 10
+"""Every 10th RK4 step is drawn (751 points of the paper's stance; the table has the exact numbers)."""
+MAX_BASELINES = 5
+COLORS = Category10_10
+
+
+@dataclass(frozen=True)
+class PlotPanel:
+    """One plot: its title, y label, and its lines (channel, scale from SI, name)."""
+
+    title: str
+    ylabel: str
+    lines: tuple[tuple[str, float, str], ...]
+
+
+PANELS = (
+    PlotPanel("contact force", "contact force F_C [N]", (("contact_force_N", 1.0, "F_C"),)),
+    PlotPanel("ankle angle", "ankle angle theta2 [deg]", (("theta2_rad", 180 / math.pi, "theta2"),)),
+    PlotPanel("displacements (down positive)", "displacement [mm]",
+              (("q1_m", 1e3, "foot q1"), ("q3_m", 1e3, "body q3"))),
+    PlotPanel("effective mass", "effective mass M(t) [kg]", (("effective_mass_kg", 1.0, "M"),)),
+)
+CHANNELS = tuple(dict.fromkeys(ch for p in PANELS for ch, _, _ in p.lines))
+
+
+def columns(r: Result | None) -> dict[str, np.ndarray]:
+    """A result's drawn columns (``t`` and each channel in its plotted unit); empty for None."""
+    if r is None:
+        return {"t": np.empty(0), **{ch: np.empty(0) for ch in CHANNELS}}
+    scales = {ch: s for p in PANELS for ch, s, _ in p.lines}
+    return {"t": r.time[::EVERY], **{ch: r.channels[ch][::EVERY] * scales[ch] for ch in CHANNELS}}
+
+
+class Plots:
+    """The four figures, their sources (the design and :data:`MAX_BASELINES` baselines) and cursors."""
+
+    def __init__(self, width: int = 430, height: int = 250) -> None:
+        self.design = ColumnDataSource(columns(None), name="design")
+        self.baselines = [ColumnDataSource(columns(None)) for _ in range(MAX_BASELINES)]
+        self.spans: list[Span] = []
+        self.figures = []
+        self._baseline_renderers: list[list] = [[] for _ in range(MAX_BASELINES)]
+        for p in PANELS:
+            fig = figure(title=p.title, width=width, height=height, x_axis_label=TIME_LABEL,
+                         y_axis_label=p.ylabel, tools="pan,box_zoom,wheel_zoom,reset,save", toolbar_location="above",
+                         name=f"plot {p.title}")
+            for k, (ch, _, name) in enumerate(p.lines):
+                dash = "solid" if k == 0 else "dotdash"
+                for i, src in enumerate(self.baselines):
+                    line = fig.line("t", ch, source=src, color=COLORS[(i + 1) % 10], line_dash="dashed",
+                                    line_width=1.5, visible=False)
+                    self._baseline_renderers[i].append(line)
+                fig.line("t", ch, source=self.design, color=COLORS[0], line_width=2, line_dash=dash,
+                         legend_label=name if len(p.lines) > 1 else "design")
+            fig.legend.location = "top_right"
+            fig.legend.label_text_font_size = "8pt"
+            span = Span(location=0.0, dimension="height", line_color="#555", line_dash="dotted", line_width=1)
+            fig.add_layout(span)
+            self.spans.append(span)
+            self.figures.append(fig)
+
+    def show(self, r: Result | None) -> None:
+        """Draw the design's result."""
+        self.design.data = columns(r)
+
+    def show_baselines(self, results: list[Result | None]) -> None:
+        """Draw the baselines (the first :data:`MAX_BASELINES`), hide the unused ones."""
+        for i, src in enumerate(self.baselines):
+            r = results[i] if i < len(results) else None
+            src.data = columns(r)
+            for line in self._baseline_renderers[i]:
+                line.visible = r is not None
+
+    def cursor(self, t: float) -> None:
+        """Move the time cursor [s] on every plot."""
+        for span in self.spans:
+            span.location = t

@@ -1,0 +1,92 @@
+"""The sole and the ankle in the foot frame (Bokeh, as design_sole.png), with draggable handles:
+one per arc on the arc (its radius) and one at the mid-foot arc's lowest point (its offset arc2_cx).
+
+    d = sole_drawing.SoleDrawing()
+    d.show(values, problems)       # the outline (red with the reason when it is not a sole)
+    d.handles                      # the handles' source: x, y [mm] and the variable each sets
+    sole_drawing.dragged(values, name, x_mm, y_mm)   # {variable: new value} of a dragged handle
+
+Dragging a radius handle sets the arc's radius to the handle's distance from the arc's centre; the
+offset handle moves the mid-foot arc forward or back. The page re-joins the arcs tangentially
+(footsim.studies.design_space.place_sole, as footsim design does).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from bokeh.models import ColumnDataSource, PointDrawTool
+from bokeh.plotting import figure
+
+from footsim.model.sole import N_ARCS, arc_point
+from footsim.studies.design_space import ankle_height
+
+HANDLES = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx")
+
+
+def _arc(values: dict[str, float], i: int) -> tuple[float, float, float, float, float]:
+    return tuple(values[f"arc{i}_{k}"] for k in ("cx", "cy", "R", "phi_a", "phi_b"))
+
+
+def outline(values: dict[str, float], points: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """[m] The sole's outline in the foot frame, heel end to toe end."""
+    xs, ys = [], []
+    for i in range(1, N_ARCS + 1):
+        cx, cy, R, pa, pb = _arc(values, i)
+        phi = np.linspace(pa, pb, points)
+        xs.append(cx + R * np.cos(phi))
+        ys.append(cy + R * np.sin(phi))
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def handle_points(values: dict[str, float]) -> dict[str, list]:
+    """The handles [mm]: each arc's point at the middle of its span, the mid-foot arc's lowest point."""
+    xs, ys = [], []
+    for i in range(1, N_ARCS + 1):
+        cx, cy, R, pa, pb = _arc(values, i)
+        x, y = arc_point(cx, cy, R, 0.5 * (pa + pb))
+        xs.append(1e3 * x)
+        ys.append(1e3 * y)
+    xs.append(1e3 * values["arc2_cx"])
+    ys.append(1e3 * (values["arc2_cy"] - values["arc2_R"]))
+    return {"x": xs, "y": ys, "name": list(HANDLES)}
+
+
+def dragged(values: dict[str, float], name: str, x_mm: float, y_mm: float) -> dict[str, float]:
+    """The design variable a handle dragged to (x, y) [mm] sets: {name: value [m]}."""
+    x, y = 1e-3 * x_mm, 1e-3 * y_mm
+    if name == "arc2_cx":
+        return {"arc2_cx": x}
+    i = int(name[3])
+    cx, cy = values[f"arc{i}_cx"], values[f"arc{i}_cy"]
+    return {name: math.hypot(x - cx, y - cy)}
+
+
+class SoleDrawing:
+    """The figure, the outline's source and the handles' source."""
+
+    def __init__(self, width: int = 430, height: int = 300) -> None:
+        self.line = ColumnDataSource({"x": [], "y": []})
+        self.handles = ColumnDataSource({"x": [], "y": [], "name": []}, name="sole_handles")
+        self.ground = ColumnDataSource({"x": [-200, 250], "y": [0, 0]})
+        fig = figure(title="the sole (foot frame): drag the handles", width=width, height=height,
+                     x_range=(-110, 200), y_range=(-120, 40), match_aspect=True, x_axis_label="x [mm] (forward)",
+                     y_axis_label="y [mm] (up)", tools="", toolbar_location="above", name="sole")
+        self.outline = fig.line("x", "y", source=self.line, line_width=2.5, color="#1f77b4")
+        fig.line("x", "y", source=self.ground, color="#333", line_width=1, line_dash="dashed")
+        fig.scatter([0], [0], marker="triangle", size=12, color="#333")
+        points = fig.scatter("x", "y", source=self.handles, size=13, color="#ff7f0e", line_color="#333")
+        tool = PointDrawTool(renderers=[points], add=False, drag=True)
+        fig.add_tools(tool)
+        fig.toolbar.active_tap = tool
+        fig.toolbar.active_drag = tool
+        self.figure = fig
+
+    def show(self, values: dict[str, float], problems: list[str]) -> None:
+        """Draw the sole of ``values`` (red when ``problems`` says it is not a sole)."""
+        x, y = outline(values)
+        self.line.data = {"x": list(1e3 * x), "y": list(1e3 * y)}
+        self.outline.glyph.line_color = "#d62728" if problems else "#1f77b4"
+        self.handles.data = handle_points(values)
+        depth = -1e3 * ankle_height(values)
+        self.ground.data = {"x": [-200, 250], "y": [depth, depth]}
