@@ -16,9 +16,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
-from scipy.optimize import NonlinearConstraint, differential_evolution
+from scipy.optimize import NonlinearConstraint, OptimizeResult, differential_evolution
 
 from footsim.errors import InputError
 from footsim.model import batch, params, simulation
@@ -111,15 +112,19 @@ class DesignProblem:
         return np.array([g for _, g in self.evaluate(np.atleast_2d(X.T))]).T
 
 
-def optimise(problem: DesignProblem, maxiter: int, popsize: int = 15, seed: int = 1, tol: float = TOL) -> Outcome:
-    """Differential evolution from the preset (a member of the first population)."""
+def optimise(problem: DesignProblem, maxiter: int, popsize: int = 15, seed: int = 1, tol: float = TOL,
+             callback: Callable[[OptimizeResult], None] | None = None) -> Outcome:
+    """Differential evolution from the preset (a member of the first population); ``callback``
+    is called after each generation with the best member so far (scipy's intermediate result,
+    ``x`` and ``fun``: its parameter must be named ``intermediate_result``), and may raise
+    StopIteration to end the search there."""
     space = problem.space
     bounds = [v.z_bounds() for v in space.variables]
     constraints = (NonlinearConstraint(problem.violations, -np.inf, 0.0),) if problem.constraints else ()
     start = time.perf_counter()
     res = differential_evolution(problem.energies, bounds, x0=space.start(), maxiter=maxiter, popsize=popsize,
                                  tol=tol, rng=seed, polish=False, vectorized=True, updating="deferred",
-                                 constraints=constraints)
+                                 constraints=constraints, callback=callback)
     wall = time.perf_counter() - start
     objective, margins = problem.evaluate(np.atleast_2d(res.x))[0]
     return Outcome(res.x, space.values(res.x), objective, bool(np.all(margins <= 0)), int(res.nit),
