@@ -79,8 +79,8 @@ def test_design_result_is_a_candidate_within_its_constraints(finished):
 def test_cancel_stops_the_process():
     mine = jobs.Jobs()
     job = mine.start("survey", LONG_SURVEY)
-    wait(mine, job, until=lambda s: s.fraction > 0 or s.state != "running")
-    assert mine.status(job).state == "running"
+    wait(mine, job, until=lambda s: s.message != "starting" or s.state != "running")   # the survey is under way
+    assert mine.status(job).state == "running" and mine.status(job).alive
     status = mine.cancel(job)
     assert status.state == "cancelled" and not status.alive and status.fraction < 1
     with pytest.raises(jobs.JobError, match="cancelled"):

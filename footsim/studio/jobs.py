@@ -42,7 +42,7 @@ MAX_RUNNING = 2
 """Running jobs of one session at most (the machine's cores: the live path needs one)."""
 PRELOAD = ["footsim.studio.studies", "footsim.studies.design", "footsim.studies.survey.chunks",
            "footsim.studies.survey.cluster", "footsim.studies.survey.report", "footsim.fitting.from_files",
-           "footsim.fitting.identification"]
+           "footsim.fitting.identification", "SALib.analyze.sobol", "SALib.sample.sobol"]
 """Imported once by the forkserver (before any thread exists there), so that each job starts
 without importing them again."""
 
