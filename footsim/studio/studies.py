@@ -11,32 +11,28 @@ each reporting its progress from its own work and returning plain data for the p
     out["values"], out["intervals"], out["fit"]               # the fitted values, 95 % intervals, the plot's data
 
 Each study is ``study(arguments, progress) -> dict``: ``arguments`` a dict of plain values (what
-the page's fields hold; the keys below), ``progress(fraction, message)`` called as the work
+the page's fields hold; each study lists its keys), ``progress(fraction, message)`` called as the work
 advances (fraction 0 to 1), the result a dict of numbers, strings and lists (and None). Bad
 arguments raise :class:`footsim.errors.InputError` (one line, naming the argument) before the
 work starts. :mod:`footsim.studio.jobs` runs them in background processes; :data:`KINDS` maps a
 job's kind to its study.
 
-Common arguments
-----------------
-params : dict or str, optional
-    The parameter set to start from: a complete dict (the page's current design) or a preset's
-    path; default the embedded paper.toml.
-set : list of str, optional
-    ``NAME=VALUE`` overrides applied to it (SI units).
+Every study also takes ``params``, the parameter set to start from (a complete dict, the page's
+current design, or a preset's path; default the embedded paper.toml), and ``set``, a list of
+``NAME=VALUE`` overrides applied to it (SI units).
 
-Progress
---------
-- survey: after each chunk of stances (``chunk 3 of 8: 384 of 1024 stances``);
-- design: after each generation of differential evolution (``generation 12 of at most 300: best
-  objective 571.2 N, 4368 stances``); the search may end before ``maxiter`` (converged);
-- identify: after each stage of the fit (read, fitted, intervals), the fit itself being one step.
+Progress comes from the work itself: the survey reports after each chunk of stances (``chunk 3
+of 8: 384 of 1024 stances``), the design after each generation of differential evolution
+(``generation 12 of at most 300: best objective 571.2 N, 4368 stances``; it may end before
+``maxiter``, converged), the identification after each of its stages (the recording read, the
+fit, the result assembled: the fit itself, seconds, is one step, as footsim.fitting reports no
+progress within it).
 """
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
