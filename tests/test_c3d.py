@@ -441,6 +441,21 @@ def test_identify_takes_the_leg_angle_from_the_shank_markers(tmp_path: Path) -> 
         np.testing.assert_allclose(inputs.theta1, shank_theta(inputs.time + s.heel_strike_s), rtol=0, atol=1e-5)
 
 
+def test_simulate_and_the_survey_take_theta1_from_the_shank_markers(tmp_path: Path) -> None:
+    from footsim.recordings import stance_file
+    from footsim.recordings.options import RecordingOptions
+    from footsim.recordings.stances import numbered
+    rec, mass = synthetic()
+    path = shank_file(tmp_path / "walk.c3d", rec, (0.0, 1.0))
+    st = stance_file.load(path, params.load(), RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE"))
+    hs = numbered(rec.time, rec.force)[0][0].heel_strike_s
+    assert st.leg_angle == "markers KNEE, ANKLE" and "leg angle from the markers KNEE, ANKLE" in st.description
+    np.testing.assert_allclose(st.inputs.theta1, shank_theta(st.inputs.time + hs), rtol=0, atol=1e-4)
+    with pytest.raises(InputError, match=r"shank_markers names markers of a C3D file"):
+        stance_file.load(write_mot(tmp_path / "walk.mot", rec), params.load(),
+                         RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE"))
+
+
 @pytest.mark.parametrize(("markers", "message"), [
     ("KNEE,HIP", "shank_markers KNEE,HIP: no marker 'HIP'; markers: HEEL, KNEE, ANKLE"),
     ("KNEE", "shank_markers 'KNEE': give the knee and the ankle marker, KNEE,ANKLE"),

@@ -218,3 +218,61 @@ def test_a_mot_recording_gives_the_csvs_stance(tmp_path, two_stances):
     a, b = stance_file.load(path, values, options), stance_file.load(mot, values, options)
     assert a.name == "trial_stance1" == b.name and a.values == b.values
     assert np.array_equal(a.inputs.weight_share, b.inputs.weight_share)
+
+
+def leg_curve_deg(t: np.ndarray) -> np.ndarray:
+    """A measured-looking leg angle [deg] against the recording's time [s]: not the preset's straight line."""
+    return 8.0 + 14.0 * np.cos(2.0 * np.pi * t / 1.6) - 6.0 * t
+
+
+@pytest.fixture(scope="module")
+def with_leg_column(tmp_path_factory, two_stances) -> Path:
+    """two_stances with a leg-angle column leg_deg (degrees, by its name)."""
+    path, _ = two_stances
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))[1:]
+    out = tmp_path_factory.mktemp("leg") / "trial_leg.csv"
+    write(out, "time,force_R,force_L,leg_deg", [(*r, f"{leg_curve_deg(float(r[0])):.9f}") for r in rows])
+    return out
+
+
+def test_a_recordings_leg_angle_column_is_the_stances_theta1(with_leg_column, two_stances):
+    """simulate --inputs and the survey's --inputs take theta1 from --leg-angle-col (RecordingOptions.leg_angle_col),
+    interpolated onto the stance's grid, and say so; without it the preset's straight line."""
+    from footsim.recordings import conditioning, stances
+    from footsim.studies.survey import stance as survey_stance
+    _, mass = two_stances
+    values = params.load()
+    options = RecordingOptions(stance=2, mass=mass, leg_angle_col="leg_deg")
+    st = stance_file.load(with_leg_column, values, options)
+    rec = conditioning.read(str(with_leg_column), options)
+    hs = stances.numbered(rec.time, rec.force)[0][1].heel_strike_s
+    assert st.leg_angle == "column 'leg_deg'" and "leg angle from the column 'leg_deg'" in st.description
+    np.testing.assert_allclose(np.degrees(st.inputs.theta1), leg_curve_deg(st.inputs.time + hs), rtol=0, atol=0.02)
+    preset = stance_file.load(with_leg_column, values, RecordingOptions(stance=2, mass=mass))
+    assert preset.leg_angle == stance_file.PRESET_LEG_ANGLE and "leg angle linear" in preset.description
+    assert preset.inputs.theta1[0] == pytest.approx(values["theta1_start"])
+    survey, _ = survey_stance.of_file(with_leg_column, values, options)
+    assert survey.leg_angle == "column 'leg_deg'" and "from the column 'leg_deg'" in survey.fixed["theta1_start"]
+    np.testing.assert_array_equal(survey.inputs.theta1, st.inputs.theta1)
+
+
+def test_simulate_and_survey_take_the_leg_angle_options(tmp_path, with_leg_column, two_stances, capsys, monkeypatch):
+    """The same flags as identify's; summary.json and survey.json say where theta1 came from (no figures
+    drawn: they are not what this checks)."""
+    from footsim.cli import simulate, survey
+    from footsim.model import figures
+    monkeypatch.setattr(figures, "write_stance_figures", lambda *a, **k: None)
+    monkeypatch.setattr(survey.report, "scatter", lambda *a, **k: None)
+    _, mass = two_stances
+    common = ["--inputs", str(with_leg_column), "--stance", "2", "--mass", str(mass), "--leg-angle-col", "leg_deg"]
+    assert simulate.main([*common, "--out", str(tmp_path / "sim")]) == 0
+    assert "leg angle from the column 'leg_deg'" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    assert summary["trial_leg_stance2"]["leg_angle"] == "column 'leg_deg'"
+    folder = tmp_path / "survey"
+    assert survey.main([*common, "--vary", "E=4e6:6e6", "--samples", "4", "--threads", "1", "--out", str(folder)]) == 0
+    meta = json.loads((folder / "survey.json").read_text())
+    assert meta["leg_angle"] == "column 'leg_deg'" and meta["arguments"]["leg_angle_col"] == "leg_deg"
+    with pytest.raises(InputError, match="no leg angle column 'leg'"):
+        simulate.main([*common[:-1], "leg"])

@@ -1,7 +1,7 @@
 """What every command shares: bad input is one line on stderr and exit status 2.
 
     ap = Parser(prog="footsim simulate", description=...)   # argparse errors as one-line InputErrors
-    add_recording_options(ap, "footsim identify")            # --stance, --mass, --side, --time-col, ...
+    add_recording_options(ap, "footsim identify")            # --stance, --mass, ..., --shank-markers
     run(lambda: main(argv), out_dir)                         # InputError, DivergenceError: one line, exit 2
     with flags(): ...                                        # library errors re-raised with the flags
 
@@ -59,6 +59,14 @@ def add_recording_options(ap: argparse.ArgumentParser, others: str) -> None:
     rec.add_argument("--resample", type=frequency, metavar="HZ",
                      help="resample a time column with gaps or varying steps onto a uniform grid [Hz] "
                           "(linear interpolation; default: such a column is refused)")
+    rec.add_argument("--leg-angle-col", metavar="C",
+                     help="leg angle theta1 column, the shank to the vertical (CSV / OpenSim; default: the preset's "
+                          "theta1_start to theta1_end)")
+    rec.add_argument("--leg-angle-unit", choices=("deg", "rad"), help="its unit (default: by the column's name, "
+                                                                      "_deg or _rad)")
+    rec.add_argument("--shank-markers", metavar="KNEE,ANKLE",
+                     help="leg angle theta1 from a C3D file's knee and ankle markers: the shank to the vertical in "
+                          "the sagittal plane")
 
 
 def recording_options(args: argparse.Namespace):
@@ -66,7 +74,9 @@ def recording_options(args: argparse.Namespace):
     other zeros are refused by the options' check)."""
     from footsim.recordings.options import RecordingOptions
     return RecordingOptions(args.stance, args.mass, args.side, args.time_col, args.force_col, args.contra_col,
-                            args.zero, args.lowpass, args.contra_lowpass, args.resample)
+                            args.zero, args.lowpass, args.contra_lowpass, args.resample,
+                            leg_angle_col=args.leg_angle_col, leg_angle_unit=args.leg_angle_unit,
+                            shank_markers=args.shank_markers)
 
 
 def frequency(text: str) -> float:

@@ -3,15 +3,18 @@
     footsim simulate [--case walk|impact|run|all] [--params FILE] [--set NAME=VALUE ...] [--out DIR]
     footsim simulate --inputs FILE [--stance K] [--mass KG] [--side left|right]
                      [--time-col C] [--force-col C] [--contra-col C] [--no-zero] [--lowpass HZ]
-                     [--contra-lowpass HZ] [--resample HZ] [--params FILE] [--set ...] [--out DIR]
+                     [--contra-lowpass HZ] [--resample HZ] [--leg-angle-col C [--leg-angle-unit deg|rad]]
+                     [--shank-markers KNEE,ANKLE] [--params FILE] [--set ...] [--out DIR]
 
 A case prints the table of our numbers against the paper's; with --out it writes one CSV per case,
 summary.json and the PNG figures of the paper (Figs. 3a, 3b, 4a, 4b, 5, 6).
 
 --inputs FILE simulates one stance: an inputs table (CSV with time_s, weight_share or
 effective_mass_kg, optionally theta1_deg) or a force-plate recording as footsim identify reads it
-(CSV, OpenSim .mot/.sto, C3D; --stance K when it holds several stances). It prints the stance's
-summary; with --out it writes NAME.csv, summary.json and NAME_contact_force.png, NAME_theta2.png,
+(CSV, OpenSim .mot/.sto, C3D; --stance K when it holds several stances), its leg angle theta1 from
+--leg-angle-col or --shank-markers (default: the preset's, linear). It prints the stance's
+summary and where its leg angle came from; with --out it writes NAME.csv, summary.json (its
+"leg_angle" says where theta1 came from) and NAME_contact_force.png, NAME_theta2.png,
 NAME_body_displacement.png, NAME_foot_displacement.png (NAME: the file's stem, and _stanceK for a
 recording).
 """
@@ -116,6 +119,7 @@ def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     options = recording_options(args)
     st = stance_file.load(args.inputs, values, options)
     r = simulation.simulate_stance(st.name, st.values, st.inputs)
+    r.summary["leg_angle"] = st.leg_angle
     for line in (*st.notes, *simulation.warnings(r)):
         print(f"warning: {st.name}: {line}", file=sys.stderr)
     if args.out:

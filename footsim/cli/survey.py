@@ -32,7 +32,7 @@ from footsim.studies.survey import chunks, cluster, report, sampling, store
 from footsim.studies.survey import stance as stance_mod
 
 RECORDING = ("stance", "mass", "side", "time_col", "force_col", "contra_col", "zero", "lowpass", "contra_lowpass",
-             "resample")
+             "resample", "leg_angle_col", "leg_angle_unit", "shank_markers")
 """The options of a force-plate recording (RecordingOptions)."""
 DESCRIPTION = """Survey a stance over ranges of parameters: one row per sample in DIR/samples.csv,
 the figure survey_scatter.png and, with --sensitivity, Sobol' indices (sensitivity.json, .png)."""
@@ -100,6 +100,7 @@ def meta(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStance,
                       "vary": [v.spec() for v in varies], "samples": args.samples, "method": method,
                       "seed": args.seed, "chunk": size},
         "inputs_sha256": stance.sha256,
+        "leg_angle": stance.leg_angle,
         "values": values,
         "library": cluster.library_name(),
         "runs": runs,
@@ -157,7 +158,7 @@ def _survey(args: argparse.Namespace, method: str, stance: stance_mod.SurveyStan
             print(f"\ninterrupted: {len(folder.done())} of {len(jobs)} chunks are saved in {args.out}; run the "
                   "same command with --resume to continue", file=sys.stderr)
             return 130
-        folder.assemble(len(jobs), runs)
+        folder.assemble(jobs)
         print(f"ran {ran} stances in {count} chunks in {seconds:.2f} s ({ran / max(seconds, 1e-9):.0f} per s)")
     return _report(args.out, varies, method, args.seed)
 

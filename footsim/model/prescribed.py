@@ -64,6 +64,16 @@ def check_stages(stages: np.ndarray, dt: float, where: str) -> None:
                          "step's rotations are exact for: smooth theta1 or reduce dt")
 
 
+def with_leg_angle(inp: Inputs, t: np.ndarray, theta1: np.ndarray) -> Inputs:
+    """``inp`` with its leg angle from the table ``t`` [s, on ``inp``'s clock], ``theta1`` [rad] (a
+    measured one), on the union of both time grids within ``inp``'s span, linear between the table's
+    points and held at its ends beyond it; the weight share as before."""
+    t, theta1 = np.asarray(t, dtype=float), np.asarray(theta1, dtype=float)
+    inside = (t > inp.time[0]) & (t < inp.time[-1])
+    time = np.union1d(inp.time, t[inside])
+    return Inputs(time, np.interp(time, inp.time, inp.weight_share), np.interp(time, t, theta1))
+
+
 @cache
 def walk_weight_share() -> tuple[np.ndarray, np.ndarray]:
     """The walking template: stance fraction [-] and weight share [-] (from the treadmill recording,

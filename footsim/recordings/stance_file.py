@@ -10,7 +10,10 @@ An inputs table is a CSV (comma, semicolon or tab) whose header names ``time_s``
 columns are ignored. The stance lasts the span of ``time_s``, shifted to start at 0. Any other file
 (no such column, or .mot, .sto, .c3d) is a force-plate recording, read and conditioned as identify.py
 reads it (:mod:`footsim.recordings.conditioning`: zero offsets, filters): the stance from :mod:`footsim.recordings.stances`, M(t) from the other foot
-(:func:`footsim.recordings.contralateral.stance_share`), M_max = body mass - m_p, T the stance's duration. Bad input raises InputError naming the file and line.
+(:func:`footsim.recordings.contralateral.stance_share`), M_max = body mass - m_p, T the stance's duration,
+theta1(t) the recording's measured leg angle where the options name one (``leg_angle_col``,
+``shank_markers``: :func:`footsim.recordings.readers.leg_angle`), else the preset's linear one.
+``FileStance.leg_angle`` says which. Bad input raises InputError naming the file and line.
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
-from footsim.model.prescribed import Inputs, check_stages, linear_theta1
+from footsim.model.prescribed import Inputs, check_stages, linear_theta1, with_leg_angle
 from footsim.model.params import MAX_STEPS
 from footsim.model.simulation import steps
 from footsim.recordings import conditioning, contralateral, readers, stances
@@ -34,6 +37,7 @@ TABLE_COLUMNS = (SHARE, MASS, THETA1)
 MIN_SPAN_STEPS = 10
 """A stance spans at least this many RK4 steps."""
 MAX_THETA1_DEG = 90.0
+PRESET_LEG_ANGLE = "preset (linear from theta1_start to theta1_end)"
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,7 @@ class FileStance:
     inputs: Inputs             # w [-] and theta1 [rad], time from heel strike [s]
     description: str           # one line: what the stance is and where M(t) and theta1(t) come from
     notes: tuple[str, ...] = ()  # what was assumed (a cropped stance, a completed weight share)
+    leg_angle: str = PRESET_LEG_ANGLE  # where theta1(t) comes from: "column 'theta1_deg'", "markers K, A"
 
 
 def load(path: str | Path, values: dict[str, float], options: RecordingOptions | None = None) -> FileStance:
@@ -142,7 +147,8 @@ def read_table(path: str | Path, values: dict[str, float]) -> FileStance:
     leg = f"leg angle from {THETA1}" if theta1 is not None else (
         "leg angle linear from theta1_start to theta1_end (no theta1_deg column)")
     return FileStance(Path(name).stem, name, Path(name).name, dict(values, T=T), inputs,
-                        f"{name}: {T:g} s stance; {described}; {leg}")
+                      f"{name}: {T:g} s stance; {described}; {leg}",
+                      leg_angle=f"column {THETA1!r}" if theta1 is not None else PRESET_LEG_ANGLE)
 
 
 def from_inputs(inputs: Inputs, values: dict[str, float], name: str = "inputs") -> FileStance:
@@ -176,11 +182,7 @@ def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, valu
         k = int(bad[0])
         raise InputError(f"{where(k)}: {share_label} gives a weight share of {share[k]:g}, outside [0, 1]")
     if theta1 is not None:
-        bad = np.flatnonzero(np.abs(theta1) > math.radians(MAX_THETA1_DEG))
-        if bad.size:
-            k = int(bad[0])
-            raise InputError(f"{where(k)}: {theta1_label} gives a leg angle of {math.degrees(theta1[k]):g} deg, "
-                             f"outside +-{MAX_THETA1_DEG:g} deg")
+        _check_theta1(theta1, where, theta1_label)
     T, dt = float(time[-1] - time[0]), values["dt"]
     if T < MIN_SPAN_STEPS * dt:
         raise InputError(f"{where(len(time) - 1)}: the stance spans {T:g} s, less than {MIN_SPAN_STEPS} RK4 steps "
@@ -194,6 +196,15 @@ def _inputs(time: np.ndarray, share: np.ndarray, theta1: np.ndarray | None, valu
     checked = Inputs(t, share, theta1)
     check_stages(checked.stages(dt, steps(dict(values, T=T))), dt, source)
     return checked, T
+
+
+def _check_theta1(theta1: np.ndarray, where, label: str) -> None:
+    """Refuse a leg angle [rad] beyond +-:data:`MAX_THETA1_DEG`; ``where(k)`` names point k, ``label`` its source."""
+    bad = np.flatnonzero(np.abs(theta1) > math.radians(MAX_THETA1_DEG))
+    if bad.size:
+        k = int(bad[0])
+        raise InputError(f"{where(k)}: {label} gives a leg angle of {math.degrees(theta1[k]):g} deg, "
+                         f"outside +-{MAX_THETA1_DEG:g} deg")
 
 
 def from_recording(rec: Recording, values: dict[str, float], options: RecordingOptions) -> FileStance:
@@ -214,17 +225,23 @@ def from_recording(rec: Recording, values: dict[str, float], options: RecordingO
         table = contralateral.stance_share(rec, hs, T, weight, g, covers_end=not s.force_at_end)
     inputs = contralateral.inputs(table, T, v["theta1_start"], v["theta1_end"])
     name = f"{Path(rec.path).stem}_stance{number}"
+    leg = "linear from theta1_start to theta1_end"
+    if rec.leg is not None:
+        t, theta1 = rec.leg.over(hs, hs + T, f"{rec.path}, stance {number}")
+        inputs = with_leg_angle(inputs, t - hs, theta1)
+        _check_theta1(inputs.theta1, lambda k: f"{rec.path}, stance {number} at {hs + inputs.time[k]:.3f} s",
+                      f"the {rec.leg.source}")
+        leg = f"from the {rec.leg.source}"
     description = (f"{rec.path}: stance {number} ({hs:.3f}-{hs + T:.3f} s, T = {T:.3f} s), "
                    f"force {rec.force_label!r}; body mass {mass:.1f} kg ({mass_source}); M(t) = max(M_max w, M_min), "
-                   f"M_max = {v['M_max']:.1f} kg, w from the {contralateral.share_source(table)}; leg angle linear "
-                   "from theta1_start to theta1_end")
+                   f"M_max = {v['M_max']:.1f} kg, w from the {contralateral.share_source(table)}; leg angle {leg}")
     completion = () if table is None else table.completion
     plateau = stances.plateau_warning(rec, [s], mass, values["g"])
     description += "; " + describe(rec.conditioning)
     notes = (*rec.notes, *([plateau] if plateau else []), *s.assumptions,
              *(f"{c['where']}: {c['reason']}" for c in completion))
     return FileStance(name, rec.path, f"{Path(rec.path).name}, stance {number}", v, inputs, description,
-                      tuple(notes))
+                      tuple(notes), rec.leg.source if rec.leg is not None else PRESET_LEG_ANGLE)
 
 
 def describe(report: dict) -> str:

@@ -6,8 +6,10 @@
 
 A file is read by footsim.recordings.stance_file, as simulate.py --inputs reads it: an inputs table (CSV:
 time_s, weight_share or effective_mass_kg, optionally theta1_deg) or a force-plate recording's
-stance (RecordingOptions). Its inputs are tabulated once for the whole survey, so what they were
-made from (the span, the leg angle, M_max where the share came from a mass) cannot vary.
+stance (RecordingOptions, with its measured leg angle where they name one: ``leg_angle_col``,
+``shank_markers``; ``SurveyStance.leg_angle`` says where theta1 comes from). Its inputs are
+tabulated once for the whole survey, so what they were made from (the span, the leg angle, M_max
+where the share came from a mass) cannot vary.
 """
 from __future__ import annotations
 
@@ -39,6 +41,7 @@ class SurveyStance:
     inputs: Inputs | None = None      # a file's inputs
     fixed: dict[str, str] = field(default_factory=dict)   # name: why it cannot vary here
     sha256: str = ""                  # of the file
+    leg_angle: str = stance_file.PRESET_LEG_ANGLE  # where theta1(t) comes from (stance_file.FileStance.leg_angle)
 
     def leg_angle_rate(self, values: dict[str, float]) -> float:
         """Fastest change of theta1 [rad/s] (linear between the table's points)."""
@@ -71,7 +74,9 @@ def of_file(path: Path, values: dict[str, float],
     """The stance of an inputs table or recording, and ``values`` with its T (and a recording's M_max)."""
     st = stance_file.load(path, values, options)
     table = stance_file.is_inputs_table(path)
-    leg = "the leg angle is tabulated once from the file" if table else "the leg angle is tabulated once"
+    leg = ("the leg angle is tabulated once from the file" if table else
+           "the leg angle is tabulated once" + ("" if st.leg_angle == stance_file.PRESET_LEG_ANGLE
+                                                 else f", from the {st.leg_angle}"))
     fixed = {"T": "the stance lasts the file's span", "theta1_start": leg, "theta1_end": leg,
              **{n: "it acts on a case of the paper only" for n in CASE_ONLY}}
     if not table:
@@ -79,7 +84,7 @@ def of_file(path: Path, values: dict[str, float],
     elif stance_file.MASS in stance_file.header(path):
         fixed["M_max"] = f"the weight share is {stance_file.MASS} / M_max, tabulated once"
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return SurveyStance(None, st.name, st.values["T"], st.inputs, fixed, digest), st.values
+    return SurveyStance(None, st.name, st.values["T"], st.inputs, fixed, digest, st.leg_angle), st.values
 
 
 def check_variable(name: str, stance: SurveyStance) -> None:
