@@ -441,6 +441,17 @@ def test_identify_takes_the_leg_angle_from_the_shank_markers(tmp_path: Path) -> 
         np.testing.assert_allclose(inputs.theta1, shank_theta(inputs.time + s.heel_strike_s), rtol=0, atol=1e-5)
 
 
+def test_the_identify_command_passes_shank_markers_per_file(tmp_path: Path) -> None:
+    from footsim.cli import identify
+    a, b = str(tmp_path / "a.c3d"), str(tmp_path / "b.c3d")
+    opts = identify._options(identify.parser().parse_args([a, b, "--shank-markers", "LKNE,LANK",
+                                                           "--shank-markers", f"{b}=RKNE,RANK"]))
+    assert (opts[a].shank_markers, opts[b].shank_markers) == ("LKNE,LANK", "RKNE,RANK")
+    with pytest.raises(InputError) as info:
+        identify._options(identify.parser().parse_args([a, "--shank-markers", "K,A", "--leg-angle-col", "leg"]))
+    assert info.value.render({}) == "--shank-markers and --leg-angle-col both give the leg angle: give one"
+
+
 def test_simulate_and_the_survey_take_theta1_from_the_shank_markers(tmp_path: Path) -> None:
     from footsim.recordings import stance_file
     from footsim.recordings.options import RecordingOptions
