@@ -1,10 +1,13 @@
-"""Mutation check: does the test suite catch a wrong model?
+"""Mutation check: does the test suite catch a wrong model, survey, design, interval or reader?
 
 Each mutation is one deliberate bug, applied to a temporary copy of the project (the committed
 HEAD; --worktree: the working tree as it is), never to the checkout itself; the copy is regenerated
-(``python -m derive``, where the bug is in the derivation) and the tests that should see it run
-there. A mutation is caught when at least one of them fails (or the derivation refuses it). A
-control row runs the same tests on an unmutated copy first: they must all pass.
+(``python -m derive``, where the bug is in the derivation; a bug in footsim/csrc/ recompiles the
+library there on first use) and the tests that should see it run there (files, or single tests
+``file::name`` where the file is slow). A mutation is caught when at least one of them fails (or
+the derivation refuses it). A control row runs the same tests on an unmutated copy first: they
+must all pass. A mutation whose pattern is not in its file exactly once stops the run before it
+starts.
 
     .venv/bin/python scripts/mutation_check.py                 # every mutation: docs/testing.md's table
     .venv/bin/python scripts/mutation_check.py --only rk4_weight --only e_star   # printed only
@@ -13,7 +16,7 @@ control row runs the same tests on an unmutated copy first: they must all pass.
 A run of every mutation with the control rewrites the mutation table of docs/testing.md (between
 its two markers) after each mutation, "not run" for those still to come; the failing tests in full
 go to out/mutations.json. Not part of ``make test``: a
-full run takes about 25 minutes on two cores.
+full run takes about an hour on two cores (the derivations are most of it).
 """
 from __future__ import annotations
 
@@ -46,6 +49,10 @@ PINNED = ("test_preset_regression", "test_the_paper_all_preset_meets_all_seven_n
 was fitted to): regression checks, not validation. The table says whether a mutation is caught
 without them too."""
 DATA = ("test_stances.py", "test_stance_windows.py", "test_identify_cli.py", "test_c3d.py", "test_readers.py")
+SURVEY_FOLDER = ("test_survey_trust.py", "test_survey.py::test_interrupted_survey_resumes_to_the_uninterrupted_rows")
+"""What a wrong survey folder (--resume, the chunks) should trip."""
+BATCH = ("test_batch.py",)
+"""The batch runner's rows against simulate(), bit for bit, in every runner mode."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +105,60 @@ MUTATIONS = (
              "a3 = (M * s[\"g\"] - spring - damping) / M"),
     Mutation("body_mass", "body mass from one foot 10 % high", "footsim/recordings/stances.py",
              "return 2.0 * mean / g, method", "return 2.2 * mean / g, method", DATA),
+    # the studies: the survey's report, folder and cluster, the design's constraints
+    Mutation("sobol_s1_st", "S1 and ST swapped in sensitivity.json", "footsim/studies/survey/report.py",
+             'zip(s.names, r[k])} for k in ("S1", "ST", "S1_conf", "ST_conf")}',
+             'zip(s.names, r[j])} for k, j in zip(("S1", "ST", "S1_conf", "ST_conf"), ("ST", "S1", "ST_conf", "S1_conf"))}',
+             ("test_survey.py::test_sensitivity_indices",)),
+    Mutation("resume_unchecked", "--resume without checking survey.json", "footsim/cli/survey.py",
+             "    if args.resume:\n        store.check_resume(args.out, info)\n", "", SURVEY_FOLDER),
+    Mutation("resume_new_names_only", "--resume compares only the names of the parameters, not their values",
+             "footsim/studies/survey/store.py", "for n in dict.fromkeys([*b, *a]) if a.get(n) != b.get(n)]",
+             "for n in b if n not in a]", SURVEY_FOLDER),
+    Mutation("chunk_rows", "a chunk with too few rows accepted (only too many refused)", "footsim/studies/survey/store.py",
+             "elif len(table) - 1 != len(job.X):", "elif len(table) - 1 > len(job.X):", SURVEY_FOLDER),
+    Mutation("sample_numbers", "samples.csv numbered from 1", "footsim/studies/survey/store.py",
+             "return [[str(job.start + i), *map(_cell, x)", "return [[str(job.start + i + 1), *map(_cell, x)",
+             ("test_survey.py::test_a_row_per_sample_with_every_status",)),
+    Mutation("worker_library", "the workers' library looked up in this process", "footsim/studies/survey/cluster.py",
+             "theirs = self.client.run(library_name)",
+             'theirs = {w: library_name() for w in self.client.scheduler_info()["workers"]}',
+             ("test_survey_cluster.py::test_a_worker_with_another_library_is_refused",)),
+    Mutation("design_theta2_high", "the design's theta2 upper bound compared with theta2's minimum",
+             "footsim/studies/design_goals.py", "out.append(high - (self.upper - slack))",
+             "out.append(low - (self.upper - slack))", ("test_design.py",)),
+    # the readers
+    Mutation("c3d_first_frame", "a C3D file's times from frame 0, whatever its first frame",
+             "footsim/recordings/c3d.py", "return start + np.arange(samples) / rate",
+             "return np.arange(samples) / rate", ("test_c3d.py",)),
+    Mutation("c3d_start_field", "TRIAL:ACTUAL_START_FIELD taken as 0-based (it is 1-based)",
+             "footsim/recordings/c3d.py", "return start - 1\n", "return start\n", ("test_c3d.py",)),
+    Mutation("c3d_decanewton", "daN read as decinewtons", "footsim/recordings/c3d.py",
+             '"DAN": 10.0', '"DAN": 0.1', ("test_c3d.py",)),
+    Mutation("force_sign", "a force on the plate (negative) not negated", "footsim/recordings/recording.py",
+             'return -force, f"-{label}"', 'return force, f"-{label}"', ("test_readers.py", "test_c3d.py")),
+    # the intervals' counts
+    Mutation("n_eff_inverted", "AR(1) effective samples m (1 + rho) / (1 - rho)", "footsim/fitting/intervals.py",
+             "tau = (1 + rho1) / (1 - rho1) if significant", "tau = (1 - rho1) / (1 + rho1) if significant",
+             ("test_effective_samples.py",)),
+    Mutation("t_dof", "Student's t of m - n_z + 1 degrees of freedom", "footsim/fitting/intervals.py",
+             "special.stdtrit(dof, 0.975)", "special.stdtrit(dof + 1, 0.975)", ("test_effective_samples.py",)),
+    Mutation("t_dof_correlated", "the correlated intervals' t of n_eff - n_z + 1 degrees of freedom",
+             "footsim/fitting/intervals.py", "special.stdtrit(max(n_eff - nz, 1.0), 0.975)",
+             "special.stdtrit(max(n_eff - nz + 1, 1.0), 0.975)", ("test_effective_samples.py",)),
+    # the C drivers' reductions (the library is recompiled in the copy)
+    Mutation("lanes_theta2", "the lanes' theta2 minimum and maximum swapped", "footsim/csrc/batch.c",
+             "    m[M_THETA2_MIN] = t2min[l];\n    m[M_THETA2_MAX] = t2max[l];",
+             "    m[M_THETA2_MIN] = t2max[l];\n    m[M_THETA2_MAX] = t2min[l];", BATCH),
+    Mutation("lanes_peak_first", "the lanes' peak force the first value, not the largest", "footsim/csrc/batch.c",
+             "fs_sel((fs_vl)(Y[ch[C_FORCE]] > peak), Y[ch[C_FORCE]], peak)",
+             "fs_sel((fs_vl)(peak == FS_V(-INFINITY)), Y[ch[C_FORCE]], peak)", BATCH),
+    Mutation("one_last_step", "one stance at a time: its last step left out", "footsim/csrc/batch.c",
+             "  for (k = 0; k < n; ++k) {\n    if (k) stages_at", "  for (k = 0; k < n - 1; ++k) {\n    if (k) stages_at",
+             BATCH),
+    Mutation("run_diverged_late", "footsim_run checks the state before the step for divergence", "footsim/csrc/run.c",
+             "if (diverged(X + (k + 1) * NX, bound)) break;", "if (diverged(X + k * NX, bound)) break;",
+             ("test_batch.py", "test_survey.py::test_rows_equal_simulate_in_process")),
 )
 
 
@@ -114,6 +175,23 @@ def copy_project(dest: Path, worktree: bool) -> Path:
     if (ROOT / "build").is_dir():
         shutil.copytree(ROOT / "build", dest / "build", ignore=IGNORE)
     return dest
+
+
+def source(m: Mutation, worktree: bool) -> str:
+    """The text ``m`` mutates: the committed HEAD's file, or the working tree's."""
+    if worktree:
+        return (ROOT / m.path).read_text()
+    return subprocess.run(["git", "-C", str(ROOT), "show", f"HEAD:{m.path}"], capture_output=True, text=True,
+                          check=True).stdout
+
+
+def refuse_unmatched(chosen: list[Mutation], worktree: bool) -> None:
+    """Stop before anything runs unless every mutation's pattern is in its file exactly once (a
+    pattern the code has moved away from would test nothing)."""
+    bad = [f"{m.name}: {m.path} holds {source(m, worktree).count(m.old)} copies of {m.old!r}, not one"
+           for m in chosen if source(m, worktree).count(m.old) != 1]
+    if bad:
+        raise SystemExit("mutations that do not apply:\n" + "\n".join(bad))
 
 
 def apply(root: Path, m: Mutation) -> None:
@@ -231,6 +309,7 @@ def main(argv: list[str] | None = None) -> int:
     every = tuple(sorted(p.name for p in (ROOT / "tests").glob("test_*.py")))
     selection = lambda m: every if args.all_tests else m.tests  # noqa: E731
     full = not args.only and not args.no_control
+    refuse_unmatched(chosen, args.worktree)
     results: dict[str, dict] = {}
     if not args.no_control:
         control = check(None, every if args.all_tests else tuple(sorted({t for m in chosen for t in m.tests})),

@@ -19,7 +19,7 @@ from footsim.model import params, simulation
 from footsim.recordings import stance_file
 from footsim.recordings.options import RecordingOptions
 from footsim.cli import survey as runner
-from footsim.studies.survey import chunks, sampling
+from footsim.studies.survey import chunks, report, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
 SURVEY = ROOT / "runners" / "survey.py"
@@ -160,6 +160,25 @@ def test_sensitivity_indices(tmp_path):
     assert indices["body_displacement_peak_mm"]["ST"]["K_T"] > 0.2
     assert indices["contact_left_sole"]["S1"]["E"] is None and "note" in indices["contact_left_sole"]
     assert (out / "sensitivity.png").stat().st_size > 10_000
+    _indices_are_salibs(out / "samples.csv", indices, ["E", "K_T", "zeta"])
+
+
+def _indices_are_salibs(samples: Path, indices: dict, names: list[str]) -> None:
+    """sensitivity.json holds what SALib's sobol.analyze gives on samples.csv's columns, each index
+    under its own name (S1 and ST differ little where the model is nearly additive: compared to
+    rounding). The bootstrap's intervals with the seed the survey gives SALib for --seed 0."""
+    from SALib.analyze import sobol
+
+    rows = read(samples)
+    problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
+    for metric in ("peak_contact_force_N", "foot_displacement_peak_mm", "body_displacement_peak_mm",
+                   "theta2_max_deg"):
+        y = np.array([float(r[metric]) for r in rows])
+        salib = sobol.analyze(problem, y, calc_second_order=True, seed=report.SALIB_SEED_ZERO)
+        for key in ("S1", "ST", "S1_conf", "ST_conf"):
+            assert [indices[metric][key][n] for n in names] == pytest.approx(list(salib[key]), rel=1e-12, abs=1e-15), \
+                (metric, key)
+        assert all(indices[metric]["S1"][n] != indices[metric]["ST"][n] for n in names)
 
 
 def test_sensitivity_refused_with_samples_not_ok(tmp_path, capsys):

@@ -1,17 +1,23 @@
 """Surveys on Dask: a real LocalCluster, a real `dask scheduler` with a `dask worker` on loopback
-(random free ports), and an unreachable scheduler. The rows equal the local run's byte for byte."""
+(random free ports), a worker with another model library, and an unreachable scheduler. The rows
+equal the local run's byte for byte."""
 from __future__ import annotations
 
+import contextlib
 import json
+import re
 import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 
 from footsim.cli import survey as runner
+from footsim.errors import InputError
+from footsim.studies.survey import cluster
 
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).with_name("dask")
@@ -32,10 +38,10 @@ def test_local_cluster_rows_equal_the_local_run(tmp_path, local_rows):
     assert (out / "samples.csv").read_bytes() == local_rows
 
 
-@pytest.fixture
-def scheduler(tmp_path):
+@contextlib.contextmanager
+def dask_cluster(tmp_path: Path, *worker_args: str) -> Iterator[str]:
     """`dask scheduler` on 127.0.0.1 (port 0: a free one) and a `dask worker` of two threads (one
-    process: no nanny)."""
+    process: no nanny) started with ``worker_args``; the scheduler's address once the worker is there."""
     info = tmp_path / "scheduler.json"
     quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
@@ -47,7 +53,7 @@ def scheduler(tmp_path):
             time.sleep(0.05)
         address = json.loads(info.read_text())["address"]
         procs.append(subprocess.Popen([str(DASK), "worker", address, "--host", "127.0.0.1", "--nthreads", "2",
-                                       "--no-nanny", "--no-dashboard"], cwd=tmp_path, **quiet))
+                                       "--no-nanny", "--no-dashboard", *worker_args], cwd=tmp_path, **quiet))
         from distributed import Client
         with Client(address, timeout=30) as client:
             client.wait_for_workers(1, timeout=60)
@@ -60,6 +66,44 @@ def scheduler(tmp_path):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+@pytest.fixture
+def scheduler(tmp_path):
+    with dask_cluster(tmp_path) as address:
+        yield address
+
+
+OTHER_LIBRARY = '''"""`dask worker --preload` this file: the worker's footsim loads another build of the model
+library, a copy of this one's under another hash, as a worker with other sources or flags would."""
+import shutil
+from pathlib import Path
+
+from footsim.model import artifacts
+
+OTHER = Path(__file__).with_name("libfootsim-0000000000000000.so")
+if not OTHER.exists():
+    shutil.copy(artifacts.library_path(), OTHER)
+artifacts.compile_library = lambda *args, **kwargs: OTHER
+'''
+
+
+def test_a_worker_with_another_library_is_refused(tmp_path):
+    """Its rows would not be this process's: refused in one line naming the worker and both
+    libraries, before anything is written."""
+    preload = tmp_path / "other_library.py"
+    preload.write_text(OTHER_LIBRARY)
+    out = tmp_path / "s"
+    with dask_cluster(tmp_path, "--preload", str(preload)) as address:
+        with pytest.raises(InputError) as exc:
+            runner.main([*ARGS, "--scheduler", address, "--out", str(out)])
+    message = str(exc.value)
+    here = cluster.library_name()
+    assert re.fullmatch(f"--scheduler {address}: worker tcp://127.0.0.1:[0-9]+ runs libfootsim-0000000000000000.so, "
+                        f"this process {here}: install the same footsim there \\(its rows would differ\\)", message)
+    assert here != "libfootsim-0000000000000000.so"
+    assert (tmp_path / "libfootsim-0000000000000000.so").exists()   # the worker loaded its own library
+    assert not out.exists()
 
 
 def test_dask_scheduler_and_worker_rows_equal_the_local_run(tmp_path, scheduler, local_rows):

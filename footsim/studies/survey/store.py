@@ -1,16 +1,20 @@
 """The survey's folder: what was asked (survey.json), the finished chunks, and samples.csv.
 
     store.check_folder(out, resume)               # InputError, nothing written: not empty, no survey
-    store.check_resume(out, meta)                 # (--resume) InputError unless survey.json equals meta
+    store.check_resume(out, meta)                 # (--resume) InputError naming each entry that differs
     folder = store.Folder.create(out, meta)       # survey.json first (kept as it is on --resume)
     folder.write_chunk(job, results)              # chunks/NNNNNN.csv: written aside, fsynced, renamed
-    folder.assemble(n_chunks, n_rows)             # samples.csv from the chunks (atomically), chunks/ removed
+    folder.assemble(jobs)                         # samples.csv from the chunks, each checked; chunks/ removed
 
 Nothing is lost: a chunk is in chunks/ complete or not at all (each file is written under a
 temporary name, fsynced and renamed), so after an interruption ``--resume`` runs only the chunks
-that are missing. samples.csv appears once, complete. Values are written as ``repr`` (full
-precision); a metric a sample has none of (diverged, refused) is empty; contact_left_sole is
-``true``/``false``.
+that are missing. survey.json is the fingerprint of everything that decides the rows (the
+arguments, the parameter values, the inputs file's SHA-256, the library, the points): a resume
+whose survey.json would differ in any entry is refused, naming each difference, so that one
+samples.csv never holds rows of two surveys. samples.csv appears once, complete: each chunk must
+hold its samples' rows, numbered, with their parameter values, and nothing else (a damaged chunk
+is refused by name). Values are written as ``repr`` (full precision); a metric a sample has none
+of (diverged, refused) is empty; contact_left_sole is ``true``/``false``.
 """
 from __future__ import annotations
 
@@ -92,28 +96,45 @@ def check_folder(out: Path, resume: bool) -> None:
 
 
 def check_resume(out: Path, meta: dict) -> None:
-    """Refuse to resume a survey whose survey.json differs from ``meta`` in any entry."""
+    """Refuse to resume a survey whose survey.json differs from ``meta``: one line naming every
+    entry that changed (:func:`changes`)."""
     stored = out / META
     try:
         old = json.loads(stored.read_text())
     except (OSError, ValueError) as exc:
         raise InputError(f"$resume: {stored} cannot be read ({exc})") from None
-    new = _normal(meta)
-    for key in new:
-        if old.get(key) == new[key]:
-            continue
-        if isinstance(new[key], dict) and isinstance(old.get(key), dict):
-            name = next(k for k in sorted(set(new[key]) | set(old[key])) if old[key].get(k) != new[key].get(k))
-            what = f"--{name}" if key == "arguments" else f"parameter {name}"
-            raise InputError(f"$resume: {what} is {new[key].get(name)!r}, the interrupted survey's "
-                             f"{old[key].get(name)!r} ({stored}); give the same arguments")
-        raise InputError(f"$resume: {_CHANGED.get(key, key)}: {new[key]!r}, the interrupted survey's "
-                         f"{old.get(key)!r} ({stored})")
+    changed = changes(old, _normal(meta))
+    if changed:
+        raise InputError(f"$resume: {'; '.join(changed)} ({stored}); give the same arguments and files to "
+                         "continue it, or choose another $out")
 
 
 _CHANGED = {"inputs_sha256": "the inputs file changed (SHA-256)",
             "library": "the model library changed (its rows would differ)",
             "points_sha256": "the sampler gives other points (another SciPy or SALib?)"}
+_DERIVED = ("runs", "columns", "points_sha256")
+"""Entries that follow from the others: named only when nothing else explains them."""
+
+
+def _item(key: str, name: str) -> str:
+    return f"${name}" if key == "arguments" else f"parameter {name}"
+
+
+def changes(old: dict, new: dict) -> list[str]:
+    """What differs between a stored survey.json ``old`` and this run's ``new``, entry by entry (an
+    argument or parameter by name): "X is NEW, the interrupted survey's OLD"."""
+    out: list[str] = []
+    keys = list(dict.fromkeys([*new, *old]))
+    for key in [k for k in keys if k not in _DERIVED] + [k for k in _DERIVED if k in keys]:
+        a, b = old.get(key), new.get(key)
+        if a == b or (key in _DERIVED and out):
+            continue
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += [f"{_item(key, n)} is {b.get(n)!r}, the interrupted survey's {a.get(n)!r}"
+                    for n in dict.fromkeys([*b, *a]) if a.get(n) != b.get(n)]
+        else:
+            out.append(f"{_CHANGED.get(key, key)}: {b!r}, the interrupted survey's {a!r}")
+    return out
 
 
 class Folder:
@@ -150,18 +171,39 @@ class Folder:
         w.writerows(rows(job, results))
         write_atomically(self._chunk(job.index), buf.getvalue())
 
-    def assemble(self, n_chunks: int, n_rows: int) -> None:
-        """samples.csv from the chunks in order (checked complete), then chunks/ removed."""
+    def assemble(self, jobs: list[Chunk]) -> None:
+        """samples.csv from the chunks of ``jobs`` in order, then chunks/ removed. Each chunk must
+        hold exactly its samples' rows (:meth:`check_chunk`); InputError naming the first that does not."""
         parts = [self.header]
-        for k in range(n_chunks):
-            with self._chunk(k).open(newline="") as fh:
-                reader = csv.reader(fh)
-                if next(reader) != self.header:
-                    raise RuntimeError(f"{self._chunk(k)}: another survey's header")
-                parts.extend(reader)
-        if len(parts) - 1 != n_rows:
-            raise RuntimeError(f"{self.chunks}: {len(parts) - 1} rows, expected {n_rows}")
+        for job in jobs:
+            parts.extend(self.check_chunk(job))
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerows(parts)
         write_atomically(self.samples, buf.getvalue())
         shutil.rmtree(self.chunks)
+
+    def check_chunk(self, job: Chunk) -> list[list[str]]:
+        """The rows of ``job``'s chunk file, refused (InputError naming the file) unless it has this
+        survey's header and one complete row per sample of ``job``, numbered, with its parameter values."""
+        path = self._chunk(job.index)
+        try:
+            with path.open(newline="") as fh:
+                table = list(csv.reader(fh))
+        except (OSError, csv.Error, UnicodeDecodeError) as exc:
+            raise InputError(f"$out {self.path}: {CHUNKS}/{path.name} cannot be read ({exc}); delete it and "
+                             "continue with $resume") from None
+        why = None
+        if not table or table[0] != self.header:
+            why = "another survey's header"
+        elif len(table) - 1 != len(job.X):
+            why = f"{len(table) - 1} rows, expected {len(job.X)} (samples {job.start} to {job.start + len(job.X) - 1})"
+        else:
+            for i, (row, x) in enumerate(zip(table[1:], job.X.tolist())):
+                if len(row) != len(self.header) or row[0] != str(job.start + i) or \
+                        row[1:1 + len(x)] != [_cell(v) for v in x]:
+                    why = f"line {i + 2} is not sample {job.start + i} of this survey"
+                    break
+        if why:
+            raise InputError(f"$out {self.path}: {CHUNKS}/{path.name} is damaged ({why}); delete it and "
+                             "continue with $resume")
+        return table[1:]
