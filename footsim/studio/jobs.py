@@ -17,7 +17,9 @@ server's threads or locks), at ``nice`` :data:`NICENESS`, so that the live path 
 first. The job reports progress through a pipe as the study's own work advances (the survey's
 chunks, the design's generations, the identification's stages); :meth:`Jobs.status` reads what
 has arrived without waiting. Cancelling terminates the process: the work stops at once, whatever
-it is doing. A failed job's error is one line (an InputError's text as the library words it).
+it is doing (a survey on a Dask cluster: its client goes with the process, and the scheduler
+releases the survey's tasks; those already running on a worker finish there). A failed job's
+error is one line (an InputError's text as the library words it).
 
 Nothing here knows a web framework: the studio's page polls :meth:`Jobs.status` and shows
 :meth:`Jobs.result`.
@@ -148,10 +150,13 @@ def _child(kind: str, arguments: dict, conn: Connection) -> None:
         from footsim.studio import studies
         study = studies.KINDS[kind]
         result = study(arguments, lambda fraction, message: conn.send(("progress", float(fraction), str(message))))
+        message: tuple = ("done", result)
     except BaseException as exc:   # noqa: BLE001 (everything the study raises goes back as one line)
-        conn.send(("error", one_line(exc)))
-    else:
-        conn.send(("done", result))
+        message = ("error", one_line(exc))
+    try:
+        conn.send(message)       # pickled whole before a byte is written
+    except Exception as exc:     # noqa: BLE001 (a result that does not pickle)
+        conn.send(("error", f"the {kind} study's result cannot be sent back: {one_line(exc)}"))
     finally:
         conn.close()
 
