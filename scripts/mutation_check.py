@@ -194,11 +194,15 @@ def refuse_unmatched(chosen: list[Mutation], worktree: bool) -> None:
         raise SystemExit("mutations that do not apply:\n" + "\n".join(bad))
 
 
+class Unmatched(Exception):
+    """The copy's file does not hold the mutation's pattern exactly once (it changed since the run began)."""
+
+
 def apply(root: Path, m: Mutation) -> None:
     path = root / m.path
     text = path.read_text()
     if text.count(m.old) != 1:
-        raise SystemExit(f"mutation {m.name}: {m.path} holds {text.count(m.old)} copies of {m.old!r}, not one")
+        raise Unmatched(f"{m.path} holds {text.count(m.old)} copies of the pattern, not one")
     path.write_text(text.replace(m.old, m.new))
 
 
@@ -226,7 +230,10 @@ def check(m: Mutation | None, tests: tuple[str, ...], workers: int, worktree: bo
         root = copy_project(Path(tmp) / "footsim", worktree)
         env = environment(root)
         if m is not None:
-            apply(root, m)
+            try:
+                apply(root, m)
+            except Unmatched as exc:   # the file changed during the run: a row that says so
+                return dict(caught=False, by=[], tests=0, seconds=time.perf_counter() - start, unmatched=str(exc))
         if m is None or m.derives:
             derive = subprocess.run([sys.executable, "-m", "derive"], cwd=root, env=env, capture_output=True, text=True)
             if derive.returncode != 0:
@@ -257,8 +264,9 @@ def table(results: dict[str, dict]) -> str:
         lines.append(f"| {CONTROL} | | every test passes | | - | {r['tests']} | {r['seconds']:.0f} |")
     for m in MUTATIONS:
         r = results.get(m.name)
-        if r is None:
-            lines.append(f"| {m.what} | `{m.path}` | not run | | | | |")
+        if r is None or "unmatched" in r:
+            said = f"not run: {r['unmatched']}" if r else "not run"
+            lines.append(f"| {m.what} | `{m.path}` | {said} | | | | |")
             continue
         unpinned = [b for b in r["by"] if not any(p in b for p in PINNED)]
         shown = ", ".join(f"`{b}`" if "::" in b else b for b in unpinned[:4])
@@ -270,11 +278,11 @@ def table(results: dict[str, dict]) -> str:
 
 def verdict(results: dict[str, dict]) -> str:
     """One sentence: how many mutations were caught, with and without the pinned presets."""
-    mutants = [results[m.name] for m in MUTATIONS if m.name in results]
+    mutants = [results[m.name] for m in MUTATIONS if m.name in results and "unmatched" not in results[m.name]]
     caught = sum(r["caught"] for r in mutants)
     unpinned = sum(any(not any(p in b for p in PINNED) for b in r["by"]) for r in mutants)
     said = f"{caught} of {len(mutants)} mutations caught, {unpinned} of them also without the pinned presets"
-    missing = [m.name for m in MUTATIONS if m.name not in results]
+    missing = [m.name for m in MUTATIONS if m.name not in results or "unmatched" in results[m.name]]
     if missing:
         said += f" ({len(missing)} of {len(MUTATIONS)} not run: {', '.join(missing)})"
     control = results.get(CONTROL)
@@ -318,7 +326,8 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"the unmutated copy fails its tests: {', '.join(control['by'])}")
         results[CONTROL] = control
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    for m in tqdm(chosen, desc="mutations", unit="mutant"):
+    # those without a derivation first: minutes sooner, and an interrupted run has the most rows
+    for m in tqdm(sorted(chosen, key=lambda m: m.derives), desc="mutations", unit="mutant"):
         results[m.name] = check(m, selection(m), args.workers, args.worktree)
         args.json.write_text(json.dumps(results, indent=1) + "\n")
         if full:   # after every row: an interrupted run leaves a page that says what was not run
