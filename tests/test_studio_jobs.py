@@ -28,10 +28,25 @@ def wait(mine: jobs.Jobs, job: str, until=lambda s: s.state != "running", polls:
 
 
 @pytest.fixture(scope="module")
-def finished() -> dict:
-    """A small survey and a short design, run to the end in one session's jobs (at once)."""
-    mine = jobs.Jobs()
-    ids = {"survey": mine.start("survey", SURVEY), "design": mine.start("design", DESIGN)}
+def recording(tmp_path_factory) -> tuple[dict, str]:
+    """A synthetic two-plate walk (one stance, 250 Hz) of a foot with K_T = 400 kN/m."""
+    from footsim.fitting import synthetic
+    from footsim.model import params
+    truth = params.load(overrides=["K_T=4e5"])
+    rec, _ = synthetic.two_plate_recording(truth, "walk", rate_hz=250.0, stances=1, seed=1)
+    return truth, str(synthetic.write_csv(rec, tmp_path_factory.mktemp("upload") / "walk.csv"))
+
+
+@pytest.fixture(scope="module")
+def finished(recording) -> dict:
+    """A small survey, a short design and a one-parameter identification, run to the end in one
+    session's jobs (at once)."""
+    truth, path = recording
+    mine = jobs.Jobs(max_running=3)
+    identify = {"recording": path, "fit": ["K_T"], "leg_angle": "preset", "intervals": "wald",
+                "mass": truth["M_max"] + truth["m_p"]}
+    ids = {"survey": mine.start("survey", SURVEY), "design": mine.start("design", DESIGN),
+           "identify": mine.start("identify", identify)}
     seen = {kind: wait(mine, job) for kind, job in ids.items()}
     yield {"jobs": mine, "ids": ids, "seen": seen}
     mine.close()
@@ -74,6 +89,19 @@ def test_design_result_is_a_candidate_within_its_constraints(finished):
     for case in ("impact", "run"):
         assert after[case]["peak_contact_force_N"] <= report["before"][case]["peak_contact_force_N"] + 1e-9
     assert set(out["active_constraints"]) <= {c["case"] + "." + c["name"] for c in report["constraints"] if c["case"]}
+
+
+def test_identification_result_is_the_fit_s(finished, recording):
+    truth, _ = recording
+    out = finished["jobs"].result(finished["ids"]["identify"])
+    lo, hi = out["intervals"]["K_T"]
+    assert set(out["values"]) == {"K_T"} and lo < out["values"]["K_T"] < hi and lo < truth["K_T"] < hi
+    assert out["candidate"]["K_T"] == out["values"]["K_T"] and out["candidate"]["E"] == truth["E"]
+    assert out["units"] == {"K_T": "N/m"} and 0.9 < out["r2"] <= 1
+    curve, = out["fit"]
+    assert len(curve["time_s"]) == len(curve["measured_N"]) == len(curve["simulated_N"]) > 100
+    assert len(curve["model_time_s"]) == len(curve["model_N"]) > 0
+    assert out["report"]["parameters"]["K_T"]["value"] == out["values"]["K_T"]
 
 
 def test_cancel_stops_the_process():
