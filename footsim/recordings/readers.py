@@ -2,6 +2,8 @@
 
 Every problem with a file raises ``InputError`` with one line naming the file and the
 line (1-based, as in a text editor) or the column. C3D files are read by :mod:`footsim.recordings.c3d`.
+:func:`leg_angle` reads the measured leg angle theta1 the options name: a column
+(:func:`read_leg_angle`) or a C3D file's shank markers (:func:`footsim.recordings.c3d.read_shank`).
 """
 
 from __future__ import annotations
@@ -424,13 +426,14 @@ MAX_LEG_ANGLE_RAD = 1.5
 
 def read_leg_angle(path: str | Path, column: str, unit: str | None = None, time_col: str | None = None
                    ) -> tuple[np.ndarray, np.ndarray, str]:
-    """The leg angle theta1 (the shank to the vertical, the model's sign: positive forward at heel
-    strike) of a CSV or OpenSim file: its time [s], theta1 [rad] and the column's name. ``unit``
+    """The leg angle theta1 (the shank to the vertical, the model's sign: positive with the ankle ahead
+    of the knee, as at heel strike) of a CSV or OpenSim file: its time [s], theta1 [rad] and the column's name. ``unit``
     'deg' or 'rad'; None: by the column's name (``..._deg``, ``..._rad``), else an InputError
     naming ``$leg_angle_unit``."""
     name = str(path)
     if Path(name).suffix.lower() == C3D_SUFFIX:
-        raise InputError(f"{name}: $leg_angle_col names a column of a CSV or OpenSim file, not of a C3D file")
+        raise InputError(f"{name}: $leg_angle_col names a column of a CSV or OpenSim file, not of a C3D file "
+                         "(its knee and ankle markers: $shank_markers KNEE,ANKLE)")
     if unit is not None and unit not in LEG_ANGLE_UNITS:
         raise InputError(f"$leg_angle_unit {unit!r}: deg or rad")
     table = _parse_table(name, _read_lines(name))
