@@ -37,17 +37,17 @@ def stance_csv(result: Result) -> str:
 
 
 def figure(session: Session, fmt: str) -> bytes:
-    """The plots of the page (:data:`footsim.studio.plots.PANELS`) as one PNG or SVG, baselines dashed."""
+    """The plots of the page (:data:`footsim.studio.plots.PANELS`, the points it draws) as one PNG or
+    SVG, baselines dashed."""
     fig = Figure(figsize=(10.0, 7.0), dpi=110)
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 2, sharex=True).ravel()
     runs = [("design", session.result, "-")] + [(b.label, b.result, "--") for b in session.baselines]
+    drawn = [(label, plots.columns(r), ls) for label, r, ls in runs if r is not None]
     for ax, panel in zip(axes, plots.PANELS):
-        for i, (label, r, ls) in enumerate(runs):
-            if r is None:
-                continue
-            for channel, scale, name in panel.lines:
-                ax.plot(r.time, r.channels[channel] * scale, ls=ls, lw=1.4, color=f"C{i}",
+        for i, (label, cols, ls) in enumerate(drawn):
+            for channel, _, name in panel.lines:
+                ax.plot(cols["t"], cols[channel], ls=ls, lw=1.4, color=f"C{i}",
                         label=f"{label}: {name}" if len(panel.lines) > 1 else label)
         ax.set_ylabel(panel.ylabel)
         ax.set_title(panel.title, fontsize=10)

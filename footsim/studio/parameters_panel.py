@@ -23,6 +23,8 @@ from footsim.studio.knobs import Knob
 
 STEPS = 400
 """Positions of a slider over its range."""
+FIRST = ("ankle", "contact", "masses", "stance")
+"""The order of the preset's tables on the panel: the foot's own first."""
 
 
 def text(v: float) -> str:
@@ -121,7 +123,7 @@ class ParametersPanel:
             groups.setdefault(table_of(name), []).append(c.layout)
         tabs = [(table, pn.Column(*rows)) for table, rows in groups.items()]
         choices = ("choices", pn.Column(*self.menus.values(), self.spheres))
-        order = sorted(tabs, key=lambda t: t[0] not in ("contact", "ankle"))    # the foot's own first
+        order = sorted(tabs, key=lambda t: FIRST.index(t[0]) if t[0] in FIRST else len(FIRST))
         self.layout = pn.Column(self.reset, pn.Tabs(*order, choices, dynamic=True, width=330), width=340)
 
     def show(self, values: dict[str, float]) -> None:

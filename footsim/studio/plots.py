@@ -18,11 +18,11 @@ from bokeh.palettes import Category10_10
 from bokeh.plotting import figure
 
 from footsim.model.simulation import Result
+from footsim.studio.session import MAX_BASELINES
 
 TIME_LABEL = "time since heel strike [s]"
 EVERY = 10
 """Every 10th RK4 step is drawn (751 points of the paper's stance; the table has the exact numbers)."""
-MAX_BASELINES = 5
 COLORS = Category10_10
 
 
@@ -58,20 +58,17 @@ class Plots:
 
     def __init__(self, width: int = 430, height: int = 250) -> None:
         self.design = ColumnDataSource(columns(None), name="design")
-        self.baselines = [ColumnDataSource(columns(None)) for _ in range(MAX_BASELINES)]
+        self.baselines: list[ColumnDataSource] = []    # drawn when pinned (a page loads faster without them)
         self.spans: list[Span] = []
         self.figures = []
-        self._baseline_renderers: list[list] = [[] for _ in range(MAX_BASELINES)]
+        self._baseline_renderers: list[list] = []
+        self._shown: list[int] = []
         for p in PANELS:
             fig = figure(title=p.title, width=width, height=height, x_axis_label=TIME_LABEL,
                          y_axis_label=p.ylabel, tools="pan,box_zoom,wheel_zoom,reset,save", toolbar_location="above",
                          name=f"plot {p.title}")
             for k, (ch, _, name) in enumerate(p.lines):
                 dash = "solid" if k == 0 else "dotdash"
-                for i, src in enumerate(self.baselines):
-                    line = fig.line("t", ch, source=src, color=COLORS[(i + 1) % 10], line_dash="dashed",
-                                    line_width=1.5, visible=False)
-                    self._baseline_renderers[i].append(line)
                 fig.line("t", ch, source=self.design, color=COLORS[0], line_width=2, line_dash=dash,
                          legend_label=name if len(p.lines) > 1 else "design")
             fig.legend.location = "top_right"
@@ -85,8 +82,23 @@ class Plots:
         """Draw the design's result."""
         self.design.data = columns(r)
 
+    def _add_baseline(self) -> None:
+        i = len(self.baselines)
+        src = ColumnDataSource(columns(None))
+        lines = [fig.line("t", ch, source=src, color=COLORS[(i + 1) % 10], line_dash="dashed", line_width=1.5)
+                 for fig, p in zip(self.figures, PANELS) for ch, _, _ in p.lines]
+        self.baselines.append(src)
+        self._baseline_renderers.append(lines)
+
     def show_baselines(self, results: list[Result | None]) -> None:
-        """Draw the baselines (the first :data:`MAX_BASELINES`), hide the unused ones."""
+        """Draw the baselines (at most :data:`MAX_BASELINES`), hide the unused ones (nothing sent when
+        they are those drawn)."""
+        shown = [id(r) for r in results]
+        if shown == self._shown:
+            return
+        self._shown = shown
+        while len(self.baselines) < min(len(results), MAX_BASELINES):
+            self._add_baseline()
         for i, src in enumerate(self.baselines):
             r = results[i] if i < len(results) else None
             src.data = columns(r)

@@ -30,6 +30,8 @@ CASES = (*simulation.CASES, "file")
 FLAGS = {"source": "--inputs", "zero": "--no-zero"}
 """The command line's flags of the library arguments whose flag is not ``--`` and the name
 (those of footsim.cli.common.FLAGS a page can meet; the studio does not import footsim.cli)."""
+MAX_BASELINES = 5
+"""Baselines a page holds at once (each is a dashed line on every plot and a column of the table)."""
 ARCS = tuple(f"arc{i}_{k}" for i in range(1, 4) for k in ("cx", "cy", "R", "phi_a", "phi_b"))
 
 
@@ -150,6 +152,8 @@ class Session:
         """The current design as a new baseline (refused while the design is bad)."""
         if self.error is not None or self.result is None:
             raise InputError(f"nothing to pin: {self.error or 'no result yet'}")
+        if len(self.baselines) >= MAX_BASELINES:
+            raise InputError(f"at most {MAX_BASELINES} baselines: clear them to pin more")
         b = Baseline(f"baseline {len(self.baselines) + 1}", dict(self.good), self.result, self.walk,
                      context=self._context())
         self.baselines.append(b)

@@ -1,5 +1,6 @@
 """The sole and the ankle in the foot frame (Bokeh, as design_sole.png), with draggable handles:
 one per arc on the arc (its radius) and one at the mid-foot arc's lowest point (its offset arc2_cx).
+The handles are the small circles; the ground line is the foot laid flat.
 
     d = sole_drawing.SoleDrawing()
     d.show(values, problems)       # the outline (red with the reason when it is not a sole)
@@ -40,11 +41,12 @@ def outline(values: dict[str, float], points: int = 60) -> tuple[np.ndarray, np.
 
 
 def handle_points(values: dict[str, float]) -> dict[str, list]:
-    """The handles [mm]: each arc's point at the middle of its span, the mid-foot arc's lowest point."""
+    """The handles [mm]: each arc's point at the middle of its span (the mid-foot arc's a quarter
+    into it from the heel), the mid-foot arc's lowest point."""
     xs, ys = [], []
     for i in range(1, N_ARCS + 1):
         cx, cy, R, pa, pb = _arc(values, i)
-        x, y = arc_point(cx, cy, R, 0.5 * (pa + pb))
+        x, y = arc_point(cx, cy, R, pa + (0.25 if i == 2 else 0.5) * (pb - pa))
         xs.append(1e3 * x)
         ys.append(1e3 * y)
     xs.append(1e3 * values["arc2_cx"])
