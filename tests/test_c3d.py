@@ -352,9 +352,14 @@ def test_a_first_frame_other_than_1_starts_the_clock_there(tmp_path: Path) -> No
     edges = [[(s.heel_strike_s, s.toe_off_s) for s in numbered(r.time, r.force)[0]] for r in (first, late)]
     assert len(edges[1]) == len(edges[0]) >= 1
     np.testing.assert_allclose(np.array(edges[1]), np.array(edges[0]) + 1.0, rtol=0, atol=1e-9)
-    path = shank_file(tmp_path / "shank.c3d", rec, first_frame=101)
-    from footsim.recordings.c3d import read_shank
-    assert read_shank(str(path), "KNEE,ANKLE").time[0] == pytest.approx(1.0, abs=1e-12)
+    from footsim.fitting import from_files
+    from footsim.recordings.options import RecordingOptions
+    jobs = [from_files.prepare({str(shank_file(tmp_path / f"shank{k}.c3d", rec, first_frame=k)): RecordingOptions(
+        mass=82.0, shank_markers="KNEE,ANKLE")}, fit=["zeta"]) for k in (1, 101)]
+    for a, b in zip(*(job.stances for job in jobs)):  # the markers on the force's clock
+        assert b.heel_strike_s == pytest.approx(a.heel_strike_s + 1.0, abs=1e-9)
+        np.testing.assert_allclose(b.leg_time, a.leg_time, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(b.leg_angle, a.leg_angle)
 
 
 def test_a_first_frame_beyond_16_bits_from_trial_actual_start_field(tmp_path: Path) -> None:
@@ -421,6 +426,8 @@ def test_marker_gaps_bridged_up_to_50_ms_and_longer_ones_refused_in_a_stance(tmp
         leg = read_shank(str(path), "KNEE,ANKLE")
         assert leg.gaps == () and leg.time.size == rec.time.size // 10 and len(leg.notes) == 1
         np.testing.assert_allclose(leg.theta1, shank_theta(leg.time), rtol=0, atol=1e-5)
+    job = from_files.prepare({str(short): RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE")}, fit=["zeta"])
+    assert any("1 gap of at most 50 ms bridged" in w for w in job.files[0]["warnings"])
     long = shank_file(tmp_path / "long.c3d", rec, gap=slice(40, 55))
     leg = read_shank(str(long), "KNEE,ANKLE")
     assert leg.gaps == (pytest.approx((0.39, 0.55)),) and leg.time.size == rec.time.size // 10 - 15
@@ -465,6 +472,33 @@ def test_simulate_and_the_survey_take_theta1_from_the_shank_markers(tmp_path: Pa
     with pytest.raises(InputError, match=r"shank_markers names markers of a C3D file"):
         stance_file.load(write_mot(tmp_path / "walk.mot", rec), params.load(),
                          RecordingOptions(mass=mass, shank_markers="KNEE,ANKLE"))
+
+
+def test_on_a_treadmill_too_and_no_rotation_or_no_floor_is_refused(tmp_path: Path) -> None:
+    """Markers that do not progress (a treadmill: every marker carried back with the ankle) give the same
+    angle: the walking direction is the way the knee moves forward of the ankle in the stance. A shank
+    that does not rotate gives none; a file without the platforms' corners no vertical."""
+    from footsim.recordings.c3d import read_shank
+    rec, _ = synthetic()
+    path = shank_file(tmp_path / "walk.c3d", rec, (-1.0, 0.0))
+    c3d = ezc3d.c3d(str(path))
+    points = c3d["data"]["points"]
+    points[:3] -= points[:3, 2:3, :] - points[:3, 2:3, :1]
+    c3d["data"]["points"] = points
+    c3d.write(str(tmp_path / "treadmill.c3d"))
+    leg = read_shank(str(tmp_path / "treadmill.c3d"), "KNEE,ANKLE")
+    np.testing.assert_allclose(leg.theta1, shank_theta(leg.time), rtol=0, atol=1e-5)
+    points[:3, 1] = points[:3, 2] + np.array([[0.0], [30.0], [420.0]])  # the knee straight above the ankle
+    c3d["data"]["points"] = points
+    c3d.write(str(tmp_path / "stiff.c3d"))
+    with pytest.raises(InputError, match=r"shank_markers KNEE,ANKLE: the knee moves 0 m forward of the ankle while "
+                                         r"platform 1 carries the foot"):
+        read_shank(str(tmp_path / "stiff.c3d"), "KNEE,ANKLE")
+    c3d = ezc3d.c3d(str(path))
+    c3d["parameters"]["FORCE_PLATFORM"]["CORNERS"]["value"] = np.zeros((3, 4, 2))
+    c3d.write(str(tmp_path / "flat.c3d"))
+    with pytest.raises(InputError, match=r"the corners of platform 1 \(FORCE_PLATFORM:CORNERS\) span no plane"):
+        read_shank(str(tmp_path / "flat.c3d"), "KNEE,ANKLE")
 
 
 @pytest.mark.parametrize(("markers", "message"), [

@@ -17,8 +17,8 @@ gives a platform no side, so ``side`` cannot choose one. A body mass the file st
 
 :func:`read_shank` gives the leg angle theta1 from a knee and an ankle marker (the shank to the
 vertical in the sagittal plane, the model's sign): the vertical is the prosthetic platform's normal
-(FORCE_PLATFORM:CORNERS, pointing to the markers' side), the walking direction the markers'
-horizontal progression over the trial; gaps of up to :data:`MAX_GAP_S` are bridged, longer ones
+(FORCE_PLATFORM:CORNERS, pointing to the markers' side), the walking direction the way the knee
+moves forward of the ankle while that platform carries the foot; gaps of up to :data:`MAX_GAP_S` are bridged, longer ones
 leave the angle unknown there (a stance across one is refused).
 """
 
@@ -46,8 +46,11 @@ FRAME_WORD = 65536
 MAX_GAP_S = 0.05
 """[s] a marker gap up to this long (between the known frames either side) is bridged: theta1 linear
 across it; a longer one leaves theta1 unknown there."""
-MIN_PROGRESSION_M = 0.1
-"""[m] the markers must progress at least this far horizontally over the trial to give the walking direction."""
+LOADED_FRACTION = 0.5
+"""The prosthetic platform carries the foot where its force exceeds this fraction of its peak (99th percentile)."""
+MIN_SWING_M = 0.05
+"""[m] over its loaded spans the knee must move at least this far forward of the ankle (the shank
+rotating over the foot, some 7 deg of a 0.4 m shank) to give the walking direction."""
 METRES_PER = {"MM": 1e-3, "CM": 1e-2, "M": 1.0}
 """POINT:UNITS (upper case; none given: mm)."""
 
@@ -207,8 +210,9 @@ def read_shank(path: str, markers: str, platform: str | None = None) -> LegAngle
     with the ankle ahead of the knee (heel strike), negative with the knee ahead (toe-off), as the
     model's theta1: ``atan2(-s . forward, s . up)``, ``s = knee - ankle``. ``up`` is the normal of
     platform ``platform`` (the prosthetic side's, default 1; FORCE_PLATFORM:CORNERS), on the markers'
-    side; ``forward`` the horizontal direction of the markers' mean from the first to the last frame
-    where both are present. A frame where a marker is missing (NaN, all zeros, or a negative residual)
+    side; ``forward`` the horizontal direction in which the knee moves relative to the ankle while that
+    platform carries the foot (its force above :data:`LOADED_FRACTION` of its peak: the shank rotates
+    forward over the foot in every stance, overground or on a treadmill). A frame where a marker is missing (NaN, all zeros, or a negative residual)
     is a gap: up to :data:`MAX_GAP_S` between the known frames either side it is bridged (theta1
     linear, a note); a longer one is a gap of the :class:`LegAngle` (a stance across it is refused).
     """
@@ -237,7 +241,7 @@ def read_shank(path: str, markers: str, platform: str | None = None) -> LegAngle
     if np.median(shank[present] @ up) <= 0:
         raise InputError(f"{path}: $shank_markers {spec}: {labels[knee_i]} is below {labels[ankle_i]}; "
                          "give the knee marker first, KNEE,ANKLE")
-    forward = _forward(path, c3d, (knee + ankle)[present] / 2, up, spec)
+    forward = _forward(path, c3d, number, time[present], shank[present], up, spec)
     theta = np.arctan2(-(shank @ forward), shank @ up)
     return _bridged(time, theta, present, source)
 
@@ -285,15 +289,28 @@ def _up(path: str, c3d: ezc3d.c3d, number: int, markers: np.ndarray, spec: str) 
     return up if np.median((markers - c.mean(axis=0)) @ up) > 0 else -up
 
 
-def _forward(path: str, c3d: ezc3d.c3d, middle: np.ndarray, up: np.ndarray, spec: str) -> np.ndarray:
-    """The walking direction: the horizontal part of the markers' progression, first to last frame."""
-    step = middle[-1] - middle[0]
-    step = step - (step @ up) * up
-    length = float(np.linalg.norm(step)) * _metres(c3d)
-    if length < MIN_PROGRESSION_M:
-        raise InputError(f"{path}: $shank_markers {spec}: the markers progress {length:.3g} m over the trial, "
-                         f"less than {MIN_PROGRESSION_M:g} m, so the walking direction is not known (a treadmill?)")
-    return step / np.linalg.norm(step)
+def _forward(path: str, c3d: ezc3d.c3d, number: int, time: np.ndarray, shank: np.ndarray, up: np.ndarray,
+             spec: str) -> np.ndarray:
+    """The walking direction: the horizontal way the knee moves relative to the ankle while platform
+    ``number`` carries the foot (the shank rotates forward over the foot in every stance, overground
+    or on a treadmill), summed over its loaded spans; ``time`` [s] and ``shank`` (knee - ankle) at the
+    frames where both markers are present."""
+    force_time = _time(path, c3d)
+    force = oriented(_vertical(path, c3d, number, force_time), "")[0]
+    loaded = force > LOADED_FRACTION * float(np.percentile(force, 99))
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], loaded.astype(np.int8), [0]))))
+    swing = np.zeros(3)
+    for i0, i1 in zip(edges[::2], edges[1::2]):
+        t0, t1 = force_time[i0], force_time[i1 - 1]
+        if t0 >= time[0] and t1 <= time[-1]:
+            swing += [np.interp(t1, time, shank[:, j]) - np.interp(t0, time, shank[:, j]) for j in range(3)]
+    swing -= (swing @ up) * up
+    length = float(np.linalg.norm(swing)) * _metres(c3d)
+    if length < MIN_SWING_M:
+        raise InputError(f"{path}: $shank_markers {spec}: the knee moves {length:.3g} m forward of the ankle while "
+                         f"platform {number} carries the foot, less than {MIN_SWING_M:g} m, so the walking direction "
+                         "is not known")
+    return swing / np.linalg.norm(swing)
 
 
 def _bridged(time: np.ndarray, theta: np.ndarray, present: np.ndarray, source: str) -> LegAngle:
