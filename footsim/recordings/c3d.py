@@ -5,8 +5,9 @@
 Platforms are chosen by number (1-based, the order of FORCE_PLATFORM); by default platform 1 is
 the prosthetic side and the other foot the first other platform (2). The time base is the analog
 rate, from the first frame on: frame f (1-based, the header's or TRIAL:ACTUAL_START_FIELD's first
-frame and on) starts at (f - 1) / the point rate, as Vicon and Qualisys count it. The vertical force is the force normal to the platform, in the platform's own frame, from its
-analog channels as ezc3d scales them (ANALOG:SCALE, OFFSET, GEN_SCALE), converted to N from
+frame and on) starts at (f - 1) / the point rate, as Vicon and Qualisys count it. The vertical
+force is the force normal to the platform, in the platform's own frame, from its analog channels as
+ezc3d scales them (ANALOG:SCALE, OFFSET, GEN_SCALE), converted to N from
 ANALOG:UNITS (N, nt, newton(s), daN, kN, lbf, any case); a mostly negative force (force on the plate)
 is negated and its label gets a '-', as in the CSV reader. Platform types 1, 2 and 3 are read. C3D
 gives a platform no side, so ``side`` cannot choose one. A body mass the file stores
@@ -18,8 +19,8 @@ gives a platform no side, so ``side`` cannot choose one. A body mass the file st
 :func:`read_shank` gives the leg angle theta1 from a knee and an ankle marker (the shank to the
 vertical in the sagittal plane, the model's sign): the vertical is the prosthetic platform's normal
 (FORCE_PLATFORM:CORNERS, pointing to the markers' side), the walking direction the way the knee
-moves forward of the ankle while that platform carries the foot; gaps of up to :data:`MAX_GAP_S` are bridged, longer ones
-leave the angle unknown there (a stance across one is refused).
+moves forward of the ankle while that platform carries the foot; gaps of up to :data:`MAX_GAP_S`
+are bridged, longer ones leave the angle unknown there (a stance across one is refused).
 """
 
 from __future__ import annotations
@@ -212,8 +213,8 @@ def read_shank(path: str, markers: str, platform: str | None = None) -> LegAngle
     platform ``platform`` (the prosthetic side's, default 1; FORCE_PLATFORM:CORNERS), on the markers'
     side; ``forward`` the horizontal direction in which the knee moves relative to the ankle while that
     platform carries the foot (its force above :data:`LOADED_FRACTION` of its peak: the shank rotates
-    forward over the foot in every stance, overground or on a treadmill). A frame where a marker is missing (NaN, all zeros, or a negative residual)
-    is a gap: up to :data:`MAX_GAP_S` between the known frames either side it is bridged (theta1
+    forward over the foot in every stance, overground or on a treadmill). A frame where a marker is
+    missing (NaN, all zeros, or a negative residual) is a gap: up to :data:`MAX_GAP_S` between the known frames either side it is bridged (theta1
     linear, a note); a longer one is a gap of the :class:`LegAngle` (a stance across it is refused).
     """
     c3d = _open(path)
