@@ -336,3 +336,28 @@ def test_unknown_override(tmp_path: Path) -> None:
 def test_column_in_two_roles(tmp_path: Path) -> None:
     path = write(tmp_path, "walk.csv", table(["time", "Fz"], 2))
     assert "column 'Fz' chosen as both force and contra" in error(path, force_col="Fz", contra_col="Fz")
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    ({"leg_angle_col": "leg_deg", "shank_markers": "KNEE,ANKLE"},
+     "shank_markers and leg_angle_col both give the leg angle: give one"),
+    ({"leg_angle_unit": "deg"}, "leg_angle_unit deg: the unit of a leg-angle column; give leg_angle_col"),
+    ({"leg_angle_unit": "rad", "shank_markers": "KNEE,ANKLE"},
+     "leg_angle_unit rad: the unit of a leg-angle column; give leg_angle_col, not shank_markers"),
+    ({"leg_angle_col": "leg", "leg_angle_unit": "grad"}, "leg_angle_unit 'grad': deg or rad"),
+])
+def test_leg_angle_options_that_contradict_each_other(options: dict, message: str) -> None:
+    from footsim.recordings.options import RecordingOptions
+    with pytest.raises(InputError) as info:
+        RecordingOptions(**options).checked()
+    assert str(info.value) == message
+
+
+def test_shank_markers_need_a_c3d_file(tmp_path: Path) -> None:
+    from footsim.recordings import readers
+    from footsim.recordings.options import RecordingOptions
+    path = write(tmp_path, "walk.csv", table(["time", "Fz"], 2))
+    with pytest.raises(InputError, match=r"walk.csv: shank_markers names markers of a C3D file; give a CSV or "
+                                         r"OpenSim file's leg angle with leg_angle_col"):
+        readers.leg_angle(path, RecordingOptions(shank_markers="KNEE,ANKLE"))
+    assert readers.leg_angle(path, RecordingOptions()) is None

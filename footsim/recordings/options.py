@@ -102,8 +102,9 @@ class RecordingOptions:
             raise InputError(f"$leg_angle_unit {self.leg_angle_unit!r}: deg or rad")
         if self.shank_markers is not None and self.leg_angle_col is not None:
             raise InputError("$shank_markers and $leg_angle_col both give the leg angle: give one")
-        if self.shank_markers is not None and self.leg_angle_unit is not None:
-            raise InputError("$leg_angle_unit: the unit of a leg-angle column ($leg_angle_col), not of $shank_markers")
+        if self.leg_angle_unit is not None and self.leg_angle_col is None:
+            raise InputError(f"$leg_angle_unit {self.leg_angle_unit}: the unit of a leg-angle column; give "
+                             "$leg_angle_col" + (", not $shank_markers" if self.shank_markers is not None else ""))
         if self.zero is not None and not isinstance(self.zero, bool):
             raise InputError(f"$zero {self.zero!r}: give True or False")
         return dataclasses.replace(self, stance=stance)
