@@ -184,8 +184,14 @@ def _row(label: str, n: str, s: dict) -> str:
     flag = "" if s["determined"] == 0 or lo <= s["mean_e2"] <= hi else (" (too narrow)" if s["mean_e2"] > hi
                                                                           else " (too wide)")
     held = f"{s['held']}/{s['determined']}" + ("" if s["held"] >= s["held_lowest"] else " **low**")
+    if not s["determined"]:
+        return f"| {label} | {n} | - | {s['not_determined']} | - | - | - | - | - |"
     return (f"| {label} | {n} | {held} | {s['not_determined']} | {s['mean_e2']:.2f}{flag} | {lo:.2f}-{hi:.2f} | "
-            f"{s['spread_over_width']:.2f} | {s['bias_over_spread']:+.2f} | {s['worst_miss_half_widths']:.1f} |")
+            f"{s['spread_over_width']:.2f} | {_signed(s['bias_over_spread'])} | {s['worst_miss_half_widths']:.1f} |")
+
+
+def _signed(x: float) -> str:
+    return "-" if math.isnan(x) else f"{x:+.2f}"
 
 
 HEADER = ("| case | parameter | held the truth | not determined | mean (error / sd)^2 | band (99 %) | "
