@@ -291,7 +291,8 @@ def table(s: dict) -> str:
     return "\n".join(lines)
 
 
-SECTIONS = ("benchmark_step", "startup", "benchmark_identify", "benchmark_survey", "benchmark_population", "benchmark_coverage")
+SECTIONS = ("benchmark_step", "startup", "benchmark_identify", "benchmark_survey", "benchmark_population", "benchmark_coverage",
+            "benchmark_studio")
 """Further benchmarks in runners/, each a module with ``run() -> dict`` and ``table(dict) -> str``;
 a missing one is skipped."""
 

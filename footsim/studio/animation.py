@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from bokeh.models import ColumnDataSource, Label
+from bokeh.models import ColumnDataSource
 from bokeh.plotting import figure
 
 from footsim.model.simulation import Result
@@ -58,7 +58,7 @@ def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
 class Animation:
     """The animated figure and its sources."""
 
-    def __init__(self, width: int = 430, height: int = 330) -> None:
+    def __init__(self, width: int = 380, height: int = 300) -> None:
         self.sources = {name: ColumnDataSource({"x": [], "y": []}) for name in ("sole", "shank", "ankle", "contact")}
         self.sources["force"] = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []})
         fig = figure(title="the stance", width=width, height=height, x_range=(-160, 200), y_range=(-30, 300),
@@ -70,8 +70,6 @@ class Animation:
         fig.scatter("x", "y", source=self.sources["ankle"], marker="circle", size=10, color="#333")
         fig.scatter("x", "y", source=self.sources["contact"], marker="circle", size=8, color="#d62728")
         fig.segment("x0", "y0", "x1", "y1", source=self.sources["force"], line_width=3, color="#d62728")
-        self.label = Label(x=10, y=10, x_units="screen", y_units="screen", text="", text_font_size="9pt")
-        fig.add_layout(self.label)
         self.figure = fig
 
     def show(self, r: Result | None, k: int) -> None:
@@ -83,8 +81,8 @@ class Animation:
             if name in self.sources:
                 self.sources[name].data = data
         t = f["text"]
-        self.label.text = (f"t = {t['t'][0]:.3f} s   theta2 = {t['theta2'][0]:+.2f} deg   "
-                           f"F_C = {t['force'][0]:.0f} N")
+        self.figure.title.text = (f"t = {t['t'][0]:.3f} s   theta2 = {t['theta2'][0]:+.2f} deg   "
+                                  f"F_C = {t['force'][0]:.0f} N")
 
     @staticmethod
     def time(r: Result | None, k: int) -> float:

@@ -44,7 +44,7 @@ class Page:
         self.sole.handles.on_change("data", self._dragged)
         self.parameters = ParametersPanel(s.candidate(), self._set, self._reset)
         self.message = pn.pane.HTML("", width=900, margin=(0, 10))
-        self.table = pn.pane.HTML("", width=560)
+        self.table = pn.pane.HTML("", width=480)
         self.case = pn.widgets.RadioButtonGroup(name="case", options=list(CASES), value=s.case,
                                                 button_type="primary", css_classes=["case"])
         self.case.param.watch(lambda e: self._run(lambda: s.set_case(e.new)), "value")
@@ -56,7 +56,7 @@ class Page:
         self.rejoin = pn.widgets.Button(name="re-join tangentially", width=160)
         self.rejoin.on_click(lambda e: self._run(lambda: s.set_sole({}, rejoin=True)))
         self.player = pn.widgets.Player(name="time", start=0, end=FRAMES - 1, value=0, interval=60, loop_policy="loop",
-                                        width=420, show_loop_controls=False)
+                                        width=380, show_loop_controls=False, css_classes=["player"])
         self.player.param.watch(self._frame, "value")
         self.layout = self._layout()
         self.refresh()

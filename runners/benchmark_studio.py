@@ -1,0 +1,104 @@
+"""Benchmark of the studio (footsim serve): from a slider change to the updated page, and the page load.
+
+    python runners/benchmark_studio.py [--changes 50] [--json FILE]
+
+A ``footsim serve`` subprocess and headless Chromium (the system's, through Playwright; as the
+browser tests, footsim.studio.browser). Page load: from the navigation to the first result in the
+table, for a new tab of a server that is up (the median of :data:`LOADS` tabs). Latency: the K_T
+slider focused, one arrow key per change, from the key press to the changed peak force in the table
+and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.
+Targets: p95 < 100 ms, load < 1 s. ``run() -> dict`` returns the numbers, ``table(dict)`` prints them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from footsim.studio import browser  # noqa: E402
+
+CHANGES = 50
+LOADS = 3
+TARGET_P95_MS = 100.0
+TARGET_LOAD_S = 1.0
+
+
+def _percentile(values: list[float], q: float) -> float:
+    """The nearest-rank percentile ``q`` (0-100) of ``values``."""
+    ordered = sorted(values)
+    return ordered[max(0, min(len(ordered) - 1, round(q / 100 * len(ordered)) - 1))]
+
+
+def run(changes: int = CHANGES) -> dict:
+    if browser.missing():
+        return {"studio_skipped": browser.missing()}
+    with browser.studio() as url, browser.chromium() as context:
+        loads, refused = [], []
+        for _ in range(LOADS):
+            page = context.new_page()
+            refused += browser.offline(page)
+            t = time.perf_counter()
+            page.goto(url)
+            browser.wait_ready(page)
+            loads.append(time.perf_counter() - t)
+            page.close()
+        page = context.new_page()
+        page.goto(url)
+        browser.wait_ready(page)
+        page.locator(".slider-K_T .noUi-handle").first.focus()
+        latencies = []
+        for i in range(changes):
+            old = browser.text(page, browser.READY)
+            t = time.perf_counter()
+            page.keyboard.press("ArrowRight" if i % 20 < 10 else "ArrowLeft")
+            browser.wait_changed(page, browser.READY, old)
+            latencies.append(1e3 * (time.perf_counter() - t))
+    p95 = _percentile(latencies, 95)
+    return {
+        "studio_changes": changes,
+        "studio_p50_ms": statistics.median(latencies),
+        "studio_p95_ms": p95,
+        "studio_max_ms": max(latencies),
+        "studio_load_s": statistics.median(loads),
+        "studio_loads_s": loads,
+        "studio_external_requests": len(refused),
+        "studio_p95_target_met": p95 < TARGET_P95_MS,
+        "studio_load_target_met": statistics.median(loads) < TARGET_LOAD_S,
+    }
+
+
+def table(r: dict) -> str:
+    if "studio_skipped" in r:
+        return f"studio: skipped ({r['studio_skipped']})"
+    yes = {True: "met", False: "NOT met"}
+    return "\n".join([
+        f"studio (footsim serve, headless Chromium), {r['studio_changes']} K_T slider changes:",
+        f"  change -> page updated  p50 {r['studio_p50_ms']:6.1f} ms  p95 {r['studio_p95_ms']:6.1f} ms  "
+        f"max {r['studio_max_ms']:6.1f} ms   target p95 < {TARGET_P95_MS:g} ms: {yes[r['studio_p95_target_met']]}",
+        f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of {len(r['studio_loads_s'])})"
+        f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_target_met']]}",
+        f"  requests beyond 127.0.0.1: {r['studio_external_requests']}",
+    ])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--changes", type=int, default=CHANGES)
+    ap.add_argument("--json", type=Path, help="write the results to this JSON file")
+    args = ap.parse_args()
+    result = run(args.changes)
+    print(table(result))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
