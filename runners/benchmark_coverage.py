@@ -98,7 +98,9 @@ def draw(gait: str, k: int, names: tuple[str, ...] = FIT, rate_hz: float | None 
             "notes": {n: c.note for n, c in zip(res.names, res.ci)}, "r2": ident.r2,
             "nuisance_at_bound": [w for w in res.warnings if "ended at its bound" in w],
             "shares": {n: {k2: v for k2, v in row.items() if k2.startswith("share_")}
-                       for n, row in ident.to_dict()["fixed_inputs"]["by_parameter"].items()}}
+                       for n, row in ident.to_dict()["fixed_inputs"]["by_parameter"].items()},
+            "effects": {n: {k2.removeprefix("effect_per_sd_"): v for k2, v in row.items() if k2.startswith("effect_per_sd_")}
+                        for n, row in ident.to_dict()["fixed_inputs"]["by_parameter"].items()}}
 
 
 def _z(x: float, log: bool) -> float:
@@ -130,13 +132,35 @@ def summarize(draws: list[dict], names: tuple[str, ...]) -> dict:
                 miss.append(abs(e) / (Z95 * s) if s > 0 else math.inf)
         m = len(e2)
         lo, hi = (stats.chi2.ppf(ALPHA / 2, m) / m, stats.chi2.ppf(1 - ALPHA / 2, m) / m) if m else (math.nan,) * 2
-        out[n] = {"draws": len(draws), "failed": len(failed), "determined": m, "held": int(held), "not_determined": undetermined,
+        out[n] = {**_mass_effects(draws, n), "draws": len(draws), "failed": len(failed), "determined": m, "held": int(held), "not_determined": undetermined,
                   "held_lowest": int(stats.binom.ppf(ALPHA, m, 0.95)) if m else 0,
                   "mean_e2": float(np.mean(e2)) if m else math.nan, "band": [float(lo), float(hi)],
                   "spread_over_width": float(np.sqrt(np.mean(np.square(err))) / np.sqrt(np.mean(np.square(sd))))
                   if m else math.nan,
                   "bias_over_spread": float(np.mean(err) / np.std(err)) if m > 1 and np.std(err) > 0 else math.nan,
                   "worst_miss_half_widths": float(max(miss)) if miss else 0.0}
+    return out
+
+
+def _mass_effects(draws: list[dict], n: str) -> dict:
+    """The body mass's and m_p's effect on ``n`` per standard uncertainty, in its fitting
+    coordinate: measured (the slope of the errors on the drawn inputs over the draws, by least
+    squares) and reported (the median of the fits' linearised effects)."""
+    if len(draws) < 4 or not all("effects" in d for d in draws):
+        return {}
+    log = draws[0]["log"][n]
+    err = [_z(d["values"][n], log) - _z(d["truth"][n], log) for d in draws]
+    drawn = np.column_stack([[(d["body_mass_kg"] - MASS_KG) / MASS_SD_KG for d in draws],
+                             [(d["m_p_kg"] - M_P_KG) / M_P_SD_KG for d in draws], np.ones(len(draws))])
+    slope = np.linalg.lstsq(drawn, np.array(err), rcond=None)[0]
+    rest = np.array(err) - drawn @ slope
+    se = np.sqrt(np.diag(np.linalg.inv(drawn.T @ drawn)) * float(rest @ rest) / (len(draws) - 3))
+    out = {}
+    for j, name in enumerate(("body_mass", "m_p")):
+        reported = [d["effects"][n].get(name, math.nan) / (d["values"][n] if log else 1.0) for d in draws]
+        out[f"{name}_effect_measured"] = float(slope[j])
+        out[f"{name}_effect_measured_se"] = float(se[j])
+        out[f"{name}_effect_reported"] = float(np.nanmedian(reported))
     return out
 
 
@@ -198,6 +222,22 @@ HEADER = ("| case | parameter | held the truth | not determined | mean (error / 
           "spread / width | bias / spread | worst miss [half-widths] |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
+def _effects_table(r: dict) -> str:
+    """The fixed inputs' effects, measured against reported (empty when the draws lack them)."""
+    rows = [f"| {g} | {n} | {s['body_mass_effect_measured']:+.3f} +- {s['body_mass_effect_measured_se']:.3f} | "
+            f"{s['body_mass_effect_reported']:+.3f} | {s['m_p_effect_measured']:+.3f} +- "
+            f"{s['m_p_effect_measured_se']:.3f} | {s['m_p_effect_reported']:+.3f} |"
+            for g, case in r["coverage_cases"].items() for n, s in case.items() if "body_mass_effect_measured" in s]
+    if not rows:
+        return ""
+    return ("\nThe fixed inputs' effects per standard uncertainty, in the fitting coordinate (ln for these "
+            "parameters): measured, the slope of the errors on the drawn body mass and m_p over the draws (least "
+            "squares, both at once; +- its standard error); reported, the median of the fits' linearised effects (identified.json's "
+            "`effect_per_sd_*`, relative). Alike when the propagation is right.\n\n"
+            "| gait | parameter | body mass: measured | reported | m_p: measured | reported |\n"
+            "| --- | --- | --- | --- | --- | --- |\n" + "\n".join(rows) + "\n")
+
+
 def markdown(r: dict) -> str:
     """The table of the docs: per gait (and per gait and rate), per parameter."""
     rows = [_row(f"{g}, both rates", n, s) for g, case in r["coverage_cases"].items() for n, s in case.items()]
@@ -213,7 +253,7 @@ def markdown(r: dict) -> str:
             "\"mean (error / sd)^2\" near 1 when the widths match the spread of the estimates, above the band too "
             "narrow, below it too wide; \"spread / width\" the estimates' RMS error over the RMS of the sd the "
             "intervals stand for; a nuisance ended at its bound in "
-            f"{bounds} draws.\n\n{HEADER}\n" + "\n".join(rows) + "\n")
+            f"{bounds} draws.\n\n{HEADER}\n" + "\n".join(rows) + "\n" + _effects_table(r))
 
 
 def write_page(page: Path, r: dict) -> None:
