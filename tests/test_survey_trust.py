@@ -7,6 +7,7 @@ is tested in test_survey.py); the surveys are 128 walk stances, 64 a chunk.
 """
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -14,8 +15,9 @@ import pytest
 
 from footsim.cli import survey as runner
 from footsim.errors import InputError
-from footsim.model import params
+from footsim.model import params, prescribed
 from footsim.studies.survey import cluster
+from footsim.studies.survey import stance as stance_mod
 
 BASE = ["--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5", "--samples", "128", "--chunk", "64", "--seed", "0"]
 
@@ -110,6 +112,21 @@ def test_resume_with_another_library_is_refused(interrupted, files, monkeypatch)
     monkeypatch.setattr(cluster, "library_name", lambda: "libfootsim-0000000000000000.so")
     with pytest.raises(InputError, match=r"--resume: the model library changed \(its rows would differ\): "
                                          r"'libfootsim-0000000000000000.so', the interrupted survey's 'libfootsim-"):
+        runner.main([*arguments(files), "--out", str(interrupted), "--resume"])
+
+
+def test_resume_with_the_file_read_otherwise_is_refused(interrupted, files, monkeypatch):
+    """The same file, read by another footsim (here: a weight share 1 % lower): its stance's inputs differ."""
+    of_file = stance_mod.of_file
+
+    def read_otherwise(*args, **kwargs):
+        st, values = of_file(*args, **kwargs)
+        inputs = prescribed.Inputs(st.inputs.time, 0.99 * st.inputs.weight_share, st.inputs.theta1)
+        return dataclasses.replace(st, inputs=inputs), values
+
+    monkeypatch.setattr(stance_mod, "of_file", read_otherwise)
+    with pytest.raises(InputError, match=r"--resume: the stance's inputs differ \(the file read otherwise: another "
+                                         r"footsim\?\): '[0-9a-f]{64}', the interrupted survey's '[0-9a-f]{64}'"):
         runner.main([*arguments(files), "--out", str(interrupted), "--resume"])
 
 

@@ -9,7 +9,8 @@
 Nothing is lost: a chunk is in chunks/ complete or not at all (each file is written under a
 temporary name, fsynced and renamed), so after an interruption ``--resume`` runs only the chunks
 that are missing. survey.json is the fingerprint of everything that decides the rows (the
-arguments, the parameter values, the inputs file's SHA-256, the library, the points): a resume
+arguments, the parameter values, the inputs file's SHA-256 and that of the stance's inputs as
+read, the library, the points): a resume
 whose survey.json would differ in any entry is refused, naming each difference, so that one
 samples.csv never holds rows of two surveys. samples.csv appears once, complete: each chunk must
 hold its samples' rows, numbered, with their parameter values, and nothing else (a damaged chunk
@@ -19,6 +20,7 @@ of (diverged, refused) is empty; contact_left_sole is ``true``/``false``.
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import math
@@ -29,7 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from footsim.errors import InputError
+from footsim.model import simulation
 from footsim.studies.survey.chunks import METRICS, Chunk
+from footsim.studies.survey.stance import SurveyStance
 
 META = "survey.json"
 SAMPLES = "samples.csv"
@@ -56,6 +60,16 @@ def rows(job: Chunk, results: list[dict]) -> list[list[str]]:
     """A chunk's rows of samples.csv."""
     return [[str(job.start + i), *map(_cell, x), *(_cell(r[k]) for k in METRICS), r["status"], r["message"]]
             for i, (x, r) in enumerate(zip(job.X.tolist(), results))]
+
+
+def stance_sha256(stance: SurveyStance, values: dict[str, float]) -> str:
+    """SHA-256 of the inputs every sample runs (a file's tables as read, or the case's at ``values``):
+    the same file read by another footsim (another stance detection or conditioning) differs here."""
+    inputs = stance.inputs if stance.case is None else simulation.case_setup(stance.case, values)[1]
+    h = hashlib.sha256()
+    for table in (inputs.time, inputs.weight_share, inputs.theta1):
+        h.update(np.ascontiguousarray(table, dtype=np.float64).tobytes())
+    return h.hexdigest()
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -111,8 +125,9 @@ def check_resume(out: Path, meta: dict) -> None:
 
 _CHANGED = {"inputs_sha256": "the inputs file changed (SHA-256)",
             "library": "the model library changed (its rows would differ)",
-            "points_sha256": "the sampler gives other points (another SciPy or SALib?)"}
-_DERIVED = ("runs", "columns", "points_sha256")
+            "points_sha256": "the sampler gives other points (another SciPy or SALib?)",
+            "stance_sha256": "the stance's inputs differ (the file read otherwise: another footsim?)"}
+_DERIVED = ("runs", "columns", "points_sha256", "stance_sha256")
 """Entries that follow from the others: named only when nothing else explains them."""
 
 
