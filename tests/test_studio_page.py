@@ -145,3 +145,26 @@ def test_two_tabs_are_independent(context, tab):
     assert "baseline 1" not in browser.text(other, "table.summary")
     assert "baseline 1" in browser.text(tab, "table.summary")
     other.close()
+
+
+def test_a_small_survey_and_a_short_design_run_to_the_end(tab):
+    tab.locator(".bk-tab", has_text="survey").first.click()
+    samples = tab.locator(".survey-samples input").first
+    samples.fill("4")
+    samples.press("Enter")
+    tab.locator(".start-survey button").first.click()
+    tab.locator(".bk-tab", has_text="design").first.click()
+    tab.locator(".design-vary input").first.fill("K_T, E")
+    for name, value in (("maxiter", "2"), ("popsize", "2")):
+        tab.locator(f".design-{name} input").first.fill(value)
+        tab.locator(f".design-{name} input").first.press("Enter")
+    tab.locator(".start-design button").first.click()
+    tab.wait_for_function(f"() => ({browser._DEEP})('#design-result') !== null", polling=200, timeout=120_000)
+    assert "pinned as design" in browser.text(tab, "#design-result")
+    tab.locator(".bk-tab", has_text="survey").first.click()
+    tab.wait_for_function(f"() => ({browser._DEEP})('#status-survey')?.startsWith('done')", polling=200,
+                          timeout=120_000)
+    assert tab.evaluate("() => Bokeh.documents[0].get_model_by_name('sobol') !== null")
+    tab.locator(".bk-tab", has_text="results").first.click()
+    browser.wait_ready(tab)
+    assert "design 2 (dashed)" in browser.text(tab, "table.summary")

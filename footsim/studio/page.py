@@ -61,7 +61,12 @@ class Page:
         self.layout = self._layout()
         self.refresh()
         if pn.state.curdoc is not None:
-            pn.state.curdoc.on_session_destroyed(lambda context: s.close())
+            pn.state.curdoc.on_session_destroyed(lambda context: self.close())
+
+    def close(self) -> None:
+        """The tab closed: its jobs cancelled, its upload removed."""
+        self.studies.close()
+        self.session.close()
 
     # --- the layout ------------------------------------------------------------------------------
 
@@ -118,8 +123,10 @@ class Page:
         return pn.Row(*widgets.values())
 
     def _studies(self) -> list[tuple[str, pn.viewable.Viewable]]:
-        """The studies' tabs (identify, survey, design: footsim.studio.studies) where that module is present."""
-        return []
+        """The studies' tabs (identify, survey, design: footsim.studio.studies_panel)."""
+        from footsim.studio.studies_panel import StudiesPanel
+        self.studies = StudiesPanel(self.session, self.refresh, self.scheduler)
+        return self.studies.tabs
 
     # --- changes ---------------------------------------------------------------------------------
 

@@ -8,6 +8,7 @@ The JavaScript comes from the installed Panel and Bokeh (nothing is fetched from
 """
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from footsim.errors import InputError
@@ -52,6 +53,8 @@ def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None,
                           websocket_max_message_size=2 * LIMIT_BYTES, max_buffer_size=2 * LIMIT_BYTES)
     except OSError as exc:
         raise InputError(f"$host {host} $port {port}: cannot listen there: {exc.strerror or exc}") from None
+    from footsim.studio import jobs
+    threading.Thread(target=jobs.warm_up, daemon=True, name="footsim-jobs-warm-up").start()
     if ready is not None:
         ready(f"http://{host}:{port}/")
     server.io_loop.start()

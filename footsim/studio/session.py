@@ -159,6 +159,27 @@ class Session:
         self.baselines.append(b)
         return b
 
+    def pin_values(self, label: str, values: dict[str, float]) -> Baseline:
+        """A complete parameter set (e.g. a design study's result) as a new baseline, simulated for
+        the case in view.
+
+        Raises
+        ------
+        InputError
+            :data:`MAX_BASELINES` baselines already, or the values are not a valid preset.
+        """
+        if len(self.baselines) >= MAX_BASELINES:
+            raise InputError(f"at most {MAX_BASELINES} baselines: clear them to pin more")
+        b = Baseline(label, params.apply(values, [], label))
+        self.baselines.append(b)
+        self._update_baselines()
+        return b
+
+    def use(self, values: dict[str, float]) -> bool:
+        """Set several parameters at once (e.g. an identification's fitted values) [SI]."""
+        self.overrides.update({n: float(v) for n, v in values.items()})
+        return self.update()
+
     def close(self) -> None:
         """The page closed: its upload removed."""
         self.drop_upload()
