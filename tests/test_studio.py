@@ -192,3 +192,17 @@ def test_recording_options_are_checked_as_simulate_inputs():
         RecordingOptions(side="middle").checked()
     assert s.error == info.value.render({}) and s.error.startswith("--side")
     assert s.options == RecordingOptions() and math.isfinite(s.result.summary["peak_contact_force_N"])
+
+
+def test_a_studys_values_are_used_or_pinned():
+    s = Session()
+    assert s.use({"K_T": 2.5e5, "E": 5e6}) and s.values()["K_T"] == 2.5e5 and s.values()["E"] == 5e6
+    design = footsim.load_params(K_theta=600.0)
+    b = s.pin_values("design 1", design)
+    assert b.values == design and b.result.summary == footsim.simulate("walk", params=design).summary
+
+
+def test_serve_refuses_a_bad_preset_before_it_listens(tmp_path):
+    from footsim.cli import serve
+    with pytest.raises(InputError, match="no such parameter file"):
+        serve.main(["--params", str(tmp_path / "nope.toml")])

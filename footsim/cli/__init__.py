@@ -34,7 +34,7 @@ COMMANDS = {
     "design": "the sole's arcs and stiffnesses of the lowest peak force",
     "fmu": "the model as an FMI 2.0 Co-Simulation FMU",
     "bench": "the checkout's benchmark (runners/benchmark.py, make bench)",
-    "serve": "the studio: design a foot in the browser, re-simulated as you edit",
+    "serve": "the studio: design a foot in the browser, live",
 }
 """Each subcommand (the module footsim.cli.NAME) and its line in ``footsim --help``."""
 
