@@ -49,7 +49,7 @@ class Page:
                                                 button_type="primary", css_classes=["case"])
         self.case.param.watch(lambda e: self._run(lambda: s.set_case(e.new)), "value")
         self.sole_controls = {n: Control(knobs.knob(n), s.preset[n], self._set_sole) for n in knobs.SOLE}
-        self.arcs = {n: pn.widgets.TextInput(name=n, value=text(s.preset[n]), width=100, css_classes=[f"arc-{n}"])
+        self.arcs = {n: pn.widgets.TextInput(name=n, value=text(s.preset[n]), width=92, css_classes=[f"arc-{n}"])
                      for n in ARCS}
         for n, w in self.arcs.items():
             w.param.watch(lambda e, n=n: self._set_arc(n, e.new), "value")
