@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from footsim.errors import InputError
-from footsim.fitting import stance_windows, identification, synthetic
+from footsim.fitting import fixed_inputs, stance_windows, identification, synthetic
 from footsim.model import params
 from footsim.model.prescribed import walk_weight_share
 from footsim.model.library import load
@@ -130,7 +130,8 @@ def test_the_other_foot_steps_off_the_plates_before_this_stance_ends(monkeypatch
     """The other plate reads nothing from 70 % of this stance on (the other foot lands beyond it):
     the share is the template's from where its single support ends (78 % of the stance), not 1,
     said in the stance's completion record and in the warnings; the fit then agrees with the one
-    of the complete recording, while without the completion it is far off."""
+    of the complete recording within its uncertainty (the noise's and the completed share's,
+    fixed_inputs.COMPLETION_SD), while without the completion it is far off."""
     rec, hs = walking()
     T = truth()["T"]
     contra = np.where(rec.time > hs + 0.7 * T, 0.0, rec.contra)
@@ -151,13 +152,15 @@ def test_the_other_foot_steps_off_the_plates_before_this_stance_ends(monkeypatch
 
     def fit(r: Recording) -> identification.FitResult:
         (st,), _ = stance_windows.build(r, values(), mass())
+        share = [f for f in fixed_inputs.assumed([st], values(), True) if f.name.startswith("completed_share")]
         return identification.identify([st], values(), list(FACTORS), load(), starts=[start], threads=1,
-                                       intervals="wald")
+                                       intervals="wald", fixed=share)
 
     full, completed = fit(rec), fit(with_contra(rec, contra))
     assert any("effective mass completed from the walking template" in w for w in completed.warnings)
     assert completed.to_json()["stances_used"][0]["effective_mass_completed"][0]["where"] == "end of the stance"
-    assert np.all(np.abs(completed.z[:4] - full.z[:4]) < 1.5 * full.std_z[:4])
+    (effect,) = completed.intervals.fixed_effects[:4].T
+    assert np.all(np.abs(completed.z[:4] - full.z[:4]) < 1.5 * np.hypot(full.std_z[:4], effect))
     monkeypatch.setattr(contralateral, "gait", lambda *a: contralateral.Gait("running", "pretended"))
     uncompleted = fit(with_contra(rec, contra))
     assert np.max(np.abs(uncompleted.z[:4] - full.z[:4]) / full.std_z[:4]) > 10

@@ -11,9 +11,13 @@ import pytest
 from footsim.errors import InputError
 from footsim.recordings.readers import read_recording
 from footsim.recordings.stances import (
+    contact_threshold,
+    detect,
     detect_stances,
     estimate_body_mass,
     heel_strikes,
+    onset_level,
+    swing_noise,
     weight_share,
 )
 
@@ -130,3 +134,35 @@ def test_template_makes_sense() -> None:
     assert np.all(share[(s >= 0.3) & (s <= 0.7)] > 0.99)
     assert 1.0 < grf[s < 0.5].max() < 1.2 and 1.0 < grf[s > 0.5].max() < 1.2
     assert 0.7 < grf[(s > 0.4) & (s < 0.6)].min() < 0.9
+
+
+def impact_stance(seed: int, rate_hz: float = 500.0, noise_N: float = 13.5) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """A walking stance as a 500 Hz plate records it with 1.5 % noise: 60 N within the first sample of
+    the heel strike (the impact), a rise to 900 N over 50 ms, a plateau, the unloading to 45 N and the
+    drop at toe-off; time, force and the true heel strike and toe-off [s]."""
+    rng = np.random.default_rng(seed)
+    step = 1.0 / rate_hz
+    time = np.arange(0.0, 1.6, step)
+    hs = 0.4 + rng.uniform(0.0, step)
+    to = hs + 0.75
+    u = time - hs
+    force = np.interp(u, [0.0, 1e-4, 0.05, 0.65, 0.75 - 1e-4, 0.75], [0.0, 60.0, 900.0, 900.0, 45.0, 0.0], 0.0, 0.0)
+    return time, force + rng.normal(0.0, noise_N, time.size), hs, to
+
+
+def test_the_edges_of_a_noisy_stance_are_not_moved_by_its_noise() -> None:
+    """At 500 Hz with noise of 1.5 % of the peak, a level of 2 % of the peak let the 10 ms running median
+    of the swing's noise cross it before some heel strikes (25 ms early) and after some toe-offs;
+    at 3 sigma of the swing noise every edge of 20 draws is within a sample and a half."""
+    step = 1.0 / 500.0
+    for seed in range(20):
+        time, force, hs, to = impact_stance(seed)
+        (stance,) = detect(time, force)
+        assert -1.5 * step <= stance.heel_strike_s - hs <= step, seed
+        assert abs(stance.toe_off_s - to) <= 1.5 * step, seed
+
+
+def test_the_swing_noise_is_measured_below_the_contact_threshold() -> None:
+    time, force, _, _ = impact_stance(3)
+    assert swing_noise(force, contact_threshold(force)) == pytest.approx(13.5, rel=0.15)
+    assert onset_level(900.0, 13.5) == pytest.approx(40.5) and onset_level(900.0, 1.0) == pytest.approx(18.0)

@@ -163,3 +163,94 @@ def test_a_short_running_stance_is_accepted():
     rec = Recording("short", t, force, contra, "force", "contra")
     stances, _ = stance_windows.build(rec, v, v["M_max"] + v["m_p"], "all", 4)
     assert len(stances) == 1 and abs(stances[0].duration_s - 0.15) < 0.01
+
+
+def _running_stance(noise: float = 0.005):
+    t, force, contra, _, v = running(noise)
+    mass = v["M_max"] + v["m_p"]
+    (stance,), _ = stance_windows.build(Recording("running", t, force, contra, "force", "contra"), v, mass, "all", 2)
+    return stance, v
+
+
+def test_a_nuisance_at_its_bound_says_what_it_did_to_the_fitted_parameters():
+    """The detected heel strike 3 ms late with the shift held within 1 ms: the shift ends at its
+    bound, and the warning (and identified.json) names how far each fitted parameter was moved by
+    it against the fit with the shift free (linearised: within half of each move of the refit's, and
+    the shift within 0.5 ms of the refit's)."""
+    from dataclasses import replace
+    stance, v = _running_stance()
+    late = 0.003
+    moved = replace(stance, heel_strike_s=stance.heel_strike_s + late, tau=stance.tau - late,
+                    share_time=stance.share_time - late, shift_bound_s=0.001, shift_sd_s=0.0)
+    names = ["K_T", "zeta"]
+    start = np.zeros(2)
+    res = identification.identify([moved], v, names, starts=[start], threads=1, intervals="wald")
+    assert res.shift_ms[0] == pytest.approx(-1.0, abs=1e-3)
+    (bound,) = [b for b in res.nuisance_bounds if b["nuisance"] == "heel-strike shift"]
+    assert bound["side"] == "lower" and bound["free_ms"] < -1.5
+    (warning,) = [w for w in res.warnings if "heel-strike shift ended at its lower bound" in w]
+    for n in names:
+        assert f"{n} by {100 * bound['parameters_moved'][n]:+.1f} %" in warning
+    assert any(abs(d) > 1e-3 for d in bound["parameters_moved"].values())
+    (record,) = res.to_json()["stances_used"][0]["nuisances_at_bound"]
+    assert set(record["parameters_moved_by_the_bound"]) == set(names)
+    free = identification.identify([replace(moved, shift_bound_s=0.006)], v, names, starts=[start], threads=1,
+                                   intervals="wald")
+    assert abs(bound["free_ms"] - free.shift_ms[0]) < 0.5 and not free.nuisance_bounds
+    for i, n in enumerate(names):   # the linearised move against the fit with the shift free
+        assert bound["parameters_moved"][n] == pytest.approx(res.value[i] / free.value[i] - 1, abs=0.5 *
+                                                             abs(bound["parameters_moved"][n]) + 0.005), n
+
+
+def test_the_other_plates_noise_widens_the_intervals_as_refits_scatter():
+    """The other plate's noise (1 % of body weight) is measured on the stance's weight share, its
+    effect on K_T and zeta matches the scatter of refits with a further draw of that noise (8 refits:
+    the 95 % chi-square band of their root mean square, 0.52-1.48), scales with the noise, and widens
+    each Wald half-width in quadrature with the residual noise's."""
+    from scipy.optimize import least_squares
+
+    from footsim.fitting.problem import FitProblem
+    from footsim.fitting import fixed_inputs
+    stance, v = _running_stance()
+    (noise,) = [f for f in fixed_inputs.assumed([stance], v, True) if f.name == "other_plate_noise"]
+    weight = simulation.body_weight(v)
+    assert noise.value == pytest.approx(0.01 * weight, rel=0.15)
+    names = ["K_T", "zeta"]
+    res = identification.identify([stance], v, names, starts=[np.zeros(2)], threads=1, intervals="wald",
+                                  fixed=[noise])
+    iv = res.intervals
+    effect = iv.fixed_effects[:2, 0]
+    rng = np.random.default_rng(11)
+    shifts = []
+    for _ in range(8):
+        drawn = FitProblem([fixed_inputs.noisy_share(stance, noise.sd_share[0], rng)], v, names)
+        refit = least_squares(drawn.residuals, res.z, jac=drawn.jacobian, bounds=drawn.z_bounds(), method="trf")
+        shifts.append(refit.x[:2] - res.z[:2])
+    ratio = np.sqrt(np.mean(np.square(shifts), axis=0)) / effect
+    assert np.all((0.52 < ratio) & (ratio < 1.48)), ratio
+    double = fixed_inputs.PlateNoise(noise.stances, tuple(2 * x for x in noise.sd_share), noise.weight_N)
+    problem = FitProblem([stance], v, names)
+    twice = fixed_inputs.effects(problem, res.z, problem.jacobian(res.z), [double])[:2, 0]
+    np.testing.assert_allclose(twice, 2 * effect, rtol=0.1)
+    for i, c in enumerate(res.ci):
+        if c.note is None:
+            z_lo, z_hi = (math.log(x / v[names[i]]) for x in (c.low, c.high))
+            assert (z_hi - z_lo) / 2 == pytest.approx(math.hypot(iv.quantile * iv.std_z[i], NORMAL_975 * effect[i]),
+                                                      rel=1e-9)
+    assert "share_other_plate_noise" in res.fixed_contributions()["by_parameter"]["zeta"]
+
+
+def test_an_assumed_leg_angle_and_a_completed_share_have_their_stated_uncertainty(tmp_path):
+    """--leg-angle preset: the preset's leg angle at touchdown and at toe-off enter the intervals with
+    3 deg each; fitted, they do not; the other plate's noise is there either way."""
+    from footsim.fitting import from_files
+    from footsim.recordings.options import RecordingOptions
+    t, force, contra, theta, v = running()
+    path = _write(tmp_path / "run.csv", t, force, contra, theta)
+    opts = {str(path): RecordingOptions(mass=v["M_max"] + v["m_p"], force_col="force_R", contra_col="force_L")}
+    preset = {f.name: f for f in from_files.prepare(opts, fit=FIT, leg_angle="preset").fixed}
+    assert preset["theta1_start"].sd == pytest.approx(math.radians(3.0))
+    assert preset["theta1_end"].value == pytest.approx(params.load(None)["theta1_end"])
+    assert "other_plate_noise" in preset and "body_mass" in preset
+    fitted = {f.name for f in from_files.prepare(opts, fit=FIT, leg_angle="fit").fixed}
+    assert "theta1_start" not in fitted and "other_plate_noise" in fitted

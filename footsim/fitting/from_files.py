@@ -176,6 +176,8 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     source = (" and ".join(LEG_SOURCES[k] for k in sorted(kinds)) if all(given) else
               "fitted" if leg_angle == "fit" else "preset")
     fixed = _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain or {})
+    from footsim.fitting.fixed_inputs import assumed
+    fixed += assumed(stances, values, source == "fitted", fixed)
     return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics,
                   source, fixed)
 

@@ -99,7 +99,9 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
     the centre-of-mass extension's harmonics per stance (:mod:`footsim.fitting.com`; 0, the paper's
     model, by default); ``fit_leg``: each stance's leg angle at touchdown and toe-off are fitted
     (:mod:`footsim.fitting.unknowns`) in place of the preset's; ``fixed``: the fixed inputs with a
-    standard uncertainty (:class:`footsim.fitting.fixed_inputs.FixedInput`), which widen the intervals.
+    standard uncertainty (:class:`footsim.fitting.fixed_inputs.FixedInput`), which widen the intervals,
+    and what the fit assumes (:func:`footsim.fitting.fixed_inputs.assumed`: the other plate's noise, a
+    completed weight share, an assumed leg angle; :func:`footsim.fitting.from_files.prepare` adds them).
     """
     t0 = _time.perf_counter()
     problem = FitProblem(stances, values, list(names), lib, nuisance=nuisance, bounds=bounds, exact=exact,
@@ -136,10 +138,47 @@ def _at_bound(problem: FitProblem, z: np.ndarray) -> dict[str, str]:
     return out
 
 
+def bound_effects(problem: FitProblem, z: np.ndarray) -> list[dict]:
+    """What each heel-strike shift or duration change that ended at its bound did to the fitted
+    parameters, linearised: the Gauss-Newton step from the optimum with that nuisance alone released,
+    ``dz = -(J^T J)^+ e_j (J^T r)_j`` (the other coordinates follow it along their conditional
+    optimum), gives where it would go without the bound and how far the bound held the parameters
+    from there (docs/identification.md, "The nuisances")."""
+    layout = problem.unknowns
+    if not layout.nuisance:
+        return []
+    lo, hi = problem.z_bounds()
+    Jw, r = problem.jacobian(z), problem.residuals(z)
+    gradient = Jw.T @ r
+    inverse = intervals_mod.covariance(Jw, 1.0)
+    n = layout.n_params
+    out = []
+    for k, s in enumerate(problem.stances):
+        for what, label in ((SHIFT, "heel-strike shift"), (DURATION, "duration change")):
+            j = layout.index(k, what)
+            tol = 1e-3 * max(hi[j], 1.0)
+            side = "lower" if z[j] - lo[j] < tol else "upper" if hi[j] - z[j] < tol else None
+            if side is None:
+                continue
+            step = -inverse[:, j] * gradient[j]
+            if not np.all(np.isfinite(step)):
+                step = np.zeros_like(z)
+            moved = {}
+            for i, c in enumerate(problem.coords):
+                at, free = c.value(float(z[i])), c.value(float(z[i] + step[i]))
+                moved[c.name] = (at / free - 1.0) if c.log else (at - free)
+            out.append({"stance": k, "nuisance": label, "side": side,
+                        "value_ms": float(z[j]) * NUISANCE_UNIT_S * 1e3,
+                        "free_ms": float(z[j] + step[j]) * NUISANCE_UNIT_S * 1e3,
+                        "parameters_moved": moved,
+                        "relative": {c.name: c.log for c in problem.coords}})
+    return out
+
+
 def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = ()) -> FitResult:
     z = best.x
     iv = intervals_mod.compute(problem, z, mode, fixed=fixed)
-    r = problem.residuals(z)
+    r = problem.residuals(z)[:problem.samples]
     f = r / problem.weights + problem.measured
     layout = problem.unknowns
     n = layout.n_params
@@ -183,6 +222,7 @@ def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | lis
                    "cost": float(x.cost), "iterations": int(x.njev), "status": int(x.status)}
                   for x in results]
     res.z = np.array(z, dtype=float)
+    res.nuisance_bounds = bound_effects(problem, z)
     res.warnings = warnings_for(res)
     res.dense = problem.dense_force(z)
     res.smoothing = smoothing_json(problem, z)

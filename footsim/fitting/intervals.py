@@ -118,7 +118,7 @@ def ar1_inflation(Jw: np.ndarray, sizes: list[int], rho: float, cov: np.ndarray,
     Unlike the single factor ``(1 + rho) / (1 - rho)`` it allows for how smooth each parameter's
     Jacobian column is (a slowly varying column sees more of the correlated noise)."""
     from scipy.signal import lfilter
-    RJ = np.empty_like(Jw)
+    RJ = Jw.copy()   # rows after the stances' samples (the nuisances' priors) are independent
     offset = 0
     for size in sizes:
         block = Jw[offset: offset + size]

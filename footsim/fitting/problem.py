@@ -24,7 +24,7 @@ from footsim.fitting.coordinates import Coordinate, coordinates
 from footsim.fitting.interval_means import SampleIntervals, sample_width
 from footsim.fitting.jacobian import FD_STEP, stance_rows
 from footsim.fitting.stance_windows import StanceWindow
-from footsim.fitting.unknowns import Unknowns
+from footsim.fitting.unknowns import DURATION, NUISANCE_UNIT_S, SHIFT, Unknowns
 from footsim.model import params, simulation
 from footsim.model.library import Library, load
 
@@ -161,6 +161,7 @@ class FitProblem:
         self._base = [self._model(s, self.values, s.duration_s) for s in stances]
         self.com_start = np.array([self._com_static(s) for s in stances]).reshape(len(stances),
                                                                                   self.unknowns.com_terms)
+        self.prior_rows = self._prior_rows()
         self._cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
         self.evaluations = 0
 
@@ -342,12 +343,38 @@ class FitProblem:
         if self._cache is None or self._cache[0] != key or (jacobian and self._cache[2] is None):
             with np.errstate(over="ignore", invalid="ignore"):
                 f, J = self.simulate(np.asarray(z, dtype=float), sens=jacobian)
-                Jw = None if J is None else np.nan_to_num(J * self.weights[:, None], nan=0.0, posinf=0.0, neginf=0.0)
-                self._cache = (key, self._scaled(f), Jw)
+                Jw = None if J is None else np.vstack((
+                    np.nan_to_num(J * self.weights[:, None], nan=0.0, posinf=0.0, neginf=0.0), self.prior_rows))
+                self._cache = (key, self._with_prior(self._scaled(f), z), Jw)
         return self._cache[1], self._cache[2]
 
+    def _prior_rows(self) -> np.ndarray:
+        """(rows, n_z): the residual rows that hold each stance's fitted shift and duration change to
+        the detected heel strike and toe-off, ``nuisance / sd`` (``StanceWindow.shift_sd_s``,
+        ``duration_sd_s``; none where the sd is 0 or without nuisances). They are measurements: the
+        detector's, of the stance's edges."""
+        layout = self.unknowns
+        rows = []
+        if layout.nuisance:
+            for k, st in enumerate(self.stances):
+                for what, sd in ((SHIFT, st.shift_sd_s), (DURATION, st.duration_sd_s)):
+                    if sd > 0:
+                        row = np.zeros(layout.n_z)
+                        row[layout.index(k, what)] = NUISANCE_UNIT_S / sd
+                        rows.append(row)
+        return np.array(rows).reshape(len(rows), layout.n_z)
+
+    def _with_prior(self, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The samples' scaled residuals followed by the prior rows' (:meth:`_prior_rows`)."""
+        return np.concatenate((r, self.prior_rows @ np.asarray(z, dtype=float)))
+
+    @property
+    def samples(self) -> int:
+        """The measured samples (the residuals' first entries; the prior rows follow)."""
+        return self.measured.size
+
     def residuals(self, z: np.ndarray) -> np.ndarray:
-        """(f - measured) / sigma at ``z`` (cached with the Jacobian of the same point)."""
+        """(f - measured) / sigma at ``z``, then the prior rows' (cached with the Jacobian of the same point)."""
         return self._evaluate(z, False)[0]
 
     def jacobian(self, z: np.ndarray) -> np.ndarray:
@@ -357,7 +384,7 @@ class FitProblem:
     def fast_residuals(self, z: np.ndarray) -> np.ndarray:
         """The scaled residuals from the runner without sensitivities."""
         with np.errstate(over="ignore", invalid="ignore"):
-            return self._scaled(self.simulate(np.asarray(z, dtype=float), sens=False)[0])
+            return self._with_prior(self._scaled(self.simulate(np.asarray(z, dtype=float), sens=False)[0]), z)
 
     def _scaled(self, f: np.ndarray) -> np.ndarray:
         """(f - measured) / sigma, a diverged run's NaN and inf as large finite residuals."""

@@ -57,6 +57,8 @@ class FitResult:
     shift_ci_ms: np.ndarray | None = None  # half width of its 95 % interval [ms]
     duration_change_ms: np.ndarray | None = None   # fitted change of each stance's duration [ms]
     duration_ci_ms: np.ndarray | None = None
+    nuisance_bounds: list = field(default_factory=list)   # a shift or duration change at its bound and what
+                                                          # the bound did (identification.bound_effects)
     touchdown_m_s: np.ndarray | None = None     # fitted touchdown velocity v0 of each stance [m/s]
     touchdown_ci_m_s: np.ndarray | None = None  # half width of its 95 % interval [m/s]
     leg_angle_deg: np.ndarray | None = None     # (stances, 2) fitted leg angle at touchdown, toe-off [deg]
@@ -236,6 +238,7 @@ class FitResult:
             out["duration_change_ci95_ms"] = _around(dT, float(self.duration_ci_ms[k]))
             out["fitted_heel_strike_s"] = s.heel_strike_s + sh / 1e3
             out["fitted_duration_s"] = s.duration_s + dT / 1e3
+            out["nuisances_at_bound"] = nuisance_bounds_json(self, k)
         if self.touchdown_m_s is not None:
             v0, h = float(self.touchdown_m_s[k]), float(self.touchdown_ci_m_s[k])
             out["touchdown_velocity_m_s"] = v0
@@ -370,6 +373,25 @@ def r2_warning(r2: float) -> str | None:
             "fit is not usable (check the body mass, the plates and their offsets, and the stances)")
 
 
+def bound_warning(res: FitResult, b: dict) -> str:
+    """A nuisance at its bound in words, with what the bound did to each fitted parameter
+    (:func:`footsim.fitting.identification.bound_effects`)."""
+    moved = ", ".join(f"{n} by {100 * d:+.1f} %" if b["relative"][n] else f"{n} by {d:+.3g} {res.units[i]}"
+                      for i, (n, d) in enumerate(b["parameters_moved"].items()))
+    return (f"{res.stances[b['stance']].label}: the {b['nuisance']} ended at its {b['side']} bound "
+            f"({b['value_ms']:+.2f} ms); free, it would go to {b['free_ms']:+.2f} ms (linearised), and the "
+            f"bound moved {moved} against that fit: the detected heel strike or toe-off is off by more "
+            "than the bound allows (noise or a drift at the stance's edges?)")
+
+
+def nuisance_bounds_json(res: FitResult, k: int) -> list[dict]:
+    """Stance k's nuisances at their bounds (identified.json)."""
+    return [{"nuisance": b["nuisance"], "side": b["side"], "value_ms": b["value_ms"], "free_ms": b["free_ms"],
+             "parameters_moved_by_the_bound": {n: ({"relative": d} if b["relative"][n] else {"absolute": d})
+                                               for n, d in b["parameters_moved"].items()}}
+            for b in res.nuisance_bounds if b["stance"] == k]
+
+
 def warnings_for(res: FitResult) -> list[str]:
     """Warnings for a fit worse than the mean, for parameters that the data do not pin down, and for
     what the inputs assumed."""
@@ -401,14 +423,7 @@ def warnings_for(res: FitResult) -> list[str]:
         out.append(f"{name} ended at the {side} bound of its physical range "
                    f"[{res.bounds[k][0]:.4g}, {res.bounds[k][1]:.4g}] {res.units[k]}: the fit would go beyond it "
                    "(widen it with --bounds if the range is wrong, else the model or the data are at fault)")
-    if res.shift_ms is not None:
-        for k, s in enumerate(res.stances):
-            up = s.duration_bound_s if s.duration_upper_s is None else s.duration_upper_s
-            for what, val, lo, hi in (("heel-strike shift", res.shift_ms[k], -s.shift_bound_s, s.shift_bound_s),
-                                      ("duration change", res.duration_change_ms[k], -s.duration_bound_s, up)):
-                tol = 1e-3 * max(hi * 1e3, 1.0)
-                if abs(val - lo * 1e3) < tol or abs(val - hi * 1e3) < tol:
-                    out.append(f"{s.label}: the {what} ended at its bound ({val:+.2f} ms)")
+    out += [bound_warning(res, b) for b in res.nuisance_bounds]
     if res.leg_angle_deg is not None:
         for k, s in enumerate(res.stances):
             for j, what in enumerate(("touchdown", "toe-off")):
@@ -425,7 +440,7 @@ def warnings_for(res: FitResult) -> list[str]:
                 if np.isfinite(share[i, 1 + k]) and share[i, 1 + k] > fixed_mod.DOMINANT_SHARE:
                     out.append(f"{name}: the {f.name} ({f.value:.4g} +- {f.sd:.3g} {f.unit}, {f.source}) makes "
                                f"{100 * share[i, 1 + k]:.0f} % of its 95 % interval: the estimate rests on it more "
-                               "than on the data (know it better, or fit it)")
+                               f"than on the data ({f.advice})")
     if res.com_m_s2 is not None:
         for k, s in enumerate(res.stances):
             lo, hi = res.com_bounds_m_s2[k]

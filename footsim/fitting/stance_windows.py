@@ -35,7 +35,14 @@ SHIFT_MIN_S = 0.005
 """The heel-strike shift is fitted within +-max(2 sample intervals, 5 ms)."""
 DURATION_SAMPLES = 3
 DURATION_MIN_S = 0.005
-"""The change of the stance duration is fitted within +-max(3 sample intervals, 5 ms)."""
+"""The change of the stance duration is fitted within +-max(3 sample intervals, 5 ms) ..."""
+EDGE_SD_SAMPLES = 1.0
+"""The detected heel strike and toe-off are measurements known to one sample interval (standard
+uncertainty; at 500 Hz with 1.5 % noise their errors lay within -1.9 to +0.3 ms and 0.1 to 1.8 ms):
+the fitted shift and duration change are held to them by that much (a residual each,
+:mod:`footsim.fitting.problem`), the duration change by sqrt(2) of it (two edges) ..."""
+BOUND_SDS = 3.0
+"""... and both bounds are at least 3 of these standard uncertainties."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,8 @@ class StanceWindow:
     duration_bound_s: float = 0.0  # the fitted change of T lies in [-bound, bound] ...
     duration_upper_s: float | None = None  # ... or [-bound, upper] for a stance cut off by the end
     sample_interval_s: float = 0.0  # the interval each sample stands for (0: their median spacing)
+    shift_sd_s: float = 0.0         # the detected heel strike's standard uncertainty (0: no prior on the shift)
+    duration_sd_s: float = 0.0      # the detected duration's (0: none, e.g. a stance cut off by the end)
     source: str = ""                # the recording's path
     body_mass_kg: float | None = None  # the recording's body mass (None: M_max of the values)
     assumptions: tuple[str, ...] = ()  # what was assumed about a cropped start or end
@@ -64,6 +73,8 @@ class StanceWindow:
                                                # centre-of-mass extension's static share)
     leg_time: np.ndarray | None = None   # the measured leg angle: time after the heel strike [s] ...
     leg_angle: np.ndarray | None = None  # ... and theta1 [rad] (None: linear, theta1_start to theta1_end)
+    completion_offset: float = 0.0       # [-] added to the template's share where it completes the other
+                                         # plate (its uncertainty, footsim.fitting.fixed_inputs)
 
     @property
     def leg_angle_source(self) -> str:
@@ -87,7 +98,8 @@ class StanceWindow:
             return None
         completed = np.zeros(self.share.size, bool) if self.share_completed is None else self.share_completed
         unclipped = self.share if self.share_unclipped is None else self.share_unclipped
-        return contralateral.StanceShare(self.share_time, self.share, completed, unclipped, self.completion)
+        return contralateral.StanceShare(self.share_time, self.share, completed, unclipped, self.completion,
+                                         self.completion_offset)
 
     def weight_share(self, T: float, shift: float = 0.0, unclipped: bool = False
                      ) -> tuple[np.ndarray, np.ndarray]:
@@ -161,7 +173,9 @@ def _window(rec: Recording, number: int, e: stances_mod.Stance, weight: float, g
     """One StanceWindow from a detected stance: samples, noise, bounds of the nuisances, weight share."""
     hs, to = e.heel_strike_s, e.toe_off_s
     step = float(np.median(np.diff(rec.time)))
-    shift = max(SHIFT_SAMPLES * step, SHIFT_MIN_S, e.extrapolated_s)
+    shift_sd = float(np.hypot(EDGE_SD_SAMPLES * step, e.extrapolated_s))
+    duration_sd = 0.0 if e.force_at_end else float(np.sqrt(2.0) * EDGE_SD_SAMPLES * step)
+    shift = max(SHIFT_SAMPLES * step, SHIFT_MIN_S, e.extrapolated_s, BOUND_SDS * shift_sd)
     inside = np.flatnonzero((rec.time >= hs) & (rec.time <= to))
     need = max(MIN_STANCE_SAMPLES, SAMPLES_PER_PARAMETER * n_fitted)
     if inside.size < need:
@@ -169,7 +183,7 @@ def _window(rec: Recording, number: int, e: stances_mod.Stance, weight: float, g
                          f"({1 / step:.0f} Hz), need at least {need}")
     T = to - hs
     index = np.flatnonzero((rec.time >= hs - shift) & (rec.time <= hs + end_fraction * T))
-    stretch = max(DURATION_SAMPLES * step, DURATION_MIN_S)
+    stretch = max(DURATION_SAMPLES * step, DURATION_MIN_S, BOUND_SDS * duration_sd)
     upper = stretch + stances_mod.CROPPED_END_EXTRA_FRACTION * T if e.force_at_end else None
     table = None
     if rec.contra is not None:
@@ -183,4 +197,5 @@ def _window(rec: Recording, number: int, e: stances_mod.Stance, weight: float, g
                                                 table.unclipped)
     share_time, share, completion, completed, unclipped = shares
     return StanceWindow(number, hs, T, index, rec.time[index] - hs, force, sigma, share_time, share, shift, stretch,
-                        upper, step, rec.path, mass_kg, e.assumptions, completion or (), completed, unclipped)
+                        upper, step, shift_sd, duration_sd, rec.path, mass_kg, e.assumptions, completion or (),
+                        completed, unclipped)

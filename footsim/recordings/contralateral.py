@@ -59,6 +59,8 @@ class StanceShare:
     completion : tuple of dict
         Each completed span: where, the span after the heel strike and on the recording's clock
         [s], the reason and the method.
+    offset : float
+        [-] added to the template's share where it completes (0; its uncertainty moves it).
     """
 
     time: np.ndarray
@@ -66,6 +68,7 @@ class StanceShare:
     completed: np.ndarray
     unclipped: np.ndarray
     completion: tuple[dict, ...]
+    offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -76,9 +79,24 @@ class Gait:
     reason: str
 
 
-def zero_level(weight_N: float) -> float:
-    """The force [N] below which a plate reads nothing."""
-    return max(ZERO_FRACTION * weight_N, ZERO_MIN_N)
+def zero_level(weight_N: float, noise_N: float = 0.0) -> float:
+    """The force [N] below which a plate reads nothing: max(2 % of body weight, 10 N) and at least
+    3 standard deviations of the plate's noise ``noise_N`` (:func:`plate_noise`)."""
+    return max(ZERO_FRACTION * weight_N, ZERO_MIN_N, stances_mod.ONSET_NOISE_FACTOR * noise_N)
+
+
+def plate_noise(force: np.ndarray) -> float:
+    """A plate's noise [N, standard deviation] where it is unloaded
+    (:func:`footsim.recordings.stances.swing_noise` below its contact threshold)."""
+    force = np.asarray(force, dtype=float)
+    return stances_mod.swing_noise(force, stances_mod.contact_threshold(force))
+
+
+def reads_nothing(time: np.ndarray, force: np.ndarray, weight_N: float) -> np.ndarray:
+    """Where a plate reads nothing: its 10 ms running median below :func:`zero_level` (a single
+    noisy sample neither makes nor breaks a span)."""
+    level = zero_level(weight_N, plate_noise(force))
+    return stances_mod.running_median(time, force) <= level
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -90,15 +108,17 @@ def gait(time: np.ndarray, force: np.ndarray, contra: np.ndarray, weight_N: floa
     """Walking when both plates carry load at once somewhere, running when both read nothing
     between a stance on one and a stance on the other; else from this foot's stances."""
     time, force, contra = (np.asarray(a, dtype=float) for a in (time, force, contra))
-    zero, loaded = zero_level(weight_N), LOADED_FRACTION * weight_N
+    loaded = LOADED_FRACTION * weight_N
+    zero = max(zero_level(weight_N, plate_noise(force)), zero_level(weight_N, plate_noise(contra)))
     double = [(a, b) for a, b in _runs((force > loaded) & (contra > loaded))
               if time[b - 1] - time[a] >= DOUBLE_SUPPORT_S]
+    off_f, off_c = reads_nothing(time, force, weight_N), reads_nothing(time, contra, weight_N)
     flights = []
-    for a, b in _runs((force <= zero) & (contra <= zero)):
+    for a, b in _runs(off_f & off_c):
         if a == 0 or b == len(time) or not FLIGHT_S[0] <= time[b - 1] - time[a] <= FLIGHT_S[1]:
             continue
-        before = (force[a - 1] > zero, contra[a - 1] > zero)
-        after = (force[b] > zero, contra[b] > zero)
+        before = (not off_f[a - 1], not off_c[a - 1])
+        after = (not off_f[b], not off_c[b])
         if before in ((True, False), (False, True)) and after == before[::-1]:
             flights.append((a, b))
     if double and not flights:
@@ -127,19 +147,22 @@ def _gait_from_stances(time: np.ndarray, force: np.ndarray, weight_N: float) -> 
 
 
 def complete(tau: np.ndarray, share: np.ndarray, contra: np.ndarray, T: float, g: Gait,
-             weight_N: float, covers_end: bool = True) -> tuple[np.ndarray, list[dict], np.ndarray]:
+             weight_N: float, covers_end: bool = True, missing: np.ndarray | None = None,
+             zero: float | None = None) -> tuple[np.ndarray, list[dict], np.ndarray]:
     """The weight share at the times ``tau`` after heel strike with the spans completed where the
     other plate read nothing although walking put the other foot on the ground, a description of
     each completed span, and where they are (the fit rescales the template there with the
-    stance's fitted duration). ``covers_end``: the recording reaches this foot's toe-off."""
+    stance's fitted duration). ``covers_end``: the recording reaches this foot's toe-off;
+    ``missing``: where the other plate reads nothing (default: ``contra`` below ``zero``, default
+    :func:`zero_level`)."""
     share = np.array(share, dtype=float)
     mask = np.zeros(share.size, dtype=bool)
     if g is None or g.kind != "walking":
         return share, [], mask
-    zero = zero_level(weight_N)
+    zero = zero_level(weight_N) if zero is None else zero
     s_t, w_t = prescribed.walk_weight_share()
     template = np.interp(tau / T, s_t, w_t)
-    missing = np.asarray(contra, dtype=float) <= zero
+    missing = np.asarray(contra, dtype=float) <= zero if missing is None else np.asarray(missing, dtype=bool)
     spans = []
     start = (tau >= 0) & (tau <= EDGE_S)
     if start.any() and np.median(contra[start]) <= zero:
@@ -205,7 +228,10 @@ def stance_share(rec: Recording, heel_strike_s: float, T: float, weight_N: float
     share = np.interp(tau + hs, rec.time, w)
     contra = np.interp(tau + hs, rec.time, rec.contra)
     unclipped = 1.0 - contra / weight_N
-    share, completion, mask = complete(tau, share, contra, T, g, weight_N, covers_end)
+    off = reads_nothing(rec.time, rec.contra, weight_N)
+    missing = np.interp(tau + hs, rec.time, off.astype(float)) > 0.5
+    zero = zero_level(weight_N, plate_noise(rec.contra))
+    share, completion, mask = complete(tau, share, contra, T, g, weight_N, covers_end, missing, zero)
     for c in completion:
         t0, t1 = c["span_after_heel_strike_s"]
         c["span_s"] = [hs + t0, hs + t1]
@@ -234,7 +260,7 @@ def weight_share_at(table: StanceShare | None, T: float, shift: float = 0.0, unc
     t = table.time - shift
     w = table.unclipped if unclipped else table.share
     if table.completed.any():
-        w = np.where(table.completed, np.interp(t / T, s_t, w_t), w)
+        w = np.where(table.completed, np.maximum(np.interp(t / T, s_t, w_t) + table.offset, 0.0), w)
     return t, w
 
 

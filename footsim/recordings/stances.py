@@ -9,7 +9,7 @@ the body mass from whole strides, and the weight share from the other plate.
 A stance is found where the force exceeds the contact threshold (5 % of its robust peak, at
 least 20 N) for at least 0.2 s; runs split by a dip below it without a quiet stretch between them
 (after an impact transient, before toe-off) are one stance. Its heel strike is the force onset:
-between the last sample at or below ``L = max(2 % of the stance's peak, 10 N)`` after the swing
+between the last sample at or below ``L = max(2 % of the stance's peak, 10 N, 3 x the swing noise)`` after the swing
 (20 ms below ``L`` on a 10 ms running median) and the first above it, the line through both
 samples extrapolated to zero force; the toe-off likewise. A stance the recording starts or ends
 in is cropped: its edge is assumed (one line in :attr:`Stance.assumptions`) or it is a fragment
@@ -33,6 +33,10 @@ MIN_STANCE_S = 0.1
 ONSET_FRACTION = 0.02
 """Onset level for heel strike and toe-off, as a fraction of the stance's peak force."""
 ONSET_MIN_N = 10.0
+ONSET_NOISE_FACTOR = 3.0
+"""... and at least 3 standard deviations of the plate's swing noise (:func:`swing_noise`): below it, a
+10 ms running median of noise crosses the level by chance (at 500 Hz with 1.5 % noise it did so
+before 1 of 12 heel strikes, 25 ms early, and lengthened 2 of 12 stances by 5-7 ms)."""
 ONSET_MEDIAN_S = 0.01
 """[s] width of the running median that locates the onset (not the extrapolation)."""
 ONSET_QUIET_S = 0.02
@@ -136,14 +140,32 @@ def detect(
     time, force = _signal(time, force)
     threshold = contact_threshold(force) if threshold_N is None else float(threshold_N)
     median = running_median(time, force)
-    runs = _merged(time, force, median, _long_runs(time, force, threshold, min_duration_s))
+    noise = swing_noise(force, threshold)
+    runs = _merged(time, force, median, _long_runs(time, force, threshold, min_duration_s), noise)
     n = len(force)
     out = []
     for k, (i0, i1) in enumerate(runs):
         lo = runs[k - 1][1] if k > 0 else 0
         hi = runs[k + 1][0] if k + 1 < len(runs) else n
-        out.append(_stance(time, force, median, i0, i1, lo, hi))
+        out.append(_stance(time, force, median, i0, i1, lo, hi, noise))
     return out
+
+
+def swing_noise(force: np.ndarray, threshold_N: float) -> float:
+    """The plate's noise [N, standard deviation] in the swing: ``1.4826 MAD(diff(F)) / sqrt(2)`` over
+    the pairs of consecutive samples below the contact threshold (0 without such samples)."""
+    force = np.asarray(force, dtype=float)
+    low = (force[1:] <= threshold_N) & (force[:-1] <= threshold_N)
+    d = np.diff(force)[low]
+    if d.size < 10:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
+
+
+def onset_level(peak_N: float, noise_N: float = 0.0) -> float:
+    """The level ``L`` [N] of the heel strike and toe-off: 2 % of the stance's peak, at least 10 N
+    and 3 standard deviations of the swing noise ``noise_N``."""
+    return max(ONSET_FRACTION * peak_N, ONSET_MIN_N, ONSET_NOISE_FACTOR * noise_N)
 
 
 def numbered(time: np.ndarray, force: np.ndarray, source: str = "") -> tuple[list[Stance], list[Stance]]:
@@ -363,18 +385,18 @@ def _quiet_width(time: np.ndarray) -> int:
     return max(2, int(round(ONSET_QUIET_S / float(np.median(np.diff(time))))))
 
 
-def _merged(time: np.ndarray, force: np.ndarray, median: np.ndarray, runs: list[tuple[int, int]]
-            ) -> list[tuple[int, int]]:
+def _merged(time: np.ndarray, force: np.ndarray, median: np.ndarray, runs: list[tuple[int, int]],
+            noise: float = 0.0) -> list[tuple[int, int]]:
     """Runs joined where the force between them never goes quiet (a stance whose force hovers about
     the threshold, e.g. after an impact transient or before toe-off); ``median``: the force's
-    :func:`running_median`."""
+    :func:`running_median`, ``noise``: its :func:`swing_noise`."""
     if not runs:
         return runs
     width = _quiet_width(time)
     out = [list(runs[0])]
     for i0, i1 in runs[1:]:
         a = out[-1][1]
-        level = max(ONSET_FRACTION * float(max(np.max(force[out[-1][0]:a]), np.max(force[i0:i1]))), ONSET_MIN_N)
+        level = onset_level(float(max(np.max(force[out[-1][0]:a]), np.max(force[i0:i1]))), noise)
         quiet = median[a:i0] <= level
         stretch = np.lib.stride_tricks.sliding_window_view(quiet, width).all(axis=1).any() if quiet.size >= width else False
         if stretch:
@@ -393,8 +415,8 @@ def _zero_crossing(t: np.ndarray, f: np.ndarray, a: int, b: int) -> float:
     return float(np.clip(tz, t[lo], t[hi]))
 
 
-def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1: int, lo: int, hi: int
-            ) -> Stance:
+def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1: int, lo: int, hi: int,
+            noise: float = 0.0) -> Stance:
     """The stance [i0, i1) between the previous stance's end ``lo`` and the next one's start ``hi``.
 
     Outwards from the stance, the onset is the first sample above the level ``L`` after a quiet
@@ -403,7 +425,7 @@ def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1
     cropped."""
     n = len(force)
     peak = float(np.max(force[i0:i1]))
-    level = max(ONSET_FRACTION * peak, ONSET_MIN_N)
+    level = onset_level(peak, noise)
     quiet = median <= level
     width = _quiet_width(time)
     hs: float | None = None
