@@ -188,8 +188,21 @@ def two_plate_recording(truth: dict[str, float], gait: str = "walk", rate_hz: fl
 
 
 def write_csv(rec: Recording, path: Path) -> Path:
-    """``rec`` as a CSV file a user would give ``footsim identify``: time_s, force_R_N and (with an
-    other plate) force_L_N, 6 decimals of a second and 4 of a newton."""
+    """Write a recording as the CSV file a user would give ``footsim identify``.
+
+    Parameters
+    ----------
+    rec : Recording
+        Time [s], the prosthesis plate's force [N] and, if there, the other plate's [N].
+    path : Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+        ``path``, holding the columns time_s, force_R_N and (with an other plate) force_L_N, to
+        6 decimals of a second and 4 of a newton.
+    """
     columns = [rec.time, rec.force] + ([rec.contra] if rec.contra is not None else [])
     header = "time_s,force_R_N" + (",force_L_N" if rec.contra is not None else "")
     rows = [",".join(f"{x:.{6 if j == 0 else 4}f}" for j, x in enumerate(row)) for row in zip(*columns)]
