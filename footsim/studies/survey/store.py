@@ -132,7 +132,8 @@ _DERIVED = ("runs", "columns", "points_sha256", "stance_sha256")
 
 
 def _item(key: str, name: str) -> str:
-    return f"${name}" if key == "arguments" else f"parameter {name}"
+    """How :func:`changes` names an entry of a survey.json dictionary."""
+    return {"arguments": f"${name}", "values": f"parameter {name}"}.get(key, f"{key} {name}")
 
 
 def changes(old: dict, new: dict) -> list[str]:
