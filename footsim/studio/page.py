@@ -40,21 +40,15 @@ class Page:
         s = self.session
         self.plots = Plots()
         self.animation = Animation()
-        self.sole = SoleDrawing()
-        self.sole.handles.on_change("data", self._dragged)
-        self.parameters = ParametersPanel(s.candidate(), self._set, self._reset)
+        self.sole: SoleDrawing | None = None          # the sole tab, built when first shown
+        self.parameters = ParametersPanel(s.candidate, self._set, self._reset)
         self.message = pn.pane.HTML("", width=900, margin=(0, 10))
         self.table = pn.pane.HTML("", width=480)
         self.case = pn.widgets.RadioButtonGroup(name="case", options=list(CASES), value=s.case,
                                                 button_type="primary", css_classes=["case"])
         self.case.param.watch(lambda e: self._run(lambda: s.set_case(e.new)), "value")
-        self.sole_controls = {n: Control(knobs.knob(n), s.preset[n], self._set_sole) for n in knobs.SOLE}
-        self.arcs = {n: pn.widgets.TextInput(name=n, value=text(s.preset[n]), width=92, css_classes=[f"arc-{n}"])
-                     for n in ARCS}
-        for n, w in self.arcs.items():
-            w.param.watch(lambda e, n=n: self._set_arc(n, e.new), "value")
-        self.rejoin = pn.widgets.Button(name="re-join tangentially", width=160)
-        self.rejoin.on_click(lambda e: self._run(lambda: s.set_sole({}, rejoin=True)))
+        self.sole_controls: dict[str, Control] = {}
+        self.arcs: dict[str, pn.widgets.TextInput] = {}
         self.player = pn.widgets.Player(name="time", start=0, end=FRAMES - 1, value=0, interval=60, loop_policy="loop",
                                         width=380, show_loop_controls=False, css_classes=["player"])
         self.player.param.watch(self._frame, "value")
@@ -94,11 +88,6 @@ class Page:
             pn.Row(self.case, pn.Column("**or upload** a recording / inputs table (CSV, .mot, .sto, C3D; "
                                         f"at most {uploads.LIMIT_BYTES // 2**20} MiB)", upload, width=420)),
             self.message)
-        arcs = pn.Column("**the arcs as numbers** [m, rad], not re-joined: a sole that does not meet or is not "
-                         "convex is shown with the reason and not simulated", pn.GridBox(*self.arcs.values(), ncols=5),
-                         self.rejoin, width=560)
-        sole = pn.Row(pn.Column(pn.pane.Bokeh(self.sole.figure), *(c.layout for c in self.sole_controls.values())),
-                      arcs)
         plots = pn.GridBox(*(pn.pane.Bokeh(f) for f in self.plots.figures), ncols=2)
         compare = pn.Row(pin, clear)
         studies = self._studies()
@@ -106,8 +95,28 @@ class Page:
                          compare, downloads)
         recording = pn.Column("The options of the uploaded recording, as `footsim simulate --inputs` takes them "
                               "(empty: the default).", options)
-        tabs = pn.Tabs(("results", main), ("sole", sole), ("recording options", recording), *studies, dynamic=True)
+        tabs = pn.Tabs(("results", main), ("sole", pn.param.ParamFunction(lambda: self._sole_tab(), lazy=True)),
+                       ("recording options", recording), *studies, dynamic=True)
         return pn.Column(header, pn.Row(self.parameters.layout, tabs), stylesheets=[CSS])
+
+    def _sole_tab(self) -> pn.viewable.Viewable:
+        """The sole's drawing, its design variables and the arcs as numbers (built when first shown)."""
+        s = self.session
+        self.sole = SoleDrawing()
+        self.sole.handles.on_change("data", self._dragged)
+        self.sole_controls = {n: Control(knobs.knob(n), s.candidate()[n], self._set_sole) for n in knobs.SOLE}
+        self.arcs = {n: pn.widgets.TextInput(name=n, value="", width=92, css_classes=[f"arc-{n}"]) for n in ARCS}
+        for n, w in self.arcs.items():
+            w.param.watch(lambda e, n=n: self._set_arc(n, e.new), "value")
+        rejoin = pn.widgets.Button(name="re-join tangentially", width=160)
+        rejoin.on_click(lambda e: self._run(lambda: s.set_sole({}, rejoin=True)))
+        self._drawn_sole = {}
+        self._draw_sole()
+        arcs = pn.Column("**the arcs as numbers** [m, rad], not re-joined: a sole that does not meet or is not "
+                         "convex is shown with the reason and not simulated", pn.GridBox(*self.arcs.values(), ncols=5),
+                         rejoin, width=520)
+        return pn.Row(pn.Column(pn.pane.Bokeh(self.sole.figure), *(c.layout for c in self.sole_controls.values())),
+                      arcs)
 
     def _recording_options(self) -> pn.viewable.Viewable:
         widgets = {
@@ -208,15 +217,20 @@ class Page:
             self.table.object = table.html(s)
             self.animation.show(s.result, self.frame)
             self.message.object = self._message()
-            candidate = s.candidate()
-            arcs = {n: candidate[n] for n in ARCS}
-            if arcs != self._drawn_sole:
-                self._drawn_sole = arcs
-                self.sole.show(candidate, check_sole(candidate))
-                for n, w in self.arcs.items():
-                    w.value = text(arcs[n])
-                for n, c in self.sole_controls.items():
-                    c.show(candidate[n])
+            self._draw_sole()
+
+    def _draw_sole(self) -> None:
+        """Redraw the sole and its numbers if it changed (and its tab was built)."""
+        candidate = self.session.candidate()
+        arcs = {n: candidate[n] for n in ARCS}
+        if self.sole is None or arcs == self._drawn_sole:
+            return
+        self._drawn_sole = arcs
+        self.sole.show(candidate, check_sole(candidate))
+        for n, w in self.arcs.items():
+            w.value = text(arcs[n])
+        for n, c in self.sole_controls.items():
+            c.show(candidate[n])
 
     def _message(self) -> str:
         s = self.session

@@ -1,9 +1,11 @@
 """The parameters panel: a slider and a number field for every continuous parameter (its unit and
 physical range, footsim.studio.knobs), a menu for each discrete choice, and a reset.
 
-    panel = ParametersPanel(session, on_change)      # on_change(name, value) after a change
+    panel = ParametersPanel(session.candidate, on_change, on_reset)   # on_change(name, value) after a change
     panel.layout                                     # the Panel column
     panel.show(session.candidate())                  # the widgets set to a design (no callbacks)
+
+A group's widgets are built when its tab is first shown (a page loads faster).
 
 A slider moves in the log of the value where the range spans decades; its value is rounded to four
 significant digits, the number field shows it exactly (the number simulated). Whatever is typed in
@@ -103,33 +105,52 @@ class Control:
 class ParametersPanel:
     """Every parameter of the preset but the sole's arcs, grouped by the preset's tables."""
 
-    def __init__(self, values: dict[str, float], on_change: Callable[[str, float | str], None],
+    def __init__(self, current: Callable[[], dict[str, float]], on_change: Callable[[str, float | str], None],
                  on_reset: Callable[[], None]) -> None:
-        self.controls = {k.name: Control(k, values[k.name], on_change) for k in knobs.continuous(list(values))}
-        self.menus = {}
-        for name, names in knobs.CHOICES.items():
-            menu = pn.widgets.Select(name=name, options=list(names), value=names[int(values[name])], width=150,
-                                     css_classes=[f"menu-{name}"])
-            menu.param.watch(lambda e, n=name: on_change(n, e.new), "value")
-            self.menus[name] = menu
-        self.spheres = pn.widgets.IntInput(name="n_spheres [-] (0: continuous)", value=int(values["n_spheres"]),
-                                           start=0, end=50, width=150)
-        self.spheres.param.watch(lambda e: on_change("n_spheres", float(e.new)), "value")
+        self.current, self.on_change, self._quiet = current, on_change, False
+        self.controls: dict[str, Control] = {}     # built with their tab, when it is first shown
+        self.menus: dict[str, pn.widgets.Select] = {}
+        self.spheres: pn.widgets.IntInput | None = None
         self.reset = pn.widgets.Button(name="reset to the preset", button_type="warning", width=160,
                                        css_classes=["reset"])
         self.reset.on_click(lambda e: on_reset())
-        groups: dict[str, list] = {}
-        for name, c in self.controls.items():
-            groups.setdefault(table_of(name), []).append(c.layout)
-        tabs = [(table, pn.Column(*rows)) for table, rows in groups.items()]
-        choices = ("choices", pn.Column(*self.menus.values(), self.spheres))
-        order = sorted(tabs, key=lambda t: FIRST.index(t[0]) if t[0] in FIRST else len(FIRST))
-        self.layout = pn.Column(self.reset, pn.Tabs(*order, choices, dynamic=True, width=330), width=340)
+        groups: dict[str, list[Knob]] = {}
+        for k in knobs.continuous(list(current())):
+            groups.setdefault(table_of(k.name), []).append(k)
+        order = sorted(groups, key=lambda t: FIRST.index(t) if t in FIRST else len(FIRST))
+        tabs = [(table, self._group(groups[table]) if i == 0 else
+                 pn.param.ParamFunction(lambda ks=groups[table]: self._group(ks), lazy=True))
+                for i, table in enumerate(order)]
+        tabs.append(("choices", pn.param.ParamFunction(lambda: self._choices(), lazy=True)))
+        self.layout = pn.Column(self.reset, pn.Tabs(*tabs, dynamic=True, width=330), width=340)
+
+    def _group(self, group: list[Knob]) -> pn.Column:
+        values = self.current()
+        for k in group:
+            self.controls[k.name] = Control(k, values[k.name], self.on_change)
+        return pn.Column(*(self.controls[k.name].layout for k in group))
+
+    def _choices(self) -> pn.Column:
+        values = self.current()
+        for name, names in knobs.CHOICES.items():
+            menu = pn.widgets.Select(name=name, options=list(names), value=names[int(values[name])], width=150,
+                                     css_classes=[f"menu-{name}"])
+            menu.param.watch(lambda e, n=name: self._quiet or self.on_change(n, e.new), "value")
+            self.menus[name] = menu
+        self.spheres = pn.widgets.IntInput(name="n_spheres [-] (0: continuous)", value=int(values["n_spheres"]),
+                                           start=0, end=50, width=150)
+        self.spheres.param.watch(lambda e: self._quiet or self.on_change("n_spheres", float(e.new)), "value")
+        return pn.Column(*self.menus.values(), self.spheres)
 
     def show(self, values: dict[str, float]) -> None:
-        """Set every widget to ``values`` (after a reset or loading a design)."""
+        """Set the widgets built so far to ``values`` (after a reset); the others are built with them."""
         for name, c in self.controls.items():
             c.show(values[name])
-        for name, menu in self.menus.items():
-            menu.value = params.CHOICES[name][int(values[name])]
-        self.spheres.value = int(values["n_spheres"])
+        self._quiet = True
+        try:
+            for name, menu in self.menus.items():
+                menu.value = params.CHOICES[name][int(values[name])]
+            if self.spheres is not None:
+                self.spheres.value = int(values["n_spheres"])
+        finally:
+            self._quiet = False

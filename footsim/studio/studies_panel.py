@@ -95,8 +95,15 @@ class StudiesPanel:
         self.session, self.on_result, self.scheduler = session, on_result, scheduler
         self.jobs = jobs.Jobs()
         self._callback = None
-        self.studies = [self._identify(), self._survey(), self._design()]
-        self.tabs = [(s.kind, s.layout) for s in self.studies]
+        self.studies: list[Study] = []       # each built when its tab is first shown
+        builders = {"identify": self._identify, "survey": self._survey, "design": self._design}
+        self.tabs = [(kind, pn.param.ParamFunction(lambda b=b: self._built(b), lazy=True))
+                     for kind, b in builders.items()]
+
+    def _built(self, builder: Callable[[], Study]) -> pn.viewable.Viewable:
+        study = builder()
+        self.studies.append(study)
+        return study.layout
 
     def watch(self) -> None:
         """Poll the running jobs until none runs."""
