@@ -209,3 +209,50 @@ def test_gait_from_the_stances_when_the_plates_show_neither() -> None:
     rec, _ = walking()
     g = contralateral.gait(rec.time, rec.force, rec.contra, weight())
     assert g.kind == "walking" and "double support" in g.reason
+
+
+# --- noise on both plates (issue 18) ------------------------------------------------------------
+
+
+def noisy_lab_walk(seed: int, contra_noise: float = 0.01) -> tuple[Recording, float]:
+    """A 500 Hz walk with 1.5 % noise on this plate and ``contra_noise`` x body weight on the other,
+    whose foot leaves it for the last 80 ms of this stance."""
+    rec, strikes = synthetic.synthetic_recording(truth(), 375, 0.015, seed, contra=True, lib=load(),
+                                                 contra_noise=0.0)
+    hs = strikes[0]
+    contra = np.where(rec.time > hs + truth()["T"] - 0.08, 0.0, rec.contra)
+    contra = contra + np.random.default_rng(seed).normal(0.0, contra_noise * weight(), contra.size)
+    return with_contra(rec, contra), hs
+
+
+def test_noise_on_both_plates_makes_no_flight_phase():
+    """With noise on both plates the gait is still walking (their running medians, not single samples,
+    read nothing) and the other plate's missing last 80 ms are completed; before, the noise made both
+    plates read nothing for a moment, a flight phase, and nothing was completed."""
+    for seed in range(3):
+        rec, _ = noisy_lab_walk(seed)
+        assert contralateral.gait(rec.time, rec.force, rec.contra, weight()).kind == "walking", seed
+        (stance,), _ = stance_windows.build(rec, values(), mass())
+        (c,) = stance.completion
+        assert c["where"] == "end of the stance", seed
+
+
+def test_the_duration_change_is_held_to_the_detected_toe_off():
+    """The duration change is weakly determined by the force: with 1.5 % noise and the fit started at
+    the truth, free it wanders to its bound (+8.5 ms for a stance detected at its true length) and
+    K_theta with it (-5 %); held to the detected toe-off (one residual row, sqrt(2) sample intervals)
+    it stays within 2 ms of the truth and K_theta within 3 %."""
+    from dataclasses import replace
+    rec, _ = noisy_lab_walk(0, 0.0)
+    (stance,), _ = stance_windows.build(rec, values(), mass())
+    assert stance.duration_sd_s == pytest.approx(np.sqrt(2.0) * stance.sample_interval_s)
+    start = np.array([np.log(truth()[n] / params.load()[n]) for n in FACTORS])
+
+    def fit(st):
+        return identification.identify([st], values(), list(FACTORS), load(), starts=[start], threads=1,
+                                        intervals="wald")
+
+    held, free = fit(stance), fit(replace(stance, shift_sd_s=0.0, duration_sd_s=0.0))
+    off_by_ms = 1e3 * (truth()["T"] - stance.duration_s)
+    assert abs(held.duration_change_ms[0] - off_by_ms) < 2.0 and abs(held.value[2] / truth()["K_theta"] - 1) < 0.03
+    assert abs(free.duration_change_ms[0] - off_by_ms) > 4.0 and abs(free.value[2] / truth()["K_theta"] - 1) > 0.03

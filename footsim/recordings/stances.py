@@ -9,7 +9,8 @@ the body mass from whole strides, and the weight share from the other plate.
 A stance is found where the force exceeds the contact threshold (5 % of its robust peak, at
 least 20 N) for at least 0.2 s; runs split by a dip below it without a quiet stretch between them
 (after an impact transient, before toe-off) are one stance. Its heel strike is the force onset:
-between the last sample at or below ``L = max(2 % of the stance's peak, 10 N, 3 x the swing noise)`` after the swing
+between the last sample at or below ``L = max(2 % of the stance's peak, 10 N, 3 x the swing noise)``
+(2 x at the toe-off) after the swing
 (20 ms below ``L`` on a 10 ms running median) and the first above it, the line through both
 samples extrapolated to zero force; the toe-off likewise. A stance the recording starts or ends
 in is cropped: its edge is assumed (one line in :attr:`Stance.assumptions`) or it is a fragment
@@ -34,9 +35,14 @@ ONSET_FRACTION = 0.02
 """Onset level for heel strike and toe-off, as a fraction of the stance's peak force."""
 ONSET_MIN_N = 10.0
 ONSET_NOISE_FACTOR = 3.0
-"""... and at least 3 standard deviations of the plate's swing noise (:func:`swing_noise`): below it, a
-10 ms running median of noise crosses the level by chance (at 500 Hz with 1.5 % noise it did so
-before 1 of 12 heel strikes, 25 ms early, and lengthened 2 of 12 stances by 5-7 ms)."""
+"""... and at least 3 standard deviations of the plate's swing noise (:func:`swing_noise`) at the heel
+strike: below it, a 10 ms running median of noise crosses the level by chance (at 500 Hz with 1.5 %
+noise, 2 % of the peak let 6 of 20 heel strikes or toe-offs of a stance come more than 1.5 samples
+early or late, one 23 ms early; 2 sigma still 2 of 40) ..."""
+TOE_OFF_NOISE_FACTOR = 2.0
+"""... and 2 at the toe-off, where the force may end in a tail of a few noise levels (a model stance
+ending at 30-50 N lost its last 16 ms at 3 sigma; the unloading is slow, so a chance crossing moves
+the toe-off by less)."""
 ONSET_MEDIAN_S = 0.01
 """[s] width of the running median that locates the onset (not the extrapolation)."""
 ONSET_QUIET_S = 0.02
@@ -162,10 +168,11 @@ def swing_noise(force: np.ndarray, threshold_N: float) -> float:
     return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0))
 
 
-def onset_level(peak_N: float, noise_N: float = 0.0) -> float:
-    """The level ``L`` [N] of the heel strike and toe-off: 2 % of the stance's peak, at least 10 N
-    and 3 standard deviations of the swing noise ``noise_N``."""
-    return max(ONSET_FRACTION * peak_N, ONSET_MIN_N, ONSET_NOISE_FACTOR * noise_N)
+def onset_level(peak_N: float, noise_N: float = 0.0, factor: float = ONSET_NOISE_FACTOR) -> float:
+    """The level ``L`` [N] of the heel strike (and, with ``factor`` :data:`TOE_OFF_NOISE_FACTOR`, of the
+    toe-off): 2 % of the stance's peak, at least 10 N and ``factor`` standard deviations of the swing
+    noise ``noise_N``."""
+    return max(ONSET_FRACTION * peak_N, ONSET_MIN_N, factor * noise_N)
 
 
 def numbered(time: np.ndarray, force: np.ndarray, source: str = "") -> tuple[list[Stance], list[Stance]]:
@@ -427,6 +434,8 @@ def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1
     peak = float(np.max(force[i0:i1]))
     level = onset_level(peak, noise)
     quiet = median <= level
+    level_to = onset_level(peak, noise, TOE_OFF_NOISE_FACTOR)
+    quiet_to = median <= level_to
     width = _quiet_width(time)
     hs: float | None = None
     hs_note = reason = None
@@ -451,16 +460,16 @@ def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1
     to_note = None
     force_at_end = False
     b = i1 - 1
-    while b + 1 + width <= hi and not np.all(quiet[b + 1:b + 1 + width]):
+    while b + 1 + width <= hi and not np.all(quiet_to[b + 1:b + 1 + width]):
         b += 1
     if b + 1 + width <= hi:
-        while quiet[b] and b > i1 - 1:
+        while quiet_to[b] and b > i1 - 1:
             b -= 1
         to = _zero_crossing(time, force, b + 1, b)
     elif hi < n:
         reason = reason or f"not followed by {ONSET_QUIET_S * 1e3:.0f} ms of swing"
     else:
-        end = _cropped_end(time, force, i1, level, peak, quiet)
+        end = _cropped_end(time, force, i1, level_to, peak, quiet_to)
         if isinstance(end, str):
             reason = reason or end
         else:
