@@ -308,7 +308,7 @@ def _report(job: FitJob, result) -> dict:
                       "fitted": "theta1 linear from touchdown to toe-off, both fitted per "
                       "stance within [0, 30] deg and [-35, -10] deg (stances_used: leg_angle)",
                       "preset": "theta1 linear from the preset's theta1_start at heel strike to theta1_end at "
-                                "toe-off (assumed: not in the intervals)"}[job.leg_angle],
+                                "toe-off (assumed, known to 3 deg at each end: fixed_inputs theta1_start, theta1_end)"}[job.leg_angle],
         "leg_angle_source": job.leg_angle,
         "touchdown": ("each stance starts at its heel strike with foot and body at its own fitted touchdown "
                       "velocity v0 (touchdown_velocity_m_s)" if "v0" not in names else

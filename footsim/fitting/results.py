@@ -140,7 +140,8 @@ class FitResult:
             elif k == 0 or lg["source"] != self.leg_angle_json(k - 1)["source"]:
                 lines.append(f"  {s.label}: leg angle {lg['source']}"
                              + (f" ({lg['touchdown_deg']:+.1f} deg at touchdown to {lg['toe_off_deg']:+.1f} deg at "
-                                "toe-off, assumed: not in the intervals)" if lg["source"] == "preset" else ""))
+                                "toe-off, assumed, in the intervals as theta1_start and theta1_end)"
+                                if lg["source"] == "preset" else ""))
         lines += self.fixed_table()
         if self.com_m_s2 is not None:
             for k, s in enumerate(self.stances):
