@@ -39,7 +39,9 @@ stance's leg angle at touchdown and at toe-off is fitted (``--leg-angle fit``, t
 linear between them) or the preset's is assumed (``--leg-angle preset``). ``--mass 72.6:0.5`` gives
 the body mass's standard uncertainty (default 1 % of a given mass, 2 % of an estimated one) and
 ``--uncertain m_p=1.2:0.2`` that of a fixed parameter: both widen the intervals, and the table says
-how much of each interval each one makes.
+how much of each interval each one makes. So do what the fit assumes: the other plate's noise
+(measured on it), a weight share completed from the walking template (+-0.1) and an assumed leg
+angle (+-3 deg at touchdown and at toe-off).
 
 ``--com K`` (off by default: the paper's model) adds the centre-of-mass extension: the body's
 vertical acceleration over each stance, K harmonics of the stance duration with amplitudes fitted
