@@ -39,11 +39,13 @@ def with_values(p: np.ndarray, **values: float) -> np.ndarray:
 # sole geometry
 # ----------------------------------------------------------------------------------------------
 
+ARC_COLUMNS = np.array([[IDX[f"arc{i}_{k}"] for k in ("cx", "cy", "R", "phi_a", "phi_b")] for i in (1, 2, 3)])
+"""Indices in the parameter vector of each arc's (cx, cy, R, phi_a, phi_b), (3, 5)."""
+
+
 def arcs(p: np.ndarray) -> np.ndarray:
     """(..., 3, 5) per arc (cx, cy, R, phi_a, phi_b)."""
-    p = np.asarray(p)
-    cols = [[IDX[f"arc{i}_{k}"] for k in ("cx", "cy", "R", "phi_a", "phi_b")] for i in (1, 2, 3)]
-    return p[..., np.array(cols)]
+    return np.asarray(p)[..., ARC_COLUMNS]
 
 
 def make_sole(R, phis, lowest) -> dict:
@@ -386,11 +388,13 @@ def stage_guess(i, t2s, carry):
     return t1 + np.clip(slope + curve, -MAX_EXTRAPOLATION, MAX_EXTRAPOLATION)
 
 
-def warm_newton(residual, dresidual, guess, steps, limit=MAX_NEWTON_STEP):
-    """``steps`` Newton steps on residual(t) from ``guess``, each clipped to +-limit."""
+def warm_newton(residual_and_slope, guess, steps, limit=MAX_NEWTON_STEP):
+    """``steps`` Newton steps on a residual from ``guess``, each clipped to +-limit;
+    residual_and_slope(t) -> (residual, its derivative in t) at t."""
     t = np.asarray(guess, dtype=float)
     for _ in range(steps):
-        t = t - np.clip(residual(t) / dresidual(t), -limit, limit)
+        r, dr = residual_and_slope(t)
+        t = t - np.clip(r / dr, -limit, limit)
     return t
 
 
@@ -464,18 +468,29 @@ def random_states(rng: np.random.Generator, P: np.ndarray) -> tuple[np.ndarray, 
 # the generated step's scheme, written out over this model (tests/test_reference_walk.py)
 # ----------------------------------------------------------------------------------------------
 
+def stacked_residual(x, u, p, mode, n, k):
+    """Eq. 6's residual at k theta2 per row in one evaluation: fun(theta2s (k, N), arc (k, N) or
+    None) -> (k, N), the rows of x (N, 4), u (N, 2), p (N, 31) or (31,) and ``mode`` (one name or
+    one per row) repeated k times (one NumPy call for k residuals: the walk's loop is bound by the
+    calls, not by the rows)."""
+    N = len(x)
+    X, U = np.tile(x, (k, 1)), np.tile(u, (k, 1))
+    P = np.tile(np.broadcast_to(p, (N, np.shape(p)[-1])), (k, 1))
+    modes = mode if isinstance(mode, str) else list(mode) * k
+    return lambda t, arc=None: residual(np.ravel(t), X, U, P, modes, n,
+                                        None if arc is None else np.ravel(arc)).reshape(k, N)
+
+
 def solver_arc(x, u, p, mode):
     """The arc Eq. 6's solver works on (tangent, sharp and smooth modes), 0-based: junction j is
     passed when the residual at its foot angle -pi/2 - b_j, on arc j, is not negative. None in
     sphere mode (the arc from the foot angle)."""
     if mode == "spheres":
         return None
-    A = arcs(p)
-    arc = np.full(len(x), 2)
-    for j in (1, 0):
-        before = residual(-np.pi / 2 - A[..., j, 4] - u[..., 1], x, u, p, mode, 0, np.full(len(x), j)) < 0
-        arc = np.where(before, j, arc)
-    return arc
+    A, N = arcs(p), len(x)
+    junctions = [np.broadcast_to(-np.pi / 2 - A[..., j, 4] - u[..., 1], (N,)) for j in (0, 1)]
+    before = stacked_residual(x, u, p, mode, 0, 2)(junctions, np.repeat([[0], [1]], N, axis=1)) < 0
+    return np.where(before[0], 0, np.where(before[1], 1, 2))
 
 
 def warm_step(x, carry, stages, dt, p, mode, n=0, h=1e-7):
@@ -485,9 +500,13 @@ def warm_step(x, carry, stages, dt, p, mode, n=0, h=1e-7):
     arc of the foot angle. Returns x_next, carry_next, theta2 at the first stage."""
     def root(i, xs, u, t2s):
         arc = solver_arc(xs, u, p, mode)
-        r = lambda t: residual(t, xs, u, p, mode, n, arc)                  # noqa: E731
-        dr = lambda t: (r(t + h) - r(t - h)) / (2 * h)                     # noqa: E731
-        return warm_newton(r, dr, stage_guess(i, t2s, carry), WARM_NEWTON_STEPS[i]), True
+        r = stacked_residual(xs, u, p, mode, n, 3)
+        arcs3 = None if arc is None else np.tile(arc, (3, 1))
+
+        def residual_and_slope(t):
+            at, up, down = r([t, t + h, t - h], arcs3)
+            return at, (up - down) / (2 * h)
+        return warm_newton(residual_and_slope, stage_guess(i, t2s, carry), WARM_NEWTON_STEPS[i]), True
     x_next, t2s, _ = rk4(x, stages, dt, lambda xs, u, t: rhs(xs, u, t, p, mode, n), root)
     return x_next, next_carry(t2s, carry), t2s[0]
 

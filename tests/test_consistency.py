@@ -349,6 +349,14 @@ def arc_sides(sym, X, U, P):
     return out
 
 
+def residual_and_slope(sym, X, U, t2, P, sides):
+    """Eq. 6's residual and its derivative in theta2 at the rows from one evaluation of the SymPy
+    pair (Lambdified.newton; .sided on the arc the heel-side flags ``sides`` choose)."""
+    args = [*X.T, *U.T, np.asarray(t2, dtype=float) + 0.0 * X[:, 0], *np.atleast_2d(P).T]
+    pair = sym.newton(*args) if sides is None else sym.sided(*args, *np.atleast_2d(sides).T)
+    return tuple(np.asarray(a, dtype=float) for a in pair)
+
+
 def warm_newton_rk4(sym, mode, n, X, carry, stages, P, dt):
     """The generated step written here over the SymPy model: RK4 over its rhs, Eq. 6 at every
     stage by reference.WARM_NEWTON_STEPS Newton steps on its residual, each clipped to
@@ -360,11 +368,11 @@ def warm_newton_rk4(sym, mode, n, X, carry, stages, P, dt):
     def newton(i, xs, u, t2s):
         g = ref.stage_guess(i, t2s, carry)
         sides = arc_sides(sym, xs, u, P)
-        res = lambda t: sym.residual(xs, u, t, P, sides)            # noqa: E731
-        dres = lambda t: sym.residual_dtheta2(xs, u, t, P, sides)    # noqa: E731
-        clipped[:] |= np.abs(res(g) / dres(g)) > ref.MAX_NEWTON_STEP
-        t = ref.warm_newton(res, dres, g, ref.WARM_NEWTON_STEPS[i])
-        return t, np.abs(res(t)) <= 1e-9 * ref.residual_scale(t, xs, u, P, mode, n)
+        pair = lambda t: residual_and_slope(sym, xs, u, t, P, sides)    # noqa: E731
+        r, dr = pair(g)
+        clipped[:] |= np.abs(r / dr) > ref.MAX_NEWTON_STEP
+        t = ref.warm_newton(pair, g, ref.WARM_NEWTON_STEPS[i])
+        return t, np.abs(pair(t)[0]) <= 1e-9 * ref.residual_scale(t, xs, u, P, mode, n)
 
     x_next, t2s, conv = ref.rk4(X, stages, dt, lambda xs, u, t: sym.rhs(xs, u, t, P), newton)
     return x_next, ref.next_carry(t2s, carry), t2s, clipped, conv

@@ -52,17 +52,21 @@ def orders(ends, reference):
 def test_rk4_is_fourth_order_with_eq6_solved_exactly(lib, walk, symbolic):
     """Classical RK4 over the SymPy rhs with Eq. 6 solved to convergence at every stage: the smooth
     sub-case is smooth, every state component converges with order 4 (within 0.2) at the preset's
-    dt = 1e-4 s (dt, dt/2, dt/4 against dt/16, whose own error is (1/4)^4 of dt/4's: the orders it
-    gives are within 0.01 of dt/32's). The four integrations run side by side as rows."""
+    dt = 1e-4 s. The order from the differences of the ends at dt, dt/2, dt/4, dt/8 (an error
+    C dt^p makes |x(dt) - x(dt/2)| / |x(dt/2) - x(dt/4)| = 2^p; measured 4.01-4.09, as against
+    dt/16 as the reference: 4.02-4.09, with no reference's own error in them). A wrong RK4 fails:
+    weights (1, 3, 1, 1) / 6 give orders 2.0-2.2; (1, 2.001, 1.999, 1) / 6 2.3-3.8; the last stage
+    at 0.9 dt, or the third at 0.55 dt, 0.9-1.1. The four integrations run side by side as rows."""
     sym = symbolic("tangent")
-    dts = 1e-4 / np.array([1.0, 2.0, 4.0, 16.0])
+    dts = 1e-4 / np.array([1.0, 2.0, 4.0, 8.0])
     n = np.round(T_SMOOTH / dts).astype(int)
     P = np.tile(smooth_parameters(lib, walk), (len(dts), 1))
     U = np.tile([W_SMOOTH, THETA1_SMOOTH], (len(dts), 1))
 
     def solve(x, t):
         for _ in range(8):
-            step = sym.residual(x, U, t, P) / sym.residual_dtheta2(x, U, t, P)
+            residual, slope = sym.newton(*x.T, *U.T, t, *P.T)      # Eq. 6 and its derivative, one call
+            step = residual / slope
             t = t - step
             if np.abs(step).max() < 1e-16:
                 break
@@ -80,8 +84,10 @@ def test_rk4_is_fourth_order_with_eq6_solved_exactly(lib, walk, symbolic):
         t = solve(x + h * k3, t)
         k4 = sym.rhs(x + h * k3, U, t, P)
         x = np.where((k < n)[:, None], x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), x)
-    o, err = orders(list(x[:-1]), x[-1])
-    print(f"\nRK4 with exact Eq. 6, dt = 1e-4/1,2,4: errors {err.tolist()}, orders per component {o.round(3).tolist()}")
+    differences = np.abs(np.diff(x, axis=0))
+    o = np.log2(differences[:-1] / differences[1:])
+    print(f"\nRK4 with exact Eq. 6, dt = 1e-4/1,2,4,8: differences of successive ends {differences.tolist()}, "
+          f"orders per component {o.round(3).tolist()}")
     assert np.all(np.abs(o - 4) < 0.2), o
 
 
