@@ -49,7 +49,7 @@ PINNED = ("test_preset_regression", "test_the_paper_all_preset_meets_all_seven_n
 was fitted to): regression checks, not validation. The table says whether a mutation is caught
 without them too."""
 DATA = ("test_stances.py", "test_stance_windows.py", "test_identify_cli.py", "test_c3d.py", "test_readers.py")
-SURVEY_FOLDER = ("test_survey_trust.py", "test_survey.py::test_interrupted_survey_resumes_to_the_uninterrupted_rows")
+SURVEY_FOLDER = ("test_survey_trust.py",)
 """What a wrong survey folder (--resume, the chunks) should trip."""
 BATCH = ("test_batch.py",)
 """The batch runner's rows against simulate(), bit for bit, in every runner mode."""

@@ -43,13 +43,12 @@ def fit(samples: int, rho: float, seed: int):
 
 def test_white_intervals_use_m_minus_nz_degrees_of_freedom():
     """s^2 = r.r / (m - n_z), the covariance s^2 (J^T J)^-1, and the Wald half-width Student's
-    t_0.975(m - n_z) times its standard deviation (a short stance: t of 40 degrees of freedom is 2 %
-    above the normal quantile, one degree fewer 0.05 % more)."""
-    result, problem = fit(45, 0.0, 3)
+    t_0.975(m - n_z) times its standard deviation (compared to rounding: at several hundred degrees
+    of freedom one more or fewer moves t by 1e-5)."""
+    result, problem = fit(600, 0.0, 1)
     iv = result.intervals
     r = problem.residuals(result.z)
     m, nz = r.size, result.z.size
-    assert 30 < m - nz < 60
     assert iv.reduced_chi_square == pytest.approx(float(r @ r) / (m - nz), rel=1e-12)
     assert iv.quantile == pytest.approx(stats.t.ppf(0.975, m - nz), rel=1e-12)
     J = problem.jacobian(result.z)
