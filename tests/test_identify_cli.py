@@ -1,19 +1,26 @@
 """runners/identify.py end to end: outputs, readers through the command line, and every bad input.
 
 Bad input must give exit status 2, one line on stderr naming the file and the line or column, no
-traceback, and no output folder.
+traceback, and no output folder. The full run and the round trip of a simulated walk run the script
+in a fresh interpreter (script); the other cases call the command's main in this process as the
+script does (cli: its exit status, stdout and stderr; an uncaught exception fails the test), which
+spares each an interpreter's start-up and imports.
 """
 from __future__ import annotations
 
+import io
 import json
+import os
 import subprocess
 import sys
+from contextlib import redirect_stderr, redirect_stdout
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from footsim.cli import main
 from footsim.fitting.synthetic import synthetic_recording
 from footsim.model import params
 from footsim.model.library import load
@@ -23,9 +30,25 @@ RUNNER = ROOT / "runners" / "identify.py"
 TREADMILL = ROOT / "footsim" / "data" / "treadmill_vertical_grf.csv"
 
 
-def cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
+def script(*args: str | Path) -> subprocess.CompletedProcess:
+    """runners/identify.py ARGS in a fresh interpreter."""
     return subprocess.run([sys.executable, str(RUNNER), *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+                          timeout=300)
+
+
+def cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """``footsim identify ARGS`` in this process, as runners/identify.py calls it (footsim.cli.main,
+    which ends in sys.exit), run in the folder ``cwd``: its exit status, stdout and stderr."""
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(cwd or here)
+        with redirect_stdout(out), redirect_stderr(err), pytest.raises(SystemExit) as done:
+            main(["identify", *map(str, args)])
+    finally:
+        os.chdir(here)
+    code = done.value.code
+    return subprocess.CompletedProcess(args, code if isinstance(code, int) else 1 if code else 0,
+                                       out.getvalue(), err.getvalue())
 
 
 @cache
@@ -74,7 +97,7 @@ def test_full_run_writes_json_csv_png_and_a_table(tmp_path: Path) -> None:
     rec, mass = synthetic(True)
     data = write(tmp_path / "walk.csv", csv_lines())
     out = tmp_path / "result"
-    run = cli(data, "--mass", f"{mass:.4f}", "--out", out)
+    run = script(data, "--mass", f"{mass:.4f}", "--out", out)
     assert run.returncode == 0, run.stderr
     assert "parameter" in run.stdout and "R^2" in run.stdout and "contralateral force" in run.stdout
     report = json.loads((out / "identified.json").read_text())
@@ -343,7 +366,7 @@ def test_simulated_walk_round_trip(tmp_path: Path) -> None:
     data = write(tmp_path / "walk_1khz.csv", ["time_s,contact_force_N"] + [f"{a:.6f},{b:.4f}" for a, b in zip(t, force)])
     v = params.load()
     out = tmp_path / "o"
-    run = cli(data, "--force-col", "contact_force_N", "--mass", f"{v['M_max'] + v['m_p']:g}", "--out", out)
+    run = script(data, "--force-col", "contact_force_N", "--mass", f"{v['M_max'] + v['m_p']:g}", "--out", out)
     assert run.returncode == 0, run.stderr
     report = json.loads((out / "identified.json").read_text())
     for name, entry in report["parameters"].items():
