@@ -7,7 +7,8 @@ browser tests, footsim.studio.browser). Page load: from the navigation to the fi
 table, for a new tab of a server that is up (the median of :data:`LOADS` tabs). Latency: the K_T
 slider focused, one arrow key per change, from the key press to the changed peak force in the table
 and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.
-Targets: p95 < 100 ms, load < 1 s. ``run() -> dict`` returns the numbers, ``table(dict)`` prints them.
+The CPU time the server and the browser spend per change is measured too: on a loaded machine it
+says what the latency would be on idle cores. Targets: p95 < 100 ms, load < 1 s. ``run() -> dict`` returns the numbers, ``table(dict)`` prints them.
 """
 from __future__ import annotations
 
@@ -35,30 +36,52 @@ def _percentile(values: list[float], q: float) -> float:
     return ordered[max(0, min(len(ordered) - 1, round(q / 100 * len(ordered)) - 1))]
 
 
+def _cpu(server_pid: int) -> dict[str, float]:
+    """[s] CPU time so far of the server (and its job processes) and of the browser (Chromium and
+    Playwright's driver, this process's other children)."""
+    import psutil
+
+    def total(p: psutil.Process) -> float:
+        try:
+            t = p.cpu_times()
+            return t.user + t.system
+        except psutil.NoSuchProcess:
+            return 0.0
+
+    server = psutil.Process(server_pid)
+    mine = [c for c in psutil.Process().children(recursive=True) if c.pid != server_pid]
+    own = {c.pid for c in server.children(recursive=True)}
+    return {"server": total(server) + sum(total(c) for c in server.children(recursive=True)),
+            "browser": sum(total(c) for c in mine if c.pid not in own)}
+
+
 def run(changes: int = CHANGES) -> dict:
     if browser.missing():
         return {"studio_skipped": browser.missing()}
-    with browser.studio() as url, browser.chromium() as context:
+    with browser.studio() as server, browser.chromium() as context:
         loads, refused = [], []
         for _ in range(LOADS):
             page = context.new_page()
             refused += browser.offline(page)
             t = time.perf_counter()
-            page.goto(url)
+            page.goto(server.url)
             browser.wait_ready(page)
             loads.append(time.perf_counter() - t)
             page.close()
         page = context.new_page()
-        page.goto(url)
+        page.goto(server.url)
         browser.wait_ready(page)
         page.locator(".slider-K_T .noUi-handle").first.focus()
         latencies = []
+        cpu_before = _cpu(server.pid)
         for i in range(changes):
             old = browser.text(page, browser.READY)
             t = time.perf_counter()
             page.keyboard.press("ArrowRight" if i % 20 < 10 else "ArrowLeft")
             browser.wait_changed(page, browser.READY, old)
             latencies.append(1e3 * (time.perf_counter() - t))
+        cpu_after = _cpu(server.pid)
+    cpu = {k: 1e3 * (cpu_after[k] - cpu_before[k]) / changes for k in cpu_before}
     p95 = _percentile(latencies, 95)
     return {
         "studio_changes": changes,
@@ -68,6 +91,8 @@ def run(changes: int = CHANGES) -> dict:
         "studio_load_s": statistics.median(loads),
         "studio_loads_s": loads,
         "studio_external_requests": len(refused),
+        "studio_server_cpu_ms_per_change": cpu["server"],
+        "studio_browser_cpu_ms_per_change": cpu["browser"],
         "studio_p95_target_met": p95 < TARGET_P95_MS,
         "studio_load_target_met": statistics.median(loads) < TARGET_LOAD_S,
     }
@@ -83,6 +108,8 @@ def table(r: dict) -> str:
         f"max {r['studio_max_ms']:6.1f} ms   target p95 < {TARGET_P95_MS:g} ms: {yes[r['studio_p95_target_met']]}",
         f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of {len(r['studio_loads_s'])})"
         f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_target_met']]}",
+        f"  CPU per change          server {r['studio_server_cpu_ms_per_change']:.1f} ms, browser "
+        f"{r['studio_browser_cpu_ms_per_change']:.1f} ms (their sum bounds the latency on idle cores)",
         f"  requests beyond 127.0.0.1: {r['studio_external_requests']}",
     ])
 

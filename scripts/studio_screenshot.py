@@ -24,9 +24,9 @@ def main() -> int:
     if browser.missing():
         print(f"studio_screenshot: {browser.missing()}", file=sys.stderr)
         return 2
-    with browser.studio() as url, browser.chromium(width=1300, height=1020) as context:
+    with browser.studio() as server, browser.chromium(width=1300, height=1020) as context:
         page = context.new_page()
-        page.goto(url)
+        page.goto(server.url)
         browser.wait_ready(page)
         page.locator(".pin button").first.click()
         page.wait_for_function(f"() => ({browser._DEEP})('table.summary').includes('baseline 1')", polling="raf")

@@ -19,8 +19,8 @@ ERROR = "#studio-error"
 
 @pytest.fixture(scope="module")
 def context():
-    with browser.studio() as url, browser.chromium() as ctx:
-        ctx.studio_url = url
+    with browser.studio() as server, browser.chromium() as ctx:
+        ctx.studio_url = server.url
         yield ctx
 
 

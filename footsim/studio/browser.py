@@ -1,8 +1,8 @@
 """A studio server in a subprocess and headless Chromium on it: for the browser tests, the latency
 benchmark (runners/benchmark_studio.py) and the screenshot (scripts/studio_screenshot.py).
 
-    with browser.studio() as url, browser.chromium() as context:
-        page = context.new_page(); page.goto(url)
+    with browser.studio() as server, browser.chromium() as context:
+        page = context.new_page(); page.goto(server.url)
         browser.wait_ready(page)
 
 Chromium is the system's (Debian's ``chromium`` package, :data:`CHROMIUM`), driven by Playwright
@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
@@ -47,9 +48,17 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+@dataclass(frozen=True)
+class Server:
+    """A running ``footsim serve``: its URL and process id."""
+
+    url: str
+    pid: int
+
+
 @contextmanager
-def studio(*args: str, timeout: float = 120.0) -> Iterator[str]:
-    """``footsim serve ARGS`` on a free port in a subprocess; yields its URL, stops it after."""
+def studio(*args: str, timeout: float = 120.0) -> Iterator[Server]:
+    """``footsim serve ARGS`` on a free port in a subprocess; yields it, stops it after."""
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "footsim.cli", "serve", "--port", str(port), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -64,7 +73,7 @@ def studio(*args: str, timeout: float = 120.0) -> Iterator[str]:
         else:
             raise RuntimeError(f"footsim serve stopped (status {proc.wait()})")
         _wait_listening(port, deadline)
-        yield f"http://127.0.0.1:{port}/"
+        yield Server(f"http://127.0.0.1:{port}/", proc.pid)
     finally:
         proc.terminate()
         try:
