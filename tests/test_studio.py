@@ -206,3 +206,21 @@ def test_serve_refuses_a_bad_preset_before_it_listens(tmp_path):
     from footsim.cli import serve
     with pytest.raises(InputError, match="no such parameter file"):
         serve.main(["--params", str(tmp_path / "nope.toml")])
+
+
+def test_reset_goes_back_to_the_preset(walk):
+    s = Session()
+    s.set("K_T", 2e5)
+    s.set_sole({"arc2_R": 0.3})
+    assert s.reset() and s.overrides == {} and s.result.summary == walk.summary
+
+
+def test_serve_binds_the_loopback_and_warns_for_another_interface(monkeypatch, capsys):
+    from footsim.cli import serve
+    from footsim.studio import server
+    calls = []
+    monkeypatch.setattr(server, "serve", lambda *args, **kwargs: calls.append(args))
+    assert serve.main([]) == 0 and calls[-1][:2] == (8050, "127.0.0.1")
+    assert "no login" not in capsys.readouterr().err
+    assert serve.main(["--host", "0.0.0.0", "--port", "8060"]) == 0 and calls[-1][:2] == (8060, "0.0.0.0")
+    assert "no login" in capsys.readouterr().err
