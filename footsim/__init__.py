@@ -61,7 +61,9 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
              mass: float | None = None, side: str | None = None, time_col: str | None = None,
              force_col: str | None = None, contra_col: str | None = None, zero: bool = True,
              lowpass: float | None = None, contra_lowpass: float | None = None,
-             resample: float | None = None, **overrides: Any) -> Result:
+             resample: float | None = None, leg_angle_col: str | None = None,
+             leg_angle_unit: str | None = None, shank_markers: str | None = None,
+             **overrides: Any) -> Result:
     """Simulate one stance of the foot.
 
     Parameters
@@ -88,6 +90,10 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
         the cut-off [Hz] of a zero-lag 4th-order Butterworth low-pass of the fitted force (default
         None: none) and of the other plate's force (default None: none); resample a time
         column with gaps or varying steps onto this rate [Hz] (default None: refuse it).
+    leg_angle_col, leg_angle_unit, shank_markers : str, optional
+        Of a recording: the leg angle theta1 from a column (CSV / OpenSim; its unit "deg" or
+        "rad", default by the column's name) or from a C3D file's shank markers ``"KNEE,ANKLE"``;
+        default the preset's linear theta1.
     **overrides
         Parameters by name (SI units), checked as in :func:`load_params`.
 
@@ -124,6 +130,8 @@ def simulate(source: str | Path | Inputs, params: str | Path | dict | None = Non
     from footsim.recordings.options import RecordingOptions
     values = _values(params, overrides)
     options = RecordingOptions(stance, mass, side, time_col, force_col, contra_col,
+                               leg_angle_col=leg_angle_col, leg_angle_unit=leg_angle_unit,
+                               shank_markers=shank_markers,
                                **_conditioning(zero, lowpass, contra_lowpass, resample)).checked()
     if isinstance(source, Inputs) or (isinstance(source, str) and source in simulation.CASES):
         options.refuse_without_recording(f"{source!r}" if isinstance(source, str) else "an Inputs table")
@@ -143,7 +151,7 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
              zero: Any = True, lowpass: Any = None, contra_lowpass: Any = None, resample: Any = None,
              bounds: dict[str, tuple[float, float]] | None = None, end_fraction: float | None = None,
              intervals: str = "auto", com: int = 0, leg_angle_col: Any = None, leg_angle_unit: Any = None,
-             leg_angle: str = "fit", uncertain: dict[str, tuple[float, float]] | None = None,
+             shank_markers: Any = None, leg_angle: str = "fit", uncertain: dict[str, tuple[float, float]] | None = None,
              out: str | Path | None = None) -> Identification:
     """Identify the foot's parameters from force-plate recordings.
 
@@ -186,8 +194,11 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     leg_angle_col, leg_angle_unit : optional
         Per recording as above: the column of the leg angle theta1 (CSV / OpenSim) and its unit
         ("deg" or "rad"; default by the column's name, ``_deg`` or ``_rad``).
+    shank_markers : optional
+        Per recording as above: a C3D file's knee and ankle markers ``"KNEE,ANKLE"``, the leg
+        angle as the shank's sagittal angle to the vertical (footsim.recordings.c3d).
     leg_angle : {"fit", "preset"}
-        Without a leg-angle column: fit each stance's leg angle at touchdown (0 to 30 deg) and at
+        Without a leg-angle column or shank markers: fit each stance's leg angle at touchdown (0 to 30 deg) and at
         toe-off (-35 to -10 deg), theta1 linear between them (default), or assume the preset's.
     uncertain : dict, optional
         {parameter: (value, standard uncertainty)} (SI) of fixed parameters known only that well,
@@ -219,7 +230,8 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     from footsim.fitting import from_files
     paths = [str(recordings)] if isinstance(recordings, (str, Path)) else [str(r) for r in recordings]
     per = {"mass": mass, "side": side, "stance": stance, "time_col": time_col, "force_col": force_col,
-           "contra_col": contra_col, "leg_angle_col": leg_angle_col, "leg_angle_unit": leg_angle_unit}
+           "contra_col": contra_col, "leg_angle_col": leg_angle_col, "leg_angle_unit": leg_angle_unit,
+           "shank_markers": shank_markers}
     from footsim.recordings.options import RecordingOptions
     cond = {"zero": zero, "lowpass": lowpass, "contra_lowpass": contra_lowpass, "resample": resample}
     defaults = {"zero": True, "lowpass": None, "contra_lowpass": None, "resample": None}

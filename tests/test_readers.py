@@ -330,7 +330,7 @@ def test_missing_side(tmp_path: Path) -> None:
 
 def test_unknown_override(tmp_path: Path) -> None:
     path = write(tmp_path, "walk.csv", table(["time", "Fz"], 2))
-    assert "line 1: no force column 'Fy'; columns: time, Fz" in error(path, force_col="Fy")
+    assert "line 1: no force column 'Fy' (force_col); columns: time, Fz" in error(path, force_col="Fy")
 
 
 def test_column_in_two_roles(tmp_path: Path) -> None:

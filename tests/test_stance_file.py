@@ -276,3 +276,20 @@ def test_simulate_and_survey_take_the_leg_angle_options(tmp_path, with_leg_colum
     assert meta["leg_angle"] == "column 'leg_deg'" and meta["arguments"]["leg_angle_col"] == "leg_deg"
     with pytest.raises(InputError, match="no leg angle column 'leg'"):
         simulate.main([*common[:-1], "leg"])
+
+
+def test_the_python_api_takes_the_leg_angle_options(with_leg_column, two_stances):
+    """footsim.simulate passes leg_angle_col through to the recording's options (the same theta1 as the
+    command's); a misspelt column is refused naming the argument, not the flag."""
+    import footsim
+    _, mass = two_stances
+    options = RecordingOptions(stance=2, mass=mass, leg_angle_col="leg_deg")
+    st = stance_file.load(with_leg_column, params.load(), options)
+    r = footsim.simulate(with_leg_column, stance=2, mass=mass, leg_angle_col="leg_deg")
+    preset = footsim.simulate(with_leg_column, stance=2, mass=mass)
+    from footsim.model import simulation
+    np.testing.assert_array_equal(r["theta1_rad"], simulation.simulate_stance(st.name, st.values, st.inputs)["theta1_rad"])
+    assert np.abs(r["contact_force_N"] - preset["contact_force_N"]).max() > 1.0
+    with pytest.raises(InputError, match=r"leg_angle_col") as err:
+        footsim.simulate(with_leg_column, stance=2, mass=mass, leg_angle_col="leg", leg_angle_unit="deg")
+    assert "--" not in str(err.value)

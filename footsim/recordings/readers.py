@@ -265,6 +265,10 @@ def _choose_columns(
     return time_i, force_i, contra_i
 
 
+ROLE_ARGUMENTS = {"time": "time_col", "force": "force_col", "contra": "contra_col", "leg angle": "leg_angle_col"}
+"""The argument that names each role's column, for the error that does not find it."""
+
+
 def _resolve(path: str, table: _Table, spec: str, role: str) -> int:
     """Column index for an override: exact name, case-insensitive name, or 0-based index."""
     names = table.names
@@ -276,7 +280,8 @@ def _resolve(path: str, table: _Table, spec: str, role: str) -> int:
             return matches[0]
     if spec.isdigit() and int(spec) < len(names):
         return int(spec)
-    raise InputError(f"{path}{_where(table)}: no {role} column {spec!r}; columns: {', '.join(names)}")
+    raise InputError(f"{path}{_where(table)}: no {role} column {spec!r} (${ROLE_ARGUMENTS[role]}); "
+                     f"columns: {', '.join(names)}")
 
 
 def _detect_time(path: str, table: _Table, columns: list[_Column]) -> int:
