@@ -3,12 +3,15 @@ lambdified with NumPy (derive/lambdified.py, the reference that runners/benchmar
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import Callable
 
 import numpy as np
 import pytest
+import sympy as sp
 
-from derive.lambdified import Lambdified, lambdified
+from derive import dynamics
+from derive.lambdified import ARGS, Lambdified, lambdified
 from footsim.model import params, simulation
 from footsim.model.library import load
 
@@ -44,7 +47,32 @@ def walk(lib, preset) -> Walk:
     return walk_case(lib, preset)
 
 
+class Symbolic:
+    """A contact mode's :class:`derive.lambdified.Lambdified`, whose ``residual`` evaluates Eq. 6's
+    residual lambdified on its own (the same SymPy expression, printed alike: the same values):
+    Lambdified.residual evaluates the pair with the derivative, 2-5x the work, and the bisections of
+    the tests call the residual alone thousands of times. Everything else is the Lambdified's."""
+
+    def __init__(self, mode: str):
+        self.lambdified = lambdified(mode)
+        lam = lambda e, extra=(): sp.lambdify(ARGS + list(extra), e, modules="numpy")  # noqa: E731
+        self._residual = lam(dynamics.build(mode).residual)
+        self._sided = None if mode == "spheres" else \
+            lam(dynamics.build(mode, sides=True).residual, dynamics.HEEL_SIDE)
+
+    def __getattr__(self, name: str):
+        return getattr(self.lambdified, name)
+
+    def residual(self, X, U, t2, P, sides=None) -> np.ndarray:
+        """Eq. 6's residual [N m] at each row, as Lambdified.residual (``sides``: on the arc the flags choose)."""
+        args = Lambdified._args(X, U, t2, P)
+        if sides is None:
+            return np.asarray(self._residual(*args), dtype=float)
+        return np.asarray(self._sided(*args, *np.atleast_2d(sides).T), dtype=float)
+
+
 @pytest.fixture(scope="session")
-def symbolic() -> Callable[[str], Lambdified]:
-    """The SymPy model of a contact mode lambdified with NumPy (derive/lambdified.py, built once per mode)."""
-    return lambdified
+def symbolic() -> Callable[[str], Symbolic]:
+    """The SymPy model of a contact mode lambdified with NumPy (derive/lambdified.py, built once per
+    mode), its residual on its own (:class:`Symbolic`)."""
+    return cache(Symbolic)
