@@ -144,8 +144,9 @@ def summarize(draws: list[dict], names: tuple[str, ...]) -> dict:
 
 def _mass_effects(draws: list[dict], n: str) -> dict:
     """The body mass's and m_p's effect on ``n`` per standard uncertainty, in its fitting
-    coordinate: measured (the slope of the errors on the drawn inputs over the draws, by least
-    squares) and reported (the median of the fits' linearised effects)."""
+    coordinate: the estimate's shift when the value given to the fit lies one standard uncertainty
+    above the truth, measured (minus the slope of the errors on the drawn truth over the draws, by
+    least squares) and reported (the median of the fits' linearised effects)."""
     if len(draws) < 4 or not all("effects" in d for d in draws):
         return {}
     log = draws[0]["log"][n]
@@ -158,7 +159,7 @@ def _mass_effects(draws: list[dict], n: str) -> dict:
     out = {}
     for j, name in enumerate(("body_mass", "m_p")):
         reported = [d["effects"][n].get(name, math.nan) / (d["values"][n] if log else 1.0) for d in draws]
-        out[f"{name}_effect_measured"] = float(slope[j])
+        out[f"{name}_effect_measured"] = -float(slope[j])   # the truth above the given value: the given one below it
         out[f"{name}_effect_measured_se"] = float(se[j])
         out[f"{name}_effect_reported"] = float(np.nanmedian(reported))
     return out
@@ -230,10 +231,11 @@ def _effects_table(r: dict) -> str:
             for g, case in r["coverage_cases"].items() for n, s in case.items() if "body_mass_effect_measured" in s]
     if not rows:
         return ""
-    return ("\nThe fixed inputs' effects per standard uncertainty, in the fitting coordinate (ln for these "
-            "parameters): measured, the slope of the errors on the drawn body mass and m_p over the draws (least "
-            "squares, both at once; +- its standard error); reported, the median of the fits' linearised effects (identified.json's "
-            "`effect_per_sd_*`, relative). Alike when the propagation is right.\n\n"
+    return ("\nThe fixed inputs' effects: the estimate's shift in its fitting coordinate (ln for these parameters) "
+            "when the value given to the fit lies one standard uncertainty above the truth. Measured: minus the slope "
+            "of the errors on the drawn body mass and m_p over the draws (least squares, both at once; +- its standard "
+            "error); reported: the median of the fits' linearised effects (identified.json's `effect_per_sd_*`, "
+            "relative). Alike when the propagation is right.\n\n"
             "| gait | parameter | body mass: measured | reported | m_p: measured | reported |\n"
             "| --- | --- | --- | --- | --- | --- |\n" + "\n".join(rows) + "\n")
 
