@@ -42,7 +42,7 @@ def test_help_lists_every_subcommand_with_its_line():
     lines = proc.stdout.splitlines()
     for name, text in COMMANDS.items():
         assert f"    {name:8s}  {text}" in lines
-    assert set(COMMANDS) == {"simulate", "identify", "survey", "design", "fmu", "bench"}
+    assert set(COMMANDS) == {"simulate", "identify", "survey", "design", "fmu", "bench", "serve"}
 
 
 def test_the_top_level_parser_imports_neither_numpy_nor_the_model():
