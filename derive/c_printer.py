@@ -101,7 +101,7 @@ class Scalar:
         return f"({a} < {b} ? {a} : {b})" if op == ca.OP_FMIN else f"({a} > {b} ? {a} : {b})"
 
     def call(self, name: str, *args: str) -> str:
-        name = {"sin": "footsim_sin", "cos": "footsim_cos"}.get(name, name)   # footsim/csrc/numerics.h
+        name = {"sin": "footsim_sin", "cos": "footsim_cos", "sqrt": "footsim_sqrt"}.get(name, name)   # footsim/csrc/numerics.h
         return f"{name}({', '.join(args)})"
 
     def sign(self, a: str) -> str:
@@ -181,6 +181,7 @@ class Printer:
             self.values.append(v)
             slot[outs[0]] = index
         self._reciprocals()
+        self._invariant_selects()
 
     def _operation(self, op: int, deps: tuple[int, ...]) -> _Value:
         invariant = all(self.values[d].invariant for d in deps)
@@ -219,6 +220,26 @@ class Printer:
             r = self.values[recip[b]]
             r.position = min(r.position, k - 0.5)
             v.op, v.deps = ca.OP_MUL, (v.deps[0], recip[b])
+
+    def _invariant_selects(self) -> None:
+        """if_else_zero(c, a b) with c and a invariant becomes if_else_zero(c, a) b, the select
+        computed once with the invariants (CasADi pushes a product into the select: a damping law's
+        switch would otherwise be a test and a branch at each use). The same value but for the sign
+        of a zero where c does not hold."""
+        for k, v in enumerate(list(self.values)):
+            if v.op != ca.OP_IF_ELSE_ZERO or v.invariant or not self.values[v.deps[0]].invariant:
+                continue
+            product = self.values[v.deps[1]]
+            if product.op != ca.OP_MUL:
+                continue
+            fixed = [d for d in product.deps if self.values[d].invariant]
+            if not fixed or len(fixed) == 2:
+                continue
+            other = product.deps[1] if fixed[0] == product.deps[0] else product.deps[0]
+            w = len(self.values)
+            self.values.append(_Value(ca.OP_IF_ELSE_ZERO, (v.deps[0], fixed[0]), invariant=True, name=f"z{k}",
+                                      position=k - 0.25))
+            v.op, v.deps = ca.OP_MUL, (w, other)
 
     def _needed(self, roots: set[int], within: set[int] | None = None) -> set[int]:
         """The values that ``roots`` depend on (stopping at values outside ``within``)."""
@@ -295,9 +316,11 @@ class Printer:
         return {ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "{0} + {0}",
                 ca.OP_INV: "1.0 / {0}"}.get(op, "").format(r(0)) if op != ca.OP_SIGN else fl.sign(r(0))
 
-    def _body(self, keep: set[int], fl: Scalar, loads: dict[int, str] | None = None) -> list[str]:
+    def _body(self, keep: set[int], fl: Scalar, loads: dict[int, str] | None = None,
+              at: dict[int, float] | None = None) -> list[str]:
         lines = []
-        for k in sorted(keep, key=lambda i: self.values[i].position):
+        at = at or {}
+        for k in sorted(keep, key=lambda i: at.get(i, self.values[i].position)):
             v = self.values[k]
             if not v.name:
                 continue
@@ -412,8 +435,13 @@ class Printer:
         fast = {k for k in everything if not self.values[k].invariant} | set(d)
         loads = {k: fl.compare("!=", f"d[{j}]", "0.0") if self.values[k].is_bool else f"d[{j}]"
                  for j, k in enumerate(d)}
+        first: dict[int, float] = {}
+        for k in fast:
+            for dep in self.values[k].deps:
+                if dep in loads:
+                    first[dep] = min(first.get(dep, math.inf), self.values[k].position - 0.125)
         head = f"void {self._signature(fl.name(name + '_fast'), var_in, ['d'], True, [], fl)} {{"
-        return "\n".join([head, *self._body(fast, fl, loads), *self._store(fl), "}"])
+        return "\n".join([head, *self._body(fast, fl, loads, first), *self._store(fl), "}"])
 
     def lanes(self) -> str:
         """``NAME_fast_lanesW``: the variant part on fs_vd vectors of W lanes (one stance per lane),

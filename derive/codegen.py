@@ -75,7 +75,7 @@ def _translator(s: Symbols, theta2: ca.SX) -> Translator:
     mapping.update({sym: s.u[i] for i, sym in enumerate(dynamics.INPUTS)})
     mapping.update({sym: s.p[i] for i, sym in enumerate(parameters.vector())})
     mapping[dynamics.THETA2] = theta2
-    return Translator(mapping, frozenset(parameters.vector()))
+    return Translator(mapping, frozenset(parameters.vector()), frozenset({dynamics.THETA2, dynamics.SIN, dynamics.COS}))
 
 
 def _limit(step: ca.SX, bound: float = MAX_NEWTON_STEP) -> ca.SX:
@@ -116,16 +116,18 @@ def _taylor(x2: ca.SX, terms: int, power: int) -> ca.SX:
 
 
 def rotate(sin: ca.SX, cos: ca.SX, delta: ca.SX, terms: int) -> tuple[ca.SX, ca.SX]:
-    """sin and cos of (angle + delta) from those of angle, with Taylor polynomials of sin and cos of
-    delta to the power 2 terms: to rounding for |delta| <= 0.05 with 5 terms (a limited Newton
-    step) and |delta| <= 1 with 10 (the remainder 1/21! = 2e-20): a few multiplications where
-    sin and cos of the angle itself cost a library call each."""
+    """sin and cos of (angle + delta) from those of angle, with Taylor polynomials of sin of delta
+    to the power 2 terms - 1 and of cos of delta to the power 2 terms: to rounding for
+    |delta| <= 0.05 with 4 terms (a limited Newton step; the remainders 0.05^9/9! = 5e-18 and
+    0.05^10/10! = 3e-20) and |delta| <= 1 with 9 (1/19! = 8e-18 and 1/20! = 4e-19), below half an
+    ulp of 1 (1.1e-16): a few multiplications where sin and cos of the angle itself cost a
+    library call each."""
     d2 = delta * delta
     s, c = delta * _taylor(d2, terms, 1), _taylor(d2, terms + 1, 0)
     return sin * c + cos * s, cos * c - sin * s
 
 
-NEWTON_TERMS, STAGE_TERMS = 5, 10
+NEWTON_TERMS, STAGE_TERMS = 4, 9
 """Taylor terms of :func:`rotate` for a Newton step (|delta| <= MAX_NEWTON_STEP) and from one RK4
 stage's foot angle to the next (|delta| <= MAX_EXTRAPOLATION plus the leg angle's change over
 half a step; the runners refuse leg angles that change by more than 0.5 rad in that time)."""

@@ -159,18 +159,19 @@ def patch_share(phi: sp.Expr, b: sp.Expr, inv_extent: sp.Expr, R_heel: sp.Expr, 
     return Smootherstep((phi - b) * inv_extent / (heel + toe) + heel / (heel + toe))
 
 
-def stiffness(c: "sole.Contact", root: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-    """K_H and the viscous coefficient of the contact ``c``: of its sphere (sphere mode), of its arc
-    (mode sharp), or blended over the arcs by :func:`patch_share` (the coefficient like K_H)."""
+def arc_stiffnesses() -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """K_H and the viscous coefficient of each arc (of its spheres, sphere mode)."""
+    K = [hertz_stiffness(a[2]) for a in parameters.arcs()]
+    return K, [viscous_coefficient(k) for k in K]
+
+
+def patch_shares(c: "sole.Contact", root: sp.Expr) -> list[sp.Expr]:
+    """Per junction, the share of the contact patch beyond it (:func:`patch_share`): the stiffness
+    of the blended modes is K_1 + sum_j share_j (K_(j+1) - K_j), the viscous coefficient alike."""
     radii = [a[2] for a in parameters.arcs()]
-    K = [hertz_stiffness(R) for R in radii]
-    visc = [viscous_coefficient(k) for k in K]
-    if not c.arcs or c.sharp:
-        return c.select(K), c.select(visc)
     inv_extent = 1 / patch_extent(root)
-    shares = [patch_share(c.normal_angle, b, inv_extent, radii[j], radii[j + 1])
-              for j, b in enumerate(sole.junction_angles())]
-    return tuple(v[0] + sp.Add(*[f * (v[j + 1] - v[j]) for j, f in enumerate(shares)]) for v in (K, visc))
+    return [patch_share(c.normal_angle, b, inv_extent, radii[j], radii[j + 1])
+            for j, b in enumerate(sole.junction_angles())]
 
 
 def hysteresis_factor() -> sp.Expr:
@@ -191,18 +192,35 @@ def contact_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, visc
     """Contact force F_C (Hertz plus the selected damping law), never pulling: F_C >= 0.
 
     ``d``, ``root`` from :func:`penetration`; ``K_H`` and ``viscous`` (the coefficient of
-    :func:`viscous_coefficient`) of the active contact, from :func:`stiffness`. With ``smooth``
+    :func:`viscous_coefficient`) of the contact (:func:`active_contact_force` writes the active
+    contact's with :func:`damped_force` directly). With ``smooth``
     (smooth contact mode) the maximum is the smooth :func:`smooth_max0`.
     """
+    return _positive(damped_force(d, root, ddelta, K_H, viscous), SMOOTH_FORCE, smooth)
+
+
+def damped_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, viscous: sp.Expr) -> sp.Expr:
+    """The Hertz force with the selected damping law, before :func:`contact_force` keeps it from
+    pulling: linear in (``K_H``, ``viscous``)."""
     s = parameters.SYMBOLS
     is_viscous = sp.Piecewise((1, s["law"] < sp.Rational(1, 2)), (0, True))
-    damped = (hertz_force(d, root, K_H) * (1 + hysteresis_factor() * ddelta / s["v_impact"])
-              + is_viscous * viscous_damping(root, viscous) * ddelta)
-    return _positive(damped, SMOOTH_FORCE, smooth)
+    return (hertz_force(d, root, K_H) * (1 + hysteresis_factor() * ddelta / s["v_impact"])
+            + is_viscous * viscous_damping(root, viscous) * ddelta)
 
 
 def active_contact_force(delta: sp.Expr, ddelta: sp.Expr, c: "sole.Contact") -> sp.Expr:
-    """F_C of the contact ``c`` at the penetration ``delta`` and its rate ``ddelta``."""
+    """F_C of the contact ``c`` at the penetration ``delta`` and its rate ``ddelta``.
+
+    Written with the linearity of :func:`damped_force` in the stiffness: the force of each arc
+    (sharp, spheres: the active one's chosen), or blended as that of the first arc plus each
+    patch share times the damped force of the stiffness steps (K_(j+1) - K_j, ...): the forces of
+    one penetration are computed once, for Eq. 6's every Newton step and every arc junction."""
     d, root = penetration(delta, c.smooth)
-    K, visc = stiffness(c, root)
-    return contact_force(d, root, ddelta, K, visc, c.smooth)
+    K, visc = arc_stiffnesses()
+    if not c.arcs or c.sharp:
+        return c.select([_positive(damped_force(d, root, ddelta, k, v), SMOOTH_FORCE, c.smooth)
+                         for k, v in zip(K, visc)])
+    damped = damped_force(d, root, ddelta, K[0], visc[0]) + sp.Add(*[
+        f * damped_force(d, root, ddelta, K[j + 1] - K[j], visc[j + 1] - visc[j])
+        for j, f in enumerate(patch_shares(c, root))])
+    return _positive(damped, SMOOTH_FORCE, c.smooth)

@@ -24,19 +24,27 @@ _RELATIONS: dict[type, Callable] = {
 class Translator:
     """Translate SymPy expressions over ``symbols`` into CasADi expressions over ``values``."""
 
-    def __init__(self, mapping: dict[sp.Symbol, ca.SX], constants: frozenset[sp.Symbol] = frozenset()):
+    def __init__(self, mapping: dict[sp.Symbol, ca.SX], constants: frozenset[sp.Symbol] = frozenset(),
+                 fast: frozenset[sp.Symbol] = frozenset()):
         self._memo: dict[sp.Basic, ca.SX] = dict(mapping)
         self._constants = constants
+        self._fast = fast
 
-    def _split(self, e: sp.Basic, op: Callable) -> ca.SX:
+    def _split(self, e: sp.Basic, op: Callable, sums: bool) -> ca.SX:
         """A sum (product) as the part of ``constants`` alone (one value of the constants, hoisted
         out of a step by derive.c_printer) and the part that varies, each folded on its own, then
         combined: one operation per varying term (factor), and the varying part the same value in
-        every expression that shares it (the Hertz force of each arc, K_H times one product)."""
-        fixed = [self(a) for a in e.args if a.free_symbols <= self._constants]
-        varying = [self(a) for a in e.args if not a.free_symbols <= self._constants]
-        parts = [_fold(x, op) for x in (fixed, varying) if x]
-        return _fold(parts, op)
+        every expression that shares it (the Hertz force of each arc, K_H times one product). A
+        sum's varying part is split further into the terms free of the ``fast`` symbols (those of
+        an inner loop: Eq. 6's unknown, which each Newton step changes), folded first and so
+        computed once outside the loop, and the rest (products keep one varying part: split
+        alike, they measured more instructions per step once compiled, the loop's values
+        living longer)."""
+        tiers: tuple[list, list, list] = ([], [], [])
+        for a in e.args:
+            free = a.free_symbols
+            tiers[0 if free <= self._constants else 2 if sums and free & self._fast else 1].append(self(a))
+        return _fold([_fold(x, op) for x in tiers if x], op)
 
     def bind(self, symbol: sp.Symbol, value: ca.SX) -> None:
         """Give ``symbol`` a CasADi value (before translating expressions that hold it)."""
@@ -64,9 +72,9 @@ class Translator:
         if hasattr(e, "casadi"):       # ... or its own CasADi operation
             return e.casadi(*[self(a) for a in e.args])
         if isinstance(e, sp.Add):
-            return self._split(e, lambda a, b: a + b)
+            return self._split(e, lambda a, b: a + b, True)
         if isinstance(e, sp.Mul):
-            return self._split(e, lambda a, b: a * b)
+            return self._split(e, lambda a, b: a * b, False)
         args = [self(a) for a in e.args]
         if isinstance(e, sp.Pow):
             return _power(e, args)
