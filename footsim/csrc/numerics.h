@@ -56,11 +56,15 @@ static inline double footsim_cos(double x) {
   return c;
 }
 
-/* sqrt as the one SSE2 instruction sqrtsd where there is SSE2 (correctly rounded, as sqrt; without
- * libm's test of the argument for errno, a compare and a branch at each root), sqrt elsewhere. */
-#if defined(__SSE2__)
-#include <emmintrin.h>
-static inline double footsim_sqrt(double x) { return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_set_sd(x), _mm_set_sd(x))); }
+/* sqrt as the one instruction sqrtsd where GCC or clang compile for SSE2 (correctly rounded, as
+ * sqrt; without libm's test of the argument for errno, a compare and a branch at each root), sqrt
+ * elsewhere. */
+#if defined(__SSE2__) && defined(__GNUC__)
+static inline double footsim_sqrt(double x) {
+  double r;
+  __asm__("sqrtsd %1, %0" : "=x"(r) : "xm"(x));
+  return r;
+}
 #else
 #include <math.h>
 static inline double footsim_sqrt(double x) { return sqrt(x); }
