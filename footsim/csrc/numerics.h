@@ -56,4 +56,18 @@ static inline double footsim_cos(double x) {
   return c;
 }
 
+/* sqrt as the one instruction sqrtsd where GCC or clang compile for SSE2 (correctly rounded, as
+ * sqrt; without libm's test of the argument for errno, a compare and a branch at each root), sqrt
+ * elsewhere. */
+#if defined(__SSE2__) && defined(__GNUC__)
+static inline double footsim_sqrt(double x) {
+  double r;
+  __asm__("sqrtsd %1, %0" : "=x"(r) : "xm"(x));
+  return r;
+}
+#else
+#include <math.h>
+static inline double footsim_sqrt(double x) { return sqrt(x); }
+#endif
+
 #endif /* FOOTSIM_NUMERICS_H */
