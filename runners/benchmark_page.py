@@ -51,8 +51,11 @@ def _targets(parts: dict[str, Any]) -> list[str]:
                          {True: "met", False: "**missed**", None: "not measured"}[t["met"]]])
     s = parts.get("benchmark_step")
     if isinstance(s, dict):
-        rows.append(["generated step / hand-written step", f"<= {s['step_ratio_target']:g}", f"{s['step_ratio']:.3f}",
-                     "met" if s["step_ratio"] <= s["step_ratio_target"] else "**missed**"])
+        for mode, m in s["step_modes"].items():
+            for what, key in (("time", "ratio"), ("instructions", "instruction_ratio")):
+                if key in m:
+                    rows.append([f"generated / hand-written {mode} step, {what}", f"<= {s['step_ratio_target']:g}",
+                                 f"{m[key]:.3f}", "met" if m[key] <= s["step_ratio_target"] else "**missed**"])
     i = parts.get("benchmark_identify")
     if isinstance(i, dict):
         rows.append([f"identification, 4 parameters, {i['samples']} samples", f"< {i['identify_target_s']:g} s",
@@ -72,18 +75,8 @@ def _targets(parts: dict[str, Any]) -> list[str]:
 
 
 def _step(s: dict) -> list[str]:
-    return ["## The generated RK4 step against a hand-written one", "",
-            f"The preset's walk through both steps in one process, interleaved, best of {s['step_repeats']} each "
-            f"(`runners/benchmark_step.py`; gcc {s['step_compiler_flags']}):", "",
-            *_table(["step", "ns per step"], [
-                ["generated (`generated/footsim_model.c`)", f"{s['step_generated_ns']:.0f}"],
-                ["hand-written (`runners/reference/handwritten_step.c`)", f"{s['step_handwritten_ns']:.0f}"]]),
-            "", f"Ratio generated / hand-written: {s['step_ratio']:.3f}; their outputs agree to "
-            f"{s['step_outputs_max_abs_difference']:.2g} (peak contact force {s['step_peak_force_N']:.1f} N).", "",
-            "The step's speed comes from the translation (`derive/c_printer.py`): parameter-only expressions "
-            "(K_H per arc, E*, the damping coefficients) hoisted into a per-run vector, `x^1.5` as `x sqrt(x)`, "
-            "min/max/select inlined, sin and cos of the foot angle advanced by Taylor rotations from the last "
-            "step, and Newton on Eq. 6 warm-started from the previous stage."]
+    import benchmark_step   # runners/ is on the path of runners/benchmark.py, which renders this page
+    return benchmark_step.markdown(s)
 
 
 def _stance(b: dict) -> list[str]:
