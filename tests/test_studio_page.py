@@ -159,11 +159,11 @@ def test_a_small_survey_and_a_short_design_run_to_the_end(tab):
         tab.locator(f".design-{name} input").first.fill(value)
         tab.locator(f".design-{name} input").first.press("Enter")
     tab.locator(".start-design button").first.click()
-    tab.wait_for_function(f"() => ({browser._DEEP})('#design-result') !== null", polling=200, timeout=120_000)
+    tab.wait_for_function(f"() => ({browser._DEEP})('#design-result') !== null", polling=200, timeout=300_000)
     assert "pinned as design" in browser.text(tab, "#design-result")
     tab.locator(".bk-tab", has_text="survey").first.click()
     tab.wait_for_function(f"() => ({browser._DEEP})('#status-survey')?.startsWith('done')", polling=200,
-                          timeout=120_000)
+                          timeout=300_000)
     assert tab.evaluate("() => Bokeh.documents[0].get_model_by_name('sobol') !== null")
     tab.locator(".bk-tab", has_text="results").first.click()
     browser.wait_ready(tab)

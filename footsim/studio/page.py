@@ -37,6 +37,8 @@ class Page:
         self.scheduler = scheduler
         self.frame = 0
         self._drawn_sole: dict[str, float] = {}
+        self._pending: dict[str, float | str] = {}
+        self._scheduled = False
         s = self.session
         self.plots = Plots()
         self.animation = Animation()
@@ -144,7 +146,22 @@ class Page:
         self.refresh()
 
     def _set(self, name: str, value: float | str) -> None:
-        self._run(lambda: self.session.set(name, value))
+        """A parameter's change; the changes that arrive together (a dragged slider's) are simulated
+        once, with the latest values, at the document's next tick."""
+        self._pending[name] = value
+        doc = pn.state.curdoc
+        if doc is None or doc.session_context is None:
+            self._flush()
+        elif not self._scheduled:
+            self._scheduled = True
+            doc.add_next_tick_callback(self._flush)
+
+    def _flush(self) -> None:
+        self._scheduled = False
+        pending, self._pending = self._pending, {}
+        if pending:
+            self.session.overrides.update(pending)
+            self._run(self.session.update)
 
     def _set_sole(self, name: str, value: float | str) -> None:
         if isinstance(value, str):
