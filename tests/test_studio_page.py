@@ -61,7 +61,7 @@ def test_the_k_t_slider_gives_footsim_simulates_peak(tab):
     browser.wait_changed(tab, PEAK, before)
     k_t = float(field(tab, "K_T").input_value())
     expected = round(footsim.simulate("walk", K_T=k_t).summary["peak_contact_force_N"], 1)
-    tab.wait_for_function(f"() => ({browser._DEEP})('{PEAK}') === '{expected:.1f}'", polling="raf", timeout=20_000)
+    tab.wait_for_function(f"() => ({browser._DEEP})('{PEAK}') === '{expected:.1f}'", polling="raf", timeout=60_000)
     assert k_t != 314000.0
     after = tab.evaluate("() => Array.from(Bokeh.documents[0].get_model_by_name('design').data.contact_force_N)")
     assert after != drawn

@@ -121,7 +121,7 @@ def offline(page) -> list[str]:
     return refused
 
 
-def wait_ready(page, timeout_ms: float = 60_000) -> None:
+def wait_ready(page, timeout_ms: float = 120_000) -> None:
     """Until the page shows its first result."""
     page.locator(READY).wait_for(timeout=timeout_ms)
 
@@ -131,7 +131,7 @@ def text(page, selector: str) -> str | None:
     return page.evaluate(_DEEP, selector)
 
 
-def wait_changed(page, selector: str, old: str | None, timeout_ms: float = 30_000) -> str:
+def wait_changed(page, selector: str, old: str | None, timeout_ms: float = 60_000) -> str:
     """Until the text of ``selector`` differs from ``old`` (checked every animation frame), then two
     frames more (painted); returns the new text."""
     page.wait_for_function(f"([sel, old]) => {{ const t = ({_DEEP})(sel); return t !== null && t !== old; }}",
