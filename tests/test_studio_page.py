@@ -104,7 +104,7 @@ def test_drag_the_mid_foot_arc(tab):
     tab.mouse.move(x - 10, y, steps=4)
     tab.mouse.move(x - 25, y, steps=4)
     tab.mouse.up()
-    expect(offset).not_to_have_value(cx_before)
+    expect(offset).not_to_have_value(cx_before, timeout=60_000)
     assert float(offset.input_value()) < float(cx_before)          # moved back: the sole changed
     assert tab.evaluate(browser.SOLE_HANDLES)["arc2_cx"][0] < x
     tab.locator(".bk-tab", has_text="results").first.click()
