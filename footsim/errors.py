@@ -2,11 +2,11 @@
 
     raise InputError("walk.mot: $stance 4 asked for, but the recording holds 3 usable stances")
     str(exc)                              # 'walk.mot: stance 4 asked for, ...'    (the Python argument)
-    exc.render({"stance": "--stance"})    # 'walk.mot: --stance 4 asked for, ...'  (the command line's flag)
+    exc.render()                          # 'walk.mot: --stance 4 asked for, ...'  (the command line's flag)
 
 The library names the arguments of its functions (``$mass``, ``$fit``, ``$stance``): a caller of
 ``footsim.identify(..., mass=70)`` reads ``mass``, never a flag it did not type. The command line
-(footsim.cli) renders the same message with its flags.
+(footsim.cli) and the studio's page render the same message with its flags (:data:`FLAGS`).
 """
 from __future__ import annotations
 
@@ -14,6 +14,10 @@ import re
 from collections.abc import Mapping
 
 _ARGUMENT = re.compile(r"\$([A-Za-z_][A-Za-z0-9_]*)")
+
+FLAGS = {"source": "--inputs", "zero": "--no-zero", "mass_sd": "--mass KG:SD"}
+"""The command line's flag for each library argument whose flag is not ``--`` and its name (dashes for
+underscores): :meth:`InputError.render`'s default, for the command line and the studio's page alike."""
 
 
 class InputError(Exception):
@@ -36,7 +40,7 @@ class InputError(Exception):
         """The library arguments the message names, in order."""
         return tuple(dict.fromkeys(_ARGUMENT.findall(self.template)))
 
-    def render(self, flags: Mapping[str, str]) -> str:
+    def render(self, flags: Mapping[str, str] = FLAGS) -> str:
         """The message with each ``$name`` written as ``flags[name]`` (default ``--name`` with dashes)."""
         return _ARGUMENT.sub(lambda m: flags.get(m[1], "--" + m[1].replace("_", "-")), self.template)
 

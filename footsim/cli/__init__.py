@@ -22,10 +22,10 @@ import argparse
 import importlib
 import sys
 
-from footsim.cli.common import FLAGS, Parser, add_recording_options, flags, run
+from footsim.cli.common import Parser, add_recording_options, flags, run
 from footsim.errors import InputError
 
-__all__ = ["main", "run", "flags", "FLAGS", "Parser", "add_recording_options", "COMMANDS"]
+__all__ = ["main", "run", "flags", "Parser", "add_recording_options", "COMMANDS"]
 
 COMMANDS = {
     "simulate": "the paper's cases, or one stance of a file: table, CSV, figures",

@@ -20,17 +20,13 @@ from typing import Callable
 from footsim.errors import DivergenceError, InputError, StaleBuildError
 
 
-FLAGS = {"source": "--inputs", "zero": "--no-zero", "mass_sd": "--mass KG:SD"}
-"""The command line's flag for each library argument whose flag is not ``--`` and its name."""
-
-
 @contextmanager
 def flags() -> Iterator[None]:
     """Library errors raised inside re-raised with the command line's flags for the arguments they name."""
     try:
         yield
     except InputError as exc:
-        raise InputError(exc.render(FLAGS)) from None
+        raise InputError(exc.render()) from None
 
 
 class Parser(argparse.ArgumentParser):
@@ -109,7 +105,7 @@ def run(main: Callable[[], int], out_dir: Path | None = None) -> None:
         if not _expected(exc):
             raise
         _remove_new(out_dir, existed)
-        message = exc.render(FLAGS) if isinstance(exc, InputError) else str(exc)
+        message = exc.render() if isinstance(exc, InputError) else str(exc)
         print(f"error: {message}", file=sys.stderr)
         sys.exit(2)
     sys.exit(code)

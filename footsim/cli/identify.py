@@ -57,8 +57,8 @@ import math
 import sys
 from pathlib import Path
 
-from footsim.cli.common import FLAGS, Parser, flags, frequency
-from footsim.errors import InputError
+from footsim.cli.common import Parser, flags, frequency
+from footsim.errors import FLAGS, InputError
 from footsim.fitting import coordinates
 from footsim.recordings.options import RecordingOptions
 

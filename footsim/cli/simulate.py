@@ -29,18 +29,6 @@ from footsim.errors import InputError
 from footsim.model import output, params, simulation
 from footsim.model.paper import PEAK_FORCES_N, TARGETS
 
-SUMMARY_ROWS = (
-    # (summary key, label, unit, format)
-    ("peak_contact_force_N", "peak contact force", "N", ".1f"),
-    ("impact_factor_pct", "impact factor", "%", ".1f"),
-    ("theta2_min_deg", "theta2 minimum", "deg", ".2f"),
-    ("theta2_max_deg", "theta2 maximum", "deg", ".2f"),
-    ("body_displacement_peak_mm", "peak body displacement q3", "mm", ".2f"),
-    ("foot_displacement_peak_mm", "peak foot displacement q1", "mm", ".2f"),
-    ("eq6_residual_max_Nm", "largest Eq. 6 residual", "N m", ".3g"),
-)
-
-
 def table(results: dict[str, simulation.Result], preset: str) -> str:
     """Ours against the paper's, for the cases that ran, and whether each is within its band."""
     summaries = {c: r.summary for c, r in results.items()}
@@ -62,7 +50,7 @@ def table(results: dict[str, simulation.Result], preset: str) -> str:
 def stance_table(r: simulation.Result) -> str:
     """The summary of one stance (there is no paper number to compare with)."""
     lines = [f"{'quantity':34s} {'value':>9s}  unit"]
-    lines += [f"{label:34s} {r.summary[key]:9{fmt}}  {unit}" for key, label, unit, fmt in SUMMARY_ROWS]
+    lines += [f"{label:34s} {r.summary[key]:9{fmt}}  {unit}" for key, label, unit, fmt in simulation.SUMMARY_ROWS]
     return "\n".join(lines)
 
 

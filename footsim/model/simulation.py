@@ -217,6 +217,19 @@ def summarize(r: Result) -> dict[str, float]:
                    np.any((theta < lo) | (theta > hi)), r.values)
 
 
+SUMMARY_ROWS = (
+    # (summary key, label, unit, format): the table of a stance that footsim simulate and the studio show
+    ("peak_contact_force_N", "peak contact force", "N", ".1f"),
+    ("impact_factor_pct", "impact factor", "%", ".1f"),
+    ("theta2_min_deg", "theta2 minimum", "deg", ".2f"),
+    ("theta2_max_deg", "theta2 maximum", "deg", ".2f"),
+    ("body_displacement_peak_mm", "peak body displacement q3", "mm", ".2f"),
+    ("foot_displacement_peak_mm", "peak foot displacement q1", "mm", ".2f"),
+    ("eq6_residual_max_Nm", "largest Eq. 6 residual", "N m", ".3g"),
+)
+"""The rows of a stance's summary as the command line and the studio print them."""
+
+
 def summary(peak: float, theta2_min: float, theta2_max: float, q3_max: float, q1_max: float,
             residual_max: float, left_sole: bool, values: dict[str, float]) -> dict[str, float]:
     """summary.json from a stance's extremes (SI: N, rad, m, N m), as :func:`summarize` and the

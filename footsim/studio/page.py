@@ -20,7 +20,7 @@ from footsim.studio import export, knobs, table, uploads
 from footsim.studio.animation import FRAMES, Animation
 from footsim.studio.parameters_panel import Control, ParametersPanel, text
 from footsim.studio.plots import Plots
-from footsim.studio.session import ARCS, CASES, FLAGS, Session
+from footsim.studio.session import ARCS, CASES, Session
 from footsim.studio.sole_drawing import SoleDrawing, dragged, handle_points
 
 CSS = """
@@ -188,7 +188,7 @@ class Page:
         try:
             self.session.pin()
         except InputError as exc:
-            self.session.error = exc.render(FLAGS)
+            self.session.error = exc.render()
         self.refresh()
 
     def _clear(self) -> None:
@@ -201,7 +201,7 @@ class Page:
         try:
             upload = uploads.save(filename or "upload", data)
         except InputError as exc:
-            self.session.error = exc.render(FLAGS)
+            self.session.error = exc.render()
             self.refresh()
             return
         self.session.use_upload(upload)

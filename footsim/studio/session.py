@@ -27,9 +27,6 @@ from footsim.studio.uploads import Upload
 
 CASES = (*simulation.CASES, "file")
 """The paper's cases, or ``file``: the uploaded recording or inputs table."""
-FLAGS = {"source": "--inputs", "zero": "--no-zero"}
-"""The command line's flags of the library arguments whose flag is not ``--`` and the name
-(those of footsim.cli.common.FLAGS a page can meet; the studio does not import footsim.cli)."""
 MAX_BASELINES = 5
 """Baselines a page holds at once (each is a dashed line on every plot and a column of the table)."""
 ARCS = tuple(f"arc{i}_{k}" for i in range(1, 4) for k in ("cx", "cy", "R", "phi_a", "phi_b"))
@@ -144,7 +141,7 @@ class Session:
         try:
             self.options = RecordingOptions(**{**self.options.__dict__, **options}).checked()
         except InputError as exc:
-            self.error = exc.render(FLAGS)
+            self.error = exc.render()
             return False
         return self.update()
 
@@ -192,7 +189,7 @@ class Session:
             values = self.values()
             self.result, self.walk, self.warnings = self._simulate(values)
         except (InputError, DivergenceError) as exc:
-            self.error = exc.render(FLAGS) if isinstance(exc, InputError) else str(exc)
+            self.error = exc.render() if isinstance(exc, InputError) else str(exc)
             return False
         self.error, self.good = None, values
         self._update_baselines()

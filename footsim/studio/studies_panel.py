@@ -22,7 +22,7 @@ from bokeh.plotting import figure
 from footsim.errors import InputError
 from footsim.fitting.coordinates import parse_bounds
 from footsim.studio import jobs
-from footsim.studio.session import FLAGS, Session
+from footsim.studio.session import Session
 
 POLL_MS = 250
 """How often a running job's progress is read."""
@@ -58,7 +58,7 @@ class Study:
             arguments = self.arguments()
             self.job = self.runner.jobs.start(self.kind, arguments)
         except (InputError, jobs.JobError) as exc:
-            self._say(f"error: {exc.render(FLAGS) if isinstance(exc, InputError) else exc}", "error")
+            self._say(f"error: {exc.render() if isinstance(exc, InputError) else exc}", "error")
             return
         self.start.disabled, self.cancel.disabled, self.progress.value = True, False, 0
         self._say("starting", "running")

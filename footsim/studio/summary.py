@@ -9,18 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from footsim.model.paper import PEAK_FORCES_N, TARGETS
-from footsim.model.simulation import Result
-
-ROWS = (
-    # (summary key, label, unit, format): footsim simulate's table of a stance
-    ("peak_contact_force_N", "peak contact force", "N", ".1f"),
-    ("impact_factor_pct", "impact factor", "%", ".1f"),
-    ("theta2_min_deg", "theta2 minimum", "deg", ".2f"),
-    ("theta2_max_deg", "theta2 maximum", "deg", ".2f"),
-    ("body_displacement_peak_mm", "peak body displacement q3", "mm", ".2f"),
-    ("foot_displacement_peak_mm", "peak foot displacement q1", "mm", ".2f"),
-    ("eq6_residual_max_Nm", "largest Eq. 6 residual", "N m", ".3g"),
-)
+from footsim.model.simulation import SUMMARY_ROWS, Result
 
 
 @dataclass(frozen=True)
@@ -39,9 +28,9 @@ class Check:
 
 
 def rows(results: list[Result | None]) -> list[tuple[str, str, list[str]]]:
-    """(label, unit, formatted values) of :data:`ROWS` for each result ('' where there is none)."""
+    """(label, unit, formatted values) of :data:`footsim.model.simulation.SUMMARY_ROWS` for each result ('' where there is none)."""
     return [(label, unit, [format(r.summary[key], fmt) if r is not None else "" for r in results])
-            for key, label, unit, fmt in ROWS]
+            for key, label, unit, fmt in SUMMARY_ROWS]
 
 
 def checks(case: str, runs: list[tuple[Result | None, Result | None]]) -> list[Check]:

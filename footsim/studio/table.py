@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from html import escape
 
+from footsim.model.simulation import SUMMARY_ROWS
 from footsim.studio import summary
 from footsim.studio.plots import COLORS
 from footsim.studio.session import Session
@@ -30,7 +31,7 @@ def _head(session: Session, first: list[str]) -> str:
 def html(session: Session) -> str:
     """The table of the session's last good result and its baselines."""
     results = [session.result] + [b.result for b in session.baselines]
-    keys = [key for key, *_ in summary.ROWS]
+    keys = [key for key, *_ in SUMMARY_ROWS]
     out = [STYLE, '<table class="summary">', _head(session, ["quantity", "unit"])]
     for key, (label, unit, values) in zip(keys, summary.rows(results)):
         cells = [f'<td id="design-{key}">{values[0]}</td>'] + [f"<td>{v}</td>" for v in values[1:]]
