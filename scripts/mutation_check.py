@@ -12,6 +12,7 @@ starts.
     .venv/bin/python scripts/mutation_check.py                 # every mutation: docs/testing.md's table
     .venv/bin/python scripts/mutation_check.py --only rk4_weight --only e_star   # printed only
     .venv/bin/python scripts/mutation_check.py --all-tests     # the whole suite for every mutation
+    .venv/bin/python scripts/mutation_check.py --page-from out/mutations.json out/only.json   # the page from runs
 
 A run of every mutation with the control rewrites the mutation table of docs/testing.md (between
 its two markers) after each mutation, "not run" for those still to come; the failing tests in full
@@ -302,6 +303,20 @@ def write_page(page: Path, results: dict[str, dict], all_tests: bool) -> None:
     page.write_text(f"{head}{BEGIN}\n{body}{END}{tail}")
 
 
+def page_from(paths: list[Path], all_tests: bool) -> int:
+    """Write the page from the results of earlier runs (``--json`` files), e.g. a full run that
+    was stopped and ``--only`` runs of the rows it did not reach."""
+    results: dict[str, dict] = {}
+    for path in paths:
+        for name, r in json.loads(path.read_text()).items():
+            results.setdefault(name, r)
+    if CONTROL not in results:
+        raise SystemExit(f"none of {', '.join(map(str, paths))} holds the control row")
+    write_page(PAGE, results, all_tests)
+    print(f"{verdict(results)}\ntable written into {PAGE}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", action="append", choices=[m.name for m in MUTATIONS],
@@ -312,7 +327,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--worktree", action="store_true", help="mutate a copy of the working tree as it is, not of HEAD")
     ap.add_argument("--json", type=Path, default=ROOT / "out" / "mutations.json",
                     help="the failing tests of every row in full, rewritten after each row")
+    ap.add_argument("--page-from", type=Path, nargs="+", metavar="JSON",
+                    help="run nothing: write the page's table from these --json files of earlier runs (a row "
+                         "from the first file that has it; one of them must hold the control)")
     args = ap.parse_args(argv)
+    if args.page_from:
+        return page_from(args.page_from, args.all_tests)
     chosen = [m for m in MUTATIONS if not args.only or m.name in args.only]
     every = tuple(sorted(p.name for p in (ROOT / "tests").glob("test_*.py")))
     selection = lambda m: every if args.all_tests else m.tests  # noqa: E731
