@@ -211,10 +211,17 @@ def _survey(r: dict) -> list[str]:
             f"are {same} to the local ones."]
 
 
+def _coverage(r: dict) -> list[str]:
+    import benchmark_coverage   # runners/ is on the path of runners/benchmark.py, which renders this page
+    return ["## Coverage of the identification's intervals", "",
+            "Also written into docs/identification.md's \"Coverage, checked\" section "
+            "(`runners/benchmark_coverage.py`):", "", benchmark_coverage.markdown(r)]
+
+
 def render(parts: dict[str, Any], machine: dict) -> str:
     """The Markdown page of one run: the targets, then every section measured (the error where one failed)."""
     drawn = {"benchmark_step": _step, "benchmark": lambda r: _stance(r) + [""] + _derive(r), "startup": _startup,
-             "benchmark_identify": _identify, "benchmark_survey": _survey}
+             "benchmark_identify": _identify, "benchmark_survey": _survey, "benchmark_coverage": _coverage}
     lines = ["# Performance", "",
              f"`{COMMAND}` (`runners/benchmark.py`) measured every figure on this page and rewrites the page at "
              "every run; the numbers in full go to `out/benchmark.json`. No test is timed. " + _machine(machine), ""]
