@@ -3,11 +3,11 @@ Design a sole
 =============
 
 ``footsim design`` searches the sole's arcs and the foot's stiffnesses for the lowest peak contact
-force of the walk, within constraints on the ankle angle, the displacements, the sole's length
-and the numerics (:doc:`../design`): differential evolution over the batch runner, a whole
-generation of designs in one compiled call per case. The same search from Python, kept short
-here (a small population and few generations; ``footsim design`` runs up to 300 generations of
-15 designs per variable, about 7 s).
+force of the walk, within constraints on the ankle angle, the displacements, the sole's length,
+the numerics and the impact and running cases' peaks (at most the preset's; :doc:`../design`):
+differential evolution over the batch runner, a whole generation of designs in one compiled call
+per case. The same search from Python, kept short here (a small population and few generations;
+``footsim design`` runs up to 300 generations of 15 designs per variable, about 100 000 stances).
 """
 import os
 
