@@ -208,7 +208,11 @@ def _survey(r: dict) -> list[str]:
     return ["## Survey", "", f"{n} walk stances, E and K_T varied (Latin hypercube), whole `survey.py` processes "
             "(`runners/benchmark_survey.py`):", "", *_table(["run", "wall [s]", "of which"], rows), "",
             f"The survey is {r['survey_speedup_vs_simulate_loop']:.1f}x faster than the loop; the cluster's rows "
-            f"are {same} to the local ones."]
+            f"are {same} to the local ones.", "",
+            f"The lane-batched kernel alone ({r['survey_batch_stances']} walk stances a call, best of 5), ns per RK4 "
+            "step per stance:", "",
+            *_table(["junction, threads", "ns per step per stance"],
+                    [[k, f"{v:.0f}"] for k, v in r["survey_batch_ns_per_step_per_stance"].items()])]
 
 
 def _coverage(r: dict) -> list[str]:

@@ -10,6 +10,8 @@ In one run, side by side:
   the same survey (one compiled call per stance, its 7501 x 14 outputs back in Python), per stance.
 * ``cluster``: the same survey with ``--workers 2`` (a Dask LocalCluster of 2 processes, one thread
   each), whole process, and whether its samples.csv equals the local one byte for byte.
+* ``batch``: the lane-batched kernel alone (footsim.model.batch.summaries), ns per RK4 step per
+  stance, for the patch (tangent) and sharp junctions, on one thread and on every core.
 
 The ``run`` times are the runner's own "ran N stances in S s" (the chunks alone). Targets: the
 local survey under 10 s; the cluster within 1.5 times the local survey (whole processes).
@@ -20,6 +22,8 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
+import os
 import re
 import subprocess
 import sys
@@ -66,6 +70,26 @@ def _loop(samples_csv: Path, n: int) -> float:
     return (time.perf_counter() - start) / len(values)
 
 
+BATCH_STANCES = 256
+"""Walk stances per batch call when the lane kernel's time per RK4 step per stance is measured."""
+
+
+def _batch_ns(junction: str, threads: int, repeats: int = 5) -> float:
+    """The batch runner's best wall time [ns] per RK4 step per stance over ``repeats`` calls of
+    :data:`BATCH_STANCES` walk stances (E varied) in one contact mode, on ``threads`` threads."""
+    from footsim.model import batch, params
+    values = [params.load(None, [f"E={4e6 + 2e6 * k / (BATCH_STANCES - 1)!r}", f"junction={junction}"])
+              for k in range(BATCH_STANCES)]
+    steps = int(round(values[0]["T"] / values[0]["dt"]))
+    batch.summaries("walk", values[:8], threads=threads)
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        batch.summaries("walk", values, threads=threads)
+        best = min(best, time.perf_counter() - start)
+    return 1e9 * best / (steps * BATCH_STANCES)
+
+
 def run(samples: int = SAMPLES) -> dict:
     with tempfile.TemporaryDirectory(prefix="footsim-bench-survey-") as tmp:
         local = _survey(Path(tmp) / "local", samples)
@@ -73,7 +97,12 @@ def run(samples: int = SAMPLES) -> dict:
         rows = {name: (Path(tmp) / name / "samples.csv") for name in ("local", "cluster")}
         same = rows["local"].read_bytes() == rows["cluster"].read_bytes()
         per_stance = _loop(rows["local"], min(LOOP, samples))
+    threads = os.cpu_count() or 1
+    batch_ns = {f"{junction}, {n} thread{'s' * (n > 1)}": _batch_ns(junction, n)
+                for junction in ("patch", "sharp") for n in sorted({1, threads})}
     return {
+        "survey_batch_stances": BATCH_STANCES,
+        "survey_batch_ns_per_step_per_stance": batch_ns,
         "survey_stances": samples,
         "survey_wall_s": local["wall_s"],
         "survey_run_s": local["run_s"],
@@ -106,6 +135,8 @@ def table(r: dict) -> str:
         "chunks)"
         f"   {r['survey_cluster_ratio']:.2f}x local (chunks {r['survey_cluster_run_ratio']:.2f}x), target <= "
         f"{CLUSTER_RATIO:g}x: {yes[r['survey_cluster_target_met']]}; rows identical: {r['survey_cluster_identical']}",
+        f"  batch kernel        ns per RK4 step per stance ({r['survey_batch_stances']} walk stances a call, "
+        "best of 5): " + ", ".join(f"{k} {v:.0f}" for k, v in r["survey_batch_ns_per_step_per_stance"].items()),
     ])
 
 
