@@ -58,10 +58,9 @@ def dask_cluster(tmp_path: Path, *worker_args: str) -> Iterator[str]:
         with Client(address, timeout=30) as client:
             client.wait_for_workers(1, timeout=60)
         yield address
-    finally:
+    finally:   # the worker first, while its scheduler is still there to hear it leave
         for p in reversed(procs):
             p.terminate()
-        for p in procs:
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
