@@ -121,16 +121,8 @@ class StanceWindow:
             t, w = self.weight_share(T, shift, unclipped=True)
             inp = prescribed.Inputs(inp.time, com_mod.effective_share(w, t, T, com, g), inp.theta1)
         if self.leg_time is not None:
-            inp = measured_leg_angle(inp, self.leg_time - shift, self.leg_angle)
+            inp = prescribed.with_leg_angle(inp, self.leg_time - shift, self.leg_angle)
         return inp
-
-
-def measured_leg_angle(inp: prescribed.Inputs, t: np.ndarray, theta1: np.ndarray) -> prescribed.Inputs:
-    """``inp`` with its leg angle from the table ``t`` (after the model's start [s]), ``theta1``
-    [rad], on the union of both time grids within ``inp``'s span (held at its ends beyond the table)."""
-    inside = (t > inp.time[0]) & (t < inp.time[-1])
-    time = np.union1d(inp.time, t[inside])
-    return prescribed.Inputs(time, np.interp(time, inp.time, inp.weight_share), np.interp(time, t, theta1))
 
 
 def noise_sigma(force: np.ndarray) -> float:

@@ -19,7 +19,7 @@ from bokeh.models import ColumnDataSource
 from bokeh.plotting import figure
 
 from footsim.model.simulation import Result
-from footsim.studio.sole_drawing import outline
+from footsim.studies.design_figures import sole_outline
 
 FRAMES = 121
 SHANK_M = 0.25
@@ -39,7 +39,7 @@ def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
     c = r.channels
     th1, th2, q1, force = (float(c[n][i]) for n in ("theta1_rad", "theta2_rad", "q1_m", "contact_force_N"))
     theta = th1 + th2
-    x, y = outline(r.values)
+    x, y = sole_outline(r.values)
     cos, sin = math.cos(theta), math.sin(theta)
     gx, gy = x * cos - y * sin, x * sin + y * cos       # foot frame to ground frame, about the ankle
     ankle_y = -float(np.min(gy)) - q1

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from bokeh.models import ColumnDataSource, PointDrawTool
 from bokeh.plotting import figure
 
 from footsim.model.sole import N_ARCS, arc_point
+from footsim.studies.design_figures import sole_outline
 from footsim.studies.design_space import ankle_height
 
 HANDLES = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx")
@@ -27,17 +27,6 @@ HANDLES = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx")
 
 def _arc(values: dict[str, float], i: int) -> tuple[float, float, float, float, float]:
     return tuple(values[f"arc{i}_{k}"] for k in ("cx", "cy", "R", "phi_a", "phi_b"))
-
-
-def outline(values: dict[str, float], points: int = 60) -> tuple[np.ndarray, np.ndarray]:
-    """[m] The sole's outline in the foot frame, heel end to toe end."""
-    xs, ys = [], []
-    for i in range(1, N_ARCS + 1):
-        cx, cy, R, pa, pb = _arc(values, i)
-        phi = np.linspace(pa, pb, points)
-        xs.append(cx + R * np.cos(phi))
-        ys.append(cy + R * np.sin(phi))
-    return np.concatenate(xs), np.concatenate(ys)
 
 
 def handle_points(values: dict[str, float]) -> dict[str, list]:
@@ -86,7 +75,7 @@ class SoleDrawing:
 
     def show(self, values: dict[str, float], problems: list[str]) -> None:
         """Draw the sole of ``values`` (red when ``problems`` says it is not a sole)."""
-        x, y = outline(values)
+        x, y = sole_outline(values)
         self.line.data = {"x": list(1e3 * x), "y": list(1e3 * y)}
         self.outline.glyph.line_color = "#d62728" if problems else "#1f77b4"
         self.handles.data = handle_points(values)
