@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from footsim.fitting import identification, intervals, stance_windows, synthetic
+from footsim.fitting import autocorrelation, identification, stance_windows, synthetic
 from footsim.model import params
 from footsim.model.library import load
 
@@ -28,16 +28,16 @@ def truth() -> dict[str, float]:
 
 
 @cache
-def fit(samples: int, rho: float, seed: int):
+def fit(samples: int, rho: float, seed: int, nuisance: bool = False):
     """A recording of one stance of ``samples`` samples with AR(1) noise of lag-1 correlation
-    ``rho``, fitted from the truth: (result, problem)."""
+    ``rho``, fitted from the truth (with the stance's nuisances if ``nuisance``): (result, problem)."""
     rec, _ = synthetic.synthetic_recording(truth(), samples, 0.01, seed, lib=load(), noise_ar1=rho)
     values = dict(params.load(), dt=2e-4, M_max=truth()["M_max"])
     stances, _ = stance_windows.build(rec, values, truth()["M_max"] + truth()["m_p"], "all", len(NAMES))
-    problem = identification.FitProblem(stances, values, NAMES, load(), nuisance=False)
+    problem = identification.FitProblem(stances, values, NAMES, load(), nuisance=nuisance)
     start = np.array([c.z(truth()[c.name]) for c in problem.coords])
     result = identification.identify(stances, values, NAMES, load(), starts=[start], threads=1, intervals="wald",
-                                     nuisance=False)
+                                     nuisance=nuisance)
     return result, problem
 
 
@@ -103,14 +103,14 @@ def test_a_short_strongly_correlated_stance_is_not_determined():
         assert f"count as {n_eff:.3g} independent samples for {nz} fitted coordinates" in c.note
 
 
-@pytest.mark.xfail(strict=True, reason="the lag-1 correlation of 40 residuals of a true 0.99 is estimated at "
-                   "0.32-0.87 (seeds 0-9): biased low (the fit absorbs the slow noise, and the mean is removed), "
-                   "so that such a stance often counts as 9-20 independent samples and gets intervals")
 def test_short_strongly_correlated_stances_are_never_determined():
     """Whatever the noise draw: none of four 40-sample stances with AR(1) noise of 0.99 gets an
-    interval allowing for the correlation."""
+    interval allowing for the correlation (their residuals' lag-1 statistic is 0.45-0.87: 11-16
+    independent samples by the plain estimate). Fitted with the nuisances: without them the
+    random sub-sample heel strike leaves a misfit larger than the noise (norm 9-14 against 2-11
+    in units of sigma), and the residuals measure the misfit rather than the noise."""
     for seed in range(4):
-        result, _ = fit(40, 0.99, seed)
+        result, _ = fit(40, 0.99, seed, nuisance=True)
         assert not any(c.determined for c in result.intervals.correlated), seed
 
 
@@ -119,4 +119,83 @@ def test_lag1_is_pooled_over_stances():
     a, b = np.array([1.0, 2.0, 3.0, 4.0]), np.array([10.0, 8.0, 12.0, 6.0])
     xa, xb = a - a.mean(), b - b.mean()
     expected = (xa[1:] @ xa[:-1] + xb[1:] @ xb[:-1]) / (xa @ xa + xb @ xb)
-    assert intervals.lag1(np.concatenate([a, b]), [4, 4]) == pytest.approx(expected, rel=1e-14)
+    assert autocorrelation.lag1(np.concatenate([a, b]), [4, 4]) == pytest.approx(expected, rel=1e-14)
+
+
+def smooth_jacobian(sizes: list[int]) -> np.ndarray:
+    """Three smooth columns over each stance, shared between the stances (like a parameter's)."""
+    return np.vstack([np.column_stack([np.sin(np.pi * t), np.sin(2 * np.pi * t), t * t])
+                      for t in (np.linspace(0.0, 1.0, n) for n in sizes)])
+
+
+def residuals(J: np.ndarray, sizes: list[int], rho: float, rng: np.random.Generator) -> np.ndarray:
+    """AR(1) noise of ``rho`` per stance, less its least-squares fit by ``J``'s columns."""
+    e = np.concatenate([synthetic.ar1_noise(rng, n, 1.0, rho) for n in sizes])
+    U = np.linalg.svd(J, full_matrices=False)[0]
+    return e - U @ (U.T @ e)
+
+
+def test_expected_lag1_is_the_trace_of_the_fitted_ar1_covariance():
+    """Against dense matrices: tr(A G Sigma G^T) / tr(D G Sigma G^T), G = C (I - H), C each stance's
+    centring, A the within-stance lag-1 form, D the stances' rows (two stances and three prior rows)."""
+    rng = np.random.default_rng(0)
+    sizes, m = [30, 25], 58
+    J = rng.normal(size=(m, 4))
+    C, A, D = np.eye(m), np.zeros((m, m)), np.zeros((m, m))
+    offset = 0
+    for n in sizes:
+        C[offset: offset + n, offset: offset + n] -= 1.0 / n
+        idx = np.arange(offset, offset + n - 1)
+        A[idx, idx + 1] = A[idx + 1, idx] = 0.5
+        D[offset: offset + n, offset: offset + n] = np.eye(n)
+        offset += n
+    G = C @ (np.eye(m) - J @ np.linalg.pinv(J))
+    for rho in (0.0, 0.5, 0.95):
+        sigma = np.eye(m)
+        offset = 0
+        for n in sizes:
+            k = np.arange(n)
+            sigma[offset: offset + n, offset: offset + n] = rho ** np.abs(k[:, None] - k[None, :])
+            offset += n
+        V = G @ sigma @ G.T
+        expected = np.trace(A @ V) / np.trace(D @ V)
+        got = autocorrelation.expected_lag1(autocorrelation._basis(J, sizes), sizes, rho)
+        assert got == pytest.approx(expected, rel=1e-10), rho
+
+
+def test_ar1_rho_removes_the_bias_of_the_fitted_residuals():
+    """30 draws of AR(1) noise of 0.8 on two stances of 150 samples, fitted by three smooth columns:
+    the residuals' lag-1 statistic is biased low (by about 0.03), the moment estimate is not (within
+    0.02 on average), and its upper 95 % end lies above the estimate in every draw and above the truth
+    in at least 24 of 30 (binomial(30, 0.95): fewer has probability below 1e-3)."""
+    rng = np.random.default_rng(3)
+    sizes, rho = [150, 150], 0.8
+    J = smooth_jacobian(sizes)
+    plain, est, upper = [], [], []
+    for _ in range(30):
+        r = residuals(J, sizes, rho, rng)
+        plain.append(autocorrelation.lag1(r, sizes))
+        est.append(autocorrelation.ar1_rho(J, sizes, plain[-1]))
+        upper.append(autocorrelation.ar1_rho_upper(J, sizes, plain[-1]))
+    plain, est, upper = map(np.array, (plain, est, upper))
+    assert np.mean(est - plain) > 0.02
+    assert np.mean(est) == pytest.approx(rho, abs=0.02)
+    assert np.all(upper > est) and np.sum(upper >= rho) >= 24
+
+
+def test_a_short_stance_allows_for_a_strong_correlation_it_cannot_exclude():
+    """40 samples, three fitted columns: with AR(1) noise of 0.99 the rho allowed for leaves at most
+    n_z + 1 = 4 effective samples (nothing determined) in at least 17 of 20 draws, though the
+    statistic is not even significant in some; with white noise it is 0 in every draw."""
+    rng = np.random.default_rng(4)
+    sizes, nz = [40], 3
+    J = smooth_jacobian(sizes)
+    n_eff = []
+    for _ in range(20):
+        r = residuals(J, sizes, 0.99, rng)
+        rho = autocorrelation.allowed_rho(J, sizes, autocorrelation.lag1(r, sizes), nz)
+        n_eff.append(40 * (1 - rho) / (1 + rho))
+    assert sum(n <= nz + 1 for n in n_eff) >= 17
+    for _ in range(20):
+        r = residuals(J, sizes, 0.0, rng)
+        assert autocorrelation.allowed_rho(J, sizes, autocorrelation.lag1(r, sizes), nz) == 0.0

@@ -11,7 +11,8 @@ direction rises as a quadratic predicts (checked at both ends with two extra mod
 elsewhere (nonlinear, near or beyond a bound, undetermined directions, ``mode="profile"``) the
 interval is where the profile chi-square (the other parameters re-optimised) stays below the
 threshold, or the bound where it never gets there. Allowing for correlated residuals (AR(1)
-with the residuals' lag-1 correlation ``rho``), each parameter's variance is the least-squares
+with ``rho`` from the residuals' lag-1 correlation allowing for what the fit absorbed,
+:mod:`footsim.fitting.autocorrelation`), each parameter's variance is the least-squares
 sandwich under that noise, and the ``m`` samples count as ``n_eff = m (1 - rho) / (1 + rho)``
 independent ones: when ``n_eff <= n_z + 1`` nothing is determined that way. The fixed inputs'
 uncertainty (:mod:`footsim.fitting.fixed_inputs`: the body mass, m_p, ...) widens both kinds: each
@@ -28,6 +29,7 @@ import numpy as np
 from scipy import optimize, special
 
 from footsim.fitting import fixed_inputs as fixed_mod
+from footsim.fitting.autocorrelation import allowed_rho, lag1
 
 LINEAR_TOLERANCE = 0.2
 """The Wald interval stands when the chi-square rise at its ends is within 20 % of the threshold."""
@@ -67,7 +69,7 @@ class Intervals:
     std_z: np.ndarray             # of all coordinates
     reduced_chi_square: float
     quantile: float               # t_0.975(m - n_z)
-    lag1: float                   # lag-1 autocorrelation of the residuals (pooled over stances)
+    lag1: float                   # the residuals' AR(1) correlation allowed for (autocorrelation.allowed_rho)
     correlation_time: float       # tau = (1 + rho) / (1 - rho) >= 1 (1: rho not significant)
     effective_samples: float      # m / tau
     profiled: list[str]
@@ -97,18 +99,6 @@ def covariance(Jw: np.ndarray, s2: float) -> np.ndarray:
         null = np.any(np.abs(Vt[~keep]) > 1e-3, axis=0)
         full[np.ix_(null, null)] = np.inf
     return full
-
-
-def lag1(r: np.ndarray, sizes: list[int]) -> float:
-    """Lag-1 autocorrelation of the residuals, pooled over the stances (``sizes`` samples each)."""
-    num = den = 0.0
-    offset = 0
-    for size in sizes:
-        x = r[offset: offset + size] - np.mean(r[offset: offset + size])
-        offset += size
-        num += float(x[1:] @ x[:-1])
-        den += float(x @ x)
-    return num / den if den > 0 else 0.0
 
 
 def ar1_inflation(Jw: np.ndarray, sizes: list[int], rho: float, cov: np.ndarray, s2: float) -> np.ndarray:
@@ -150,12 +140,11 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
     f_half = fixed_mod.NORMAL_975 * np.sqrt(np.sum(effects ** 2, axis=1))
     q = float(special.stdtrit(dof, 0.975))   # Student's t quantile (scipy.stats.t.ppf's own)
     sizes = [s.tau.size for s in problem.stances]
-    rho1 = lag1(r, sizes)
-    significant = rho1 > 2.0 / math.sqrt(m)
-    tau = (1 + rho1) / (1 - rho1) if significant and rho1 < 1 else (math.inf if significant else 1.0)
+    rho1 = allowed_rho(Jw, sizes, lag1(r, sizes), nz)
+    tau = (1 + rho1) / (1 - rho1) if rho1 < 1 else math.inf
     n_eff = m / tau
     q_c = float(special.stdtrit(max(n_eff - nz, 1.0), 0.975))
-    inflation = ar1_inflation(Jw, sizes, rho1, full, s2) if significant and n_eff > nz + 1 else np.ones(nz)
+    inflation = ar1_inflation(Jw, sizes, rho1, full, s2) if tau > 1 and n_eff > nz + 1 else np.ones(nz)
     prof = _Profile(problem, z, full, s2, float(r @ r))
     correlated = tau > 1.0 and n_eff > nz + 1
     thresholds = [{"white": q * q, **({"correlated": q_c * q_c * float(inflation[i])} if correlated else {})}
