@@ -159,7 +159,7 @@ def test_expected_lag1_is_the_trace_of_the_fitted_ar1_covariance():
             offset += n
         V = G @ sigma @ G.T
         expected = np.trace(A @ V) / np.trace(D @ V)
-        got = autocorrelation.expected_lag1(autocorrelation._basis(J, sizes), sizes, rho)
+        got = autocorrelation.expected_lag1(autocorrelation.fit_basis(J, sizes), sizes, rho)
         assert got == pytest.approx(expected, rel=1e-10), rho
 
 
