@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -37,8 +38,8 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def _cpu(server_pid: int) -> dict[str, float]:
-    """[s] CPU time so far of the server (and its job processes) and of the browser (Chromium and
-    Playwright's driver, this process's other children)."""
+    """[s] CPU time so far of the server (and its job processes), of the browser (Chromium's
+    processes) and of Playwright's driver (the other children of this process)."""
     import psutil
 
     def total(p: psutil.Process) -> float:
@@ -48,11 +49,18 @@ def _cpu(server_pid: int) -> dict[str, float]:
         except psutil.NoSuchProcess:
             return 0.0
 
+    def is_chromium(p: psutil.Process) -> bool:
+        try:
+            return "chrom" in p.name()
+        except psutil.NoSuchProcess:
+            return False
+
     server = psutil.Process(server_pid)
-    mine = [c for c in psutil.Process().children(recursive=True) if c.pid != server_pid]
     own = {c.pid for c in server.children(recursive=True)}
+    mine = [c for c in psutil.Process().children(recursive=True) if c.pid != server_pid and c.pid not in own]
     return {"server": total(server) + sum(total(c) for c in server.children(recursive=True)),
-            "browser": sum(total(c) for c in mine if c.pid not in own)}
+            "browser": sum(total(c) for c in mine if is_chromium(c)),
+            "driver": sum(total(c) for c in mine if not is_chromium(c))}
 
 
 def run(changes: int = CHANGES) -> dict:
@@ -93,6 +101,8 @@ def run(changes: int = CHANGES) -> dict:
         "studio_external_requests": len(refused),
         "studio_server_cpu_ms_per_change": cpu["server"],
         "studio_browser_cpu_ms_per_change": cpu["browser"],
+        "studio_driver_cpu_ms_per_change": cpu["driver"],
+        "studio_load_average": os.getloadavg()[0],
         "studio_p95_target_met": p95 < TARGET_P95_MS,
         "studio_load_target_met": statistics.median(loads) < TARGET_LOAD_S,
     }
@@ -109,7 +119,9 @@ def table(r: dict) -> str:
         f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of {len(r['studio_loads_s'])})"
         f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_target_met']]}",
         f"  CPU per change          server {r['studio_server_cpu_ms_per_change']:.1f} ms, browser "
-        f"{r['studio_browser_cpu_ms_per_change']:.1f} ms (their sum bounds the latency on idle cores)",
+        f"{r['studio_browser_cpu_ms_per_change']:.1f} ms (Chromium; their sum bounds the latency on idle cores), "
+        f"Playwright's driver {r['studio_driver_cpu_ms_per_change']:.1f} ms",
+        f"  load average (1 min) at the end: {r['studio_load_average']:.1f}",
         f"  requests beyond 127.0.0.1: {r['studio_external_requests']}",
     ])
 

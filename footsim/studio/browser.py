@@ -140,9 +140,13 @@ def wait_changed(page, selector: str, old: str | None, timeout_ms: float = 60_00
     return text(page, selector)
 
 
-_DEEP = """(sel) => { const find = (root) => { const e = root.querySelector(sel); if (e) return e;
+_DEEP = """(sel) => { const roots = (window.__footsimRoots ??= new Map()); const root = roots.get(sel);
+  if (root && root.isConnected) { const e = root.querySelector(sel); if (e) return e.textContent; }
+  const find = (root) => { const e = root.querySelector(sel); if (e) return e;
   for (const el of root.querySelectorAll('*')) if (el.shadowRoot) { const f = find(el.shadowRoot); if (f) return f; }
-  return null; }; const e = find(document); return e ? e.textContent : null; }"""
+  return null; }; const e = find(document); if (e) roots.set(sel, e.getRootNode()); return e ? e.textContent : null; }"""
+"""The text of the first element matching a selector through the shadow roots (None: none); the
+root it was found in is searched first the next time (a poll every frame costs little)."""
 
 SOLE_HANDLES = """() => { const doc = Bokeh.documents[0]; const fig = doc.get_model_by_name('sole');
   const find = (v) => { if (v.model === fig) return v; for (const c of (v.child_views ?? [])) { const f = find(c); if (f) return f; } return null; };

@@ -16,7 +16,7 @@ import panel as pn
 
 from footsim.errors import InputError
 from footsim.model.sole import check_sole
-from footsim.studio import export, knobs, table, uploads
+from footsim.studio import export, knobs, markup, table, uploads
 from footsim.studio.animation import FRAMES, Animation
 from footsim.studio.parameters_panel import Control, ParametersPanel, text
 from footsim.studio.plots import Plots
@@ -44,8 +44,8 @@ class Page:
         self.animation = Animation()
         self.sole: SoleDrawing | None = None          # the sole tab, built when first shown
         self.parameters = ParametersPanel(s.candidate, self._set, self._reset)
-        self.message = pn.pane.HTML("", width=900, margin=(0, 10))
-        self.table = pn.pane.HTML("", width=480)
+        self.message = markup.HTML("", width=900, margin=(0, 10))
+        self.table = markup.HTML("", width=480)
         self.case = pn.widgets.RadioButtonGroup(name="case", options=list(CASES), value=s.case,
                                                 button_type="primary", css_classes=["case"])
         self.case.param.watch(lambda e: self._run(lambda: s.set_case(e.new)), "value")

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from bokeh.models import ColumnDataSource, Span
+from bokeh.models import ColumnDataSource, Range1d, Span
 from bokeh.palettes import Category10_10
 from bokeh.plotting import figure
 
@@ -65,6 +65,7 @@ class Plots:
         self._shown: list[int] = []
         for p in PANELS:
             fig = figure(title=p.title, width=width, height=height, x_axis_label=TIME_LABEL,
+                         x_range=Range1d(0.0, 1.0), y_range=Range1d(0.0, 1.0),
                          y_axis_label=p.ylabel, tools="pan,box_zoom,wheel_zoom,reset,save", toolbar_location="above",
                          name=f"plot {p.title}")
             for k, (ch, _, name) in enumerate(p.lines):
@@ -81,6 +82,20 @@ class Plots:
     def show(self, r: Result | None) -> None:
         """Draw the design's result."""
         self.design.data = columns(r)
+        self._fit()
+
+    def _fit(self) -> None:
+        srcs = [self.design] + [s for s, lines in zip(self.baselines, self._baseline_renderers) if lines[0].visible]
+        for fig, p in zip(self.figures, PANELS):
+            t = np.concatenate([s.data["t"] for s in srcs])
+            y = np.concatenate([s.data[ch] for s in srcs for ch, _, _ in p.lines])
+            if not len(t):
+                continue
+            for rng, v in ((fig.x_range, t), (fig.y_range, y)):
+                lo, hi = float(np.min(v)), float(np.max(v))
+                pad = 0.05 * (hi - lo) or 1.0
+                if (rng.start, rng.end) != (lo - pad, hi + pad):
+                    rng.update(start=lo - pad, end=hi + pad)
 
     def _add_baseline(self) -> None:
         i = len(self.baselines)
@@ -104,6 +119,7 @@ class Plots:
             src.data = columns(r)
             for line in self._baseline_renderers[i]:
                 line.visible = r is not None
+        self._fit()
 
     def cursor(self, t: float) -> None:
         """Move the time cursor [s] on every plot."""

@@ -8,6 +8,7 @@ The JavaScript comes from the installed Panel and Bokeh (nothing is fetched from
 """
 from __future__ import annotations
 
+import base64
 import threading
 from pathlib import Path
 
@@ -16,6 +17,23 @@ from footsim.model import params
 from footsim.studio.uploads import LIMIT_BYTES
 
 TITLE = "footsim studio"
+FAST_PAINT = """(function () {
+  try {
+    Bokeh.require("core/visuals/visual").VisualProperties.prototype._get_css_value = function () { return ""; };
+    const plot = Bokeh.require("models/plots/plot_canvas").PlotView.prototype;
+    const font = Object.getOwnPropertyDescriptor(plot, "base_font_size").get;
+    Object.defineProperty(plot, "base_font_size", {configurable: true, get() {
+      if (this._footsim_font == null) { this._footsim_font = font.call(this); }
+      return this._footsim_font;
+    }});
+  } catch (error) { console.warn("footsim studio: Bokeh's painting left as it is:", error); }
+})();"""
+"""Two lookups of Bokeh 3.9 answered at once, loaded after Bokeh and before the page's document.
+Bokeh asks for a ``--bk-`` CSS variable (``getComputedStyle``) for every line, fill and text
+property each time it draws one (about 1900 lookups per change of the page, a third of the
+browser's time painting the plots): the studio defines no such variable, so the answer is the
+empty string. And every text measured asks for the plot's font size: it is kept after the first
+answer. Where Bokeh's modules differ, the page paints as Bokeh does (docs/studio.md)."""
 
 
 def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None, scheduler: str | None = None,
@@ -45,7 +63,8 @@ def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None,
 
     from footsim.studio.page import Page
 
-    pn.extension(notifications=False)
+    script = base64.b64encode(FAST_PAINT.encode()).decode()
+    pn.extension(notifications=False, js_files={"footsim-fast-paint": f"data:text/javascript;base64,{script}"})
     origin = ["*"] if host not in ("127.0.0.1", "localhost") else [f"127.0.0.1:{port}", f"localhost:{port}"]
     try:
         server = pn.serve({"/": lambda: Page(preset, scheduler).layout}, port=port, address=host, show=False,
