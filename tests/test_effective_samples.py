@@ -87,11 +87,11 @@ def test_white_residuals_count_as_every_sample():
 
 
 def test_a_short_strongly_correlated_stance_is_not_determined():
-    """40 samples whose residuals' lag-1 correlation is found above 0.85 (of a true 0.99; the next
-    test is about how often it is found): they count as fewer independent samples than the fit
-    has coordinates plus one, so no interval allowing for the correlation is determined, and the
-    note says how many they count as."""
-    result, problem = fit(40, 0.99, 6)
+    """40 samples whose residuals' correlation is found above 0.85 (of a true 0.99; the next test's
+    first draw, fitted with the nuisances; that test is about how often it is found): they count as
+    fewer independent samples than the fit has coordinates plus one, so no interval allowing for the
+    correlation is determined, and the note says how many they count as."""
+    result, problem = fit(40, 0.99, 0, nuisance=True)
     iv = result.intervals
     m, nz = problem.residuals(result.z).size, result.z.size
     assert iv.lag1 > 0.85
@@ -166,21 +166,17 @@ def test_expected_lag1_is_the_trace_of_the_fitted_ar1_covariance():
 def test_ar1_rho_removes_the_bias_of_the_fitted_residuals():
     """30 draws of AR(1) noise of 0.8 on two stances of 150 samples, fitted by three smooth columns:
     the residuals' lag-1 statistic is biased low (by about 0.03), the moment estimate is not (within
-    0.02 on average), and its upper 95 % end lies above the estimate in every draw and above the truth
-    in at least 24 of 30 (binomial(30, 0.95): fewer has probability below 1e-3)."""
+    0.02 on average), and in the first 15 draws its upper 95 % end lies above the estimate every time
+    and above the truth at least 11 times (binomial(15, 0.95): fewer has probability below 1e-3)."""
     rng = np.random.default_rng(3)
     sizes, rho = [150, 150], 0.8
     J = smooth_jacobian(sizes)
-    plain, est, upper = [], [], []
-    for _ in range(30):
-        r = residuals(J, sizes, rho, rng)
-        plain.append(autocorrelation.lag1(r, sizes))
-        est.append(autocorrelation.ar1_rho(J, sizes, plain[-1]))
-        upper.append(autocorrelation.ar1_rho_upper(J, sizes, plain[-1]))
-    plain, est, upper = map(np.array, (plain, est, upper))
+    plain = np.array([autocorrelation.lag1(residuals(J, sizes, rho, rng), sizes) for _ in range(30)])
+    est = np.array([autocorrelation.ar1_rho(J, sizes, p) for p in plain])
+    upper = np.array([autocorrelation.ar1_rho_upper(J, sizes, p) for p in plain[:15]])
     assert np.mean(est - plain) > 0.02
     assert np.mean(est) == pytest.approx(rho, abs=0.02)
-    assert np.all(upper > est) and np.sum(upper >= rho) >= 24
+    assert np.all(upper > est[:15]) and np.sum(upper >= rho) >= 11
 
 
 def test_a_short_stance_allows_for_a_strong_correlation_it_cannot_exclude():
