@@ -180,18 +180,18 @@ def test_ar1_rho_removes_the_bias_of_the_fitted_residuals():
 
 
 def test_a_short_stance_allows_for_a_strong_correlation_it_cannot_exclude():
-    """40 samples, three fitted columns: with AR(1) noise of 0.99 the rho allowed for leaves at most
-    n_z + 1 = 4 effective samples (nothing determined) in at least 17 of 20 draws, though the
-    statistic is not even significant in some; with white noise it is 0 in every draw."""
+    """40 samples, three fitted columns, AR(1) noise of 0.9 (2.1 effective samples): the rho allowed
+    for leaves at most n_z + 1 = 4 effective samples (nothing determined) in at least 18 of 20 draws
+    (the moment estimate alone in 11); with white noise it is 0 in every draw."""
     rng = np.random.default_rng(4)
     sizes, nz = [40], 3
     J = smooth_jacobian(sizes)
     n_eff = []
     for _ in range(20):
-        r = residuals(J, sizes, 0.99, rng)
+        r = residuals(J, sizes, 0.9, rng)
         rho = autocorrelation.allowed_rho(J, sizes, autocorrelation.lag1(r, sizes), nz)
         n_eff.append(40 * (1 - rho) / (1 + rho))
-    assert sum(n <= nz + 1 for n in n_eff) >= 17
+    assert sum(n <= nz + 1 for n in n_eff) >= 18
     for _ in range(20):
         r = residuals(J, sizes, 0.0, rng)
         assert autocorrelation.allowed_rho(J, sizes, autocorrelation.lag1(r, sizes), nz) == 0.0
