@@ -1,10 +1,11 @@
 """The counts behind the intervals of a fit, against their formulas: the residuals' degrees of freedom
 (s^2 and Student's t of m - n_z), and the AR(1) effective sample count m (1 - rho) / (1 + rho) on a
 recording with correlated noise, down to a short strongly correlated stance whose intervals
-allowing for the correlation are not determined.
+allowing for the correlation are not determined; and the estimate of rho allowing for the fit
+(footsim.fitting.autocorrelation) against its trace formula and known AR(1) draws.
 
-Small fits (two parameters, one stance, started at the truth, no nuisances: the residuals are the
-samples', Wald intervals): under a second each.
+Small fits (two parameters, one stance, started at the truth, Wald intervals; without nuisances the
+residuals are the samples', the short stances with them): under a second each.
 """
 from __future__ import annotations
 
