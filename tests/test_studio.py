@@ -15,7 +15,7 @@ from footsim.model import params, simulation
 from footsim.model.sole import check_sole
 from footsim.recordings.options import RecordingOptions
 from footsim.studies.design_space import ankle_height
-from footsim.studio import export, summary, uploads
+from footsim.studio import animation, export, plots, summary, uploads
 from footsim.studio.session import MAX_BASELINES, Session
 from footsim.studio.sole_drawing import dragged, handle_points
 
@@ -95,6 +95,40 @@ def test_dragging_a_handle_sets_the_variable_and_rejoins_the_sole():
     grown = dragged(after, "arc3_R", points["x"][j] * 1.0, points["y"][j] - 5.0)
     assert grown["arc3_R"] != pytest.approx(after["arc3_R"])
     assert s.set_sole(grown) and s.values()["arc3_R"] == pytest.approx(grown["arc3_R"])
+
+
+def test_the_mid_foot_handle_bends_the_arc_through_it():
+    v = params.load(None)
+    points = handle_points(v)
+    i = points["name"].index("arc2_R")
+    x, y = points["x"][i], points["y"][i]
+    assert dragged(v, "arc2_R", x, y)["arc2_R"] == pytest.approx(v["arc2_R"])
+    flatter, rounder = dragged(v, "arc2_R", x, y - 5.0)["arc2_R"], dragged(v, "arc2_R", x, y + 5.0)["arc2_R"]
+    assert flatter > 1.1 * v["arc2_R"] and rounder < 0.9 * v["arc2_R"]    # 5 mm: a tenth of the radius
+    assert dragged(v, "arc2_R", x, y - 100.0)["arc2_R"] == 0.5             # beyond the tangent: the flattest
+
+
+def test_the_animation_rolls_the_sole_and_the_ankle_forward():
+    r = footsim.simulate("walk")
+    frames = [animation.frame(r, k) for k in (0, animation.FRAMES // 2, animation.FRAMES - 1)]
+    ankle = [f["ankle"]["x"][0] for f in frames]
+    contact = [f["contact"]["x"][0] for f in frames]
+    assert ankle[0] == 0.0 and ankle[0] < ankle[1] < ankle[2] and ankle[2] > 30.0      # [mm]
+    assert contact[0] < contact[1] < contact[2]
+    for f, k in zip(frames, (0, animation.FRAMES // 2, animation.FRAMES - 1)):       # the sole touches at the contact
+        q1 = 1e3 * r.channels["q1_m"][animation.step(r, k)]
+        assert min(f["sole"]["y"]) == pytest.approx(-q1, abs=1e-6)
+
+
+def test_the_plots_ranges_hold_the_design_and_the_baselines():
+    walk, impact = footsim.simulate("walk"), footsim.simulate("impact")
+    p = plots.Plots()
+    p.show(walk)
+    force = p.figures[0].y_range
+    assert force.start < 0.0 < walk.summary["peak_contact_force_N"] < force.end
+    p.show_baselines([impact])
+    assert force.end > impact.summary["peak_contact_force_N"] > walk.summary["peak_contact_force_N"]
+    assert p.figures[1].x_range is p.figures[0].x_range and p.figures[0].x_range.end >= walk.time[-1]
 
 
 def test_baselines_follow_the_case_and_are_limited():

@@ -7,8 +7,11 @@ contact force as a vector, the ankle angle theta2 written beside it.
     a.time(result, k)          # [s] the time of frame k, for the plots' cursor
     a.figure                   # the Bokeh figure
 
-Ground frame: the ankle stays above x = 0 at its height H(theta) - q1 (H the sole's support
-function: the rigid sole's depth below the ankle at that foot angle), the ground is y = 0.
+Ground frame: the ground is y = 0, the ankle at its height H(theta) - q1 (H the sole's support
+function: the rigid sole's depth below the ankle at that foot angle, whose change is the rolling's
+Delta q2). The sole rolls on the ground without slipping: the contact point on the ground moves
+forward by the length of sole rolled over since heel strike, and the ankle with it (it starts
+above x = 0).
 """
 from __future__ import annotations
 
@@ -22,6 +25,8 @@ from footsim.model.simulation import Result
 from footsim.studies.design_figures import sole_outline
 
 FRAMES = 121
+OUTLINE_POINTS = 400
+"""Points per arc of the outline the rolled length is measured on (about 0.5 mm apart)."""
 SHANK_M = 0.25
 """[m] The drawn length of the shank above the ankle."""
 FORCE_SCALE = 1e-4
@@ -33,24 +38,45 @@ def step(r: Result, k: int) -> int:
     return round(k * (len(r.time) - 1) / (FRAMES - 1))
 
 
+def _turned(x: np.ndarray, y: np.ndarray, theta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Foot-frame points in the ground frame, turned by the foot angle ``theta`` about the ankle."""
+    cos, sin = math.cos(theta), math.sin(theta)
+    return x * cos - y * sin, x * sin + y * cos
+
+
+def rolled(x: np.ndarray, y: np.ndarray, r: Result, i: int) -> float:
+    """[m] The length along the outline (x, y) [m] from the contact point at heel strike to the one
+    of step ``i``: how far the sole has rolled on the ground."""
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+
+    def at(j: int) -> float:
+        theta = float(r.channels["theta1_rad"][j] + r.channels["theta2_rad"][j])
+        gx, gy = _turned(x, y, theta)
+        lowest = float(np.min(gy))
+        lever = float(r.channels["lever_arm_m"][j])
+        return float(along[np.argmin((gx - lever) ** 2 + (gy - lowest) ** 2)])
+
+    return at(i) - at(0)
+
+
 def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
     """The drawn geometry [mm] of frame ``k``: sole, shank, ankle, contact point, force vector."""
     i = step(r, k)
     c = r.channels
     th1, th2, q1, force = (float(c[n][i]) for n in ("theta1_rad", "theta2_rad", "q1_m", "contact_force_N"))
-    theta = th1 + th2
-    x, y = sole_outline(r.values)
-    cos, sin = math.cos(theta), math.sin(theta)
-    gx, gy = x * cos - y * sin, x * sin + y * cos       # foot frame to ground frame, about the ankle
+    x, y = sole_outline(r.values, OUTLINE_POINTS)
+    gx, gy = _turned(x, y, th1 + th2)
     ankle_y = -float(np.min(gy)) - q1
-    cx = float(c["lever_arm_m"][i])
+    contact = float(c["lever_arm_m"][0]) + rolled(x, y, r, i)     # on the ground, from the ankle at heel strike
+    ankle_x = contact - float(c["lever_arm_m"][i])
     mm = 1e3
     return {
-        "sole": {"x": list(mm * gx), "y": list(mm * (gy + ankle_y))},
-        "shank": {"x": [0.0, -mm * SHANK_M * math.sin(th1)], "y": [mm * ankle_y, mm * (ankle_y + SHANK_M * math.cos(th1))]},
-        "ankle": {"x": [0.0], "y": [mm * ankle_y]},
-        "contact": {"x": [mm * cx], "y": [-mm * q1]},
-        "force": {"x0": [mm * cx], "y0": [-mm * q1], "x1": [mm * cx], "y1": [mm * (FORCE_SCALE * force - q1)]},
+        "sole": {"x": list(mm * (gx + ankle_x)), "y": list(mm * (gy + ankle_y))},
+        "shank": {"x": [mm * ankle_x, mm * (ankle_x - SHANK_M * math.sin(th1))],
+                  "y": [mm * ankle_y, mm * (ankle_y + SHANK_M * math.cos(th1))]},
+        "ankle": {"x": [mm * ankle_x], "y": [mm * ankle_y]},
+        "contact": {"x": [mm * contact], "y": [-mm * q1]},
+        "force": {"x0": [mm * contact], "y0": [-mm * q1], "x1": [mm * contact], "y1": [mm * (FORCE_SCALE * force - q1)]},
         "text": {"t": [r.time[i]], "theta2": [math.degrees(th2)], "force": [force]},
     }
 
@@ -61,7 +87,7 @@ class Animation:
     def __init__(self, width: int = 380, height: int = 300) -> None:
         self.sources = {name: ColumnDataSource({"x": [], "y": []}) for name in ("sole", "shank", "ankle", "contact")}
         self.sources["force"] = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []})
-        fig = figure(title="the stance", width=width, height=height, x_range=(-160, 200), y_range=(-30, 300),
+        fig = figure(title="the stance", width=width, height=height, x_range=(-110, 250), y_range=(-30, 300),
                      match_aspect=True, x_axis_label="x [mm] (forward)", y_axis_label="y [mm] (up)",
                      tools="", toolbar_location=None, name="animation")
         fig.line([-500, 500], [0, 0], color="#333", line_width=1.5)

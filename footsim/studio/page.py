@@ -1,7 +1,7 @@
 """One tab's page: the panels of the studio wired to its :class:`~footsim.studio.session.Session`.
 
-    page = Page(preset=None)        # a new session on the embedded preset
-    page.layout                     # the Panel layout the server sends to this tab
+    page = Page(preset=None)        # a new session on the embedded preset (built before its tab exists)
+    page.serve(pn.state.curdoc)     # the Panel layout the server sends to this tab
 
 Every change re-simulates at once (one compiled call) and redraws the plots, the table, the
 animation's frame and, when the sole changed, its drawing, in one batch of the Bokeh document.
@@ -56,8 +56,13 @@ class Page:
         self.player.param.watch(self._frame, "value")
         self.layout = self._layout()
         self.refresh()
-        if pn.state.curdoc is not None:
-            pn.state.curdoc.on_session_destroyed(lambda context: self.close())
+
+    def serve(self, doc) -> pn.viewable.Viewable:
+        """The layout for the tab of the Bokeh document ``doc`` (None: no tab), whose end cancels
+        the page's jobs and removes its upload."""
+        if doc is not None:
+            doc.on_session_destroyed(lambda context: self.close())
+        return self.layout
 
     def close(self) -> None:
         """The tab closed: its jobs cancelled, its upload removed."""

@@ -53,8 +53,27 @@ def columns(r: Result | None) -> dict[str, np.ndarray]:
     return {"t": r.time[::EVERY], **{ch: r.channels[ch][::EVERY] * scales[ch] for ch in CHANNELS}}
 
 
+TOOLS = "pan,box_zoom,reset"
+"""Each plot's tools (the exports save the figures; fewer tools, a lighter page)."""
+PAD = 0.05
+"""The share of a range's span left free at each end."""
+
+
+def span(values: list[np.ndarray]) -> tuple[float, float] | None:
+    """The range [lo, hi] drawn for ``values`` (:data:`PAD` free at each end); None when empty."""
+    v = np.concatenate(values) if values else np.empty(0)
+    if not len(v):
+        return None
+    lo, hi = float(np.min(v)), float(np.max(v))
+    pad = PAD * (hi - lo) or 1.0
+    return lo - pad, hi + pad
+
+
 class Plots:
-    """The four figures, their sources (the design and :data:`MAX_BASELINES` baselines) and cursors."""
+    """The four figures, their sources (the design and :data:`MAX_BASELINES` baselines) and cursors.
+
+    The ranges are set with the data (one time range for the four, linked), not found by Bokeh in
+    the browser: that would paint each plot a second time per change."""
 
     def __init__(self, width: int = 430, height: int = 250) -> None:
         self.design = ColumnDataSource(columns(None), name="design")
@@ -63,20 +82,21 @@ class Plots:
         self.figures = []
         self._baseline_renderers: list[list] = []
         self._shown: list[int] = []
+        self.time_range = Range1d(0.0, 1.0)
         for p in PANELS:
             fig = figure(title=p.title, width=width, height=height, x_axis_label=TIME_LABEL,
-                         x_range=Range1d(0.0, 1.0), y_range=Range1d(0.0, 1.0),
-                         y_axis_label=p.ylabel, tools="pan,box_zoom,wheel_zoom,reset,save", toolbar_location="above",
-                         name=f"plot {p.title}")
+                         x_range=self.time_range, y_range=Range1d(0.0, 1.0), y_axis_label=p.ylabel, tools=TOOLS,
+                         toolbar_location="above", name=f"plot {p.title}")
             for k, (ch, _, name) in enumerate(p.lines):
                 dash = "solid" if k == 0 else "dotdash"
                 fig.line("t", ch, source=self.design, color=COLORS[0], line_width=2, line_dash=dash,
-                         legend_label=name if len(p.lines) > 1 else "design")
-            fig.legend.location = "top_right"
-            fig.legend.label_text_font_size = "8pt"
-            span = Span(location=0.0, dimension="height", line_color="#555", line_dash="dotted", line_width=1)
-            fig.add_layout(span)
-            self.spans.append(span)
+                         **({"legend_label": name} if len(p.lines) > 1 else {}))
+            if len(p.lines) > 1:
+                fig.legend.location = "top_right"
+                fig.legend.label_text_font_size = "8pt"
+            span_ = Span(location=0.0, dimension="height", line_color="#555", line_dash="dotted", line_width=1)
+            fig.add_layout(span_)
+            self.spans.append(span_)
             self.figures.append(fig)
 
     def show(self, r: Result | None) -> None:
@@ -85,17 +105,16 @@ class Plots:
         self._fit()
 
     def _fit(self) -> None:
-        srcs = [self.design] + [s for s, lines in zip(self.baselines, self._baseline_renderers) if lines[0].visible]
-        for fig, p in zip(self.figures, PANELS):
-            t = np.concatenate([s.data["t"] for s in srcs])
-            y = np.concatenate([s.data[ch] for s in srcs for ch, _, _ in p.lines])
-            if not len(t):
-                continue
-            for rng, v in ((fig.x_range, t), (fig.y_range, y)):
-                lo, hi = float(np.min(v)), float(np.max(v))
-                pad = 0.05 * (hi - lo) or 1.0
-                if (rng.start, rng.end) != (lo - pad, hi + pad):
-                    rng.update(start=lo - pad, end=hi + pad)
+        """Set the ranges to the drawn lines (the design and the baselines shown)."""
+        sources = [self.design] + [src for src, lines in zip(self.baselines, self._baseline_renderers)
+                                   if lines[0].visible]
+        ranges = [(self.time_range, [src.data["t"] for src in sources])]
+        ranges += [(fig.y_range, [src.data[ch] for src in sources for ch, _, _ in p.lines])
+                   for fig, p in zip(self.figures, PANELS)]
+        for rng, values in ranges:
+            bounds = span(values)
+            if bounds is not None and (rng.start, rng.end) != bounds:
+                rng.update(start=bounds[0], end=bounds[1])
 
     def _add_baseline(self) -> None:
         i = len(self.baselines)
@@ -123,5 +142,5 @@ class Plots:
 
     def cursor(self, t: float) -> None:
         """Move the time cursor [s] on every plot."""
-        for span in self.spans:
-            span.location = t
+        for s in self.spans:
+            s.location = t

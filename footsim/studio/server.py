@@ -5,11 +5,14 @@
     server.serve(host="0.0.0.0", preset=Path("my_foot.toml"))
 
 The JavaScript comes from the installed Panel and Bokeh (nothing is fetched from the network).
+The page of the next tab is built ahead, in the background (:class:`Pages`): a new tab gets one
+at once.
 """
 from __future__ import annotations
 
 import base64
 import threading
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 from footsim.errors import InputError
@@ -34,6 +37,34 @@ property each time it draws one (about 1900 lookups per change of the page, a th
 browser's time painting the plots): the studio defines no such variable, so the answer is the
 empty string. And every text measured asks for the plot's font size: it is kept after the first
 answer. Where Bokeh's modules differ, the page paints as Bokeh does (docs/studio.md)."""
+
+
+class Pages:
+    """The page of each new tab, built one tab ahead in a background thread once the last tab
+    showed its page (building one takes the server about half a second; a tab opened before it is
+    ready gets one built at once)."""
+
+    def __init__(self, preset: Path | None, scheduler: str | None) -> None:
+        self.preset, self.scheduler = preset, scheduler
+        self._builder = ThreadPoolExecutor(1, thread_name_prefix="footsim-next-page")
+        self._next: Future | None = None
+        self._prepare()
+
+    def _build(self):
+        from footsim.studio.page import Page
+        return Page(self.preset, self.scheduler)
+
+    def _prepare(self) -> None:
+        if self._next is None:
+            self._next = self._builder.submit(self._build)
+
+    def tab(self):
+        """The layout of a new tab (Panel calls this once per session)."""
+        import panel as pn
+        ahead, self._next = self._next, None
+        page = ahead.result() if ahead is not None else self._build()
+        pn.state.onload(self._prepare)
+        return page.serve(pn.state.curdoc)
 
 
 def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None, scheduler: str | None = None,
@@ -61,13 +92,11 @@ def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None,
     params.load(preset)   # a bad preset is one line before the server starts
     import panel as pn
 
-    from footsim.studio.page import Page
-
     script = base64.b64encode(FAST_PAINT.encode()).decode()
     pn.extension(notifications=False, js_files={"footsim-fast-paint": f"data:text/javascript;base64,{script}"})
     origin = ["*"] if host not in ("127.0.0.1", "localhost") else [f"127.0.0.1:{port}", f"localhost:{port}"]
     try:
-        server = pn.serve({"/": lambda: Page(preset, scheduler).layout}, port=port, address=host, show=False,
+        server = pn.serve({"/": Pages(preset, scheduler).tab}, port=port, address=host, show=False,
                           title=TITLE, websocket_origin=origin, start=False,
                           websocket_max_message_size=2 * LIMIT_BYTES, max_buffer_size=2 * LIMIT_BYTES)
     except OSError as exc:

@@ -7,8 +7,12 @@ The handles are the small circles; the ground line is the foot laid flat.
     d.handles                      # the handles' source: x, y [mm] and the variable each sets
     sole_drawing.dragged(values, name, x_mm, y_mm)   # {variable: new value} of a dragged handle
 
-Dragging a radius handle sets the arc's radius to the handle's distance from the arc's centre; the
-offset handle moves the mid-foot arc forward or back. The page re-joins the arcs tangentially
+Dragging the heel's or the toe's handle sets that arc's radius to the handle's distance from the
+arc's centre. The mid-foot arc is long and flat (a radius of about 0.3 m over 40 degrees), so the
+distance from its far centre barely changes under a drag; its handle bends it instead: the new
+arc keeps its heel-side end and tangent and passes through the handle (10 mm down from the preset's
+arc: a radius of about 0.39 m; 10 mm up: 0.23 m), within the design's range. The offset handle moves
+the mid-foot arc forward or back. The page re-joins the arcs tangentially
 (footsim.studies.design_space.place_sole, as footsim design does).
 """
 from __future__ import annotations
@@ -20,7 +24,7 @@ from bokeh.plotting import figure
 
 from footsim.model.sole import N_ARCS, arc_point
 from footsim.studies.design_figures import sole_outline
-from footsim.studies.design_space import ankle_height
+from footsim.studies.design_space import BOUNDS, ankle_height
 
 HANDLES = ("arc1_R", "arc2_R", "arc3_R", "arc2_cx")
 
@@ -30,12 +34,12 @@ def _arc(values: dict[str, float], i: int) -> tuple[float, float, float, float, 
 
 
 def handle_points(values: dict[str, float]) -> dict[str, list]:
-    """The handles [mm]: each arc's point at the middle of its span (the mid-foot arc's a quarter
-    into it from the heel), the mid-foot arc's lowest point."""
+    """The handles [mm]: each arc's point at the middle of its span (the mid-foot arc's three
+    quarters into it from the heel), the mid-foot arc's lowest point."""
     xs, ys = [], []
     for i in range(1, N_ARCS + 1):
         cx, cy, R, pa, pb = _arc(values, i)
-        x, y = arc_point(cx, cy, R, pa + (0.25 if i == 2 else 0.5) * (pb - pa))
+        x, y = arc_point(cx, cy, R, pa + (0.75 if i == 2 else 0.5) * (pb - pa))
         xs.append(1e3 * x)
         ys.append(1e3 * y)
     xs.append(1e3 * values["arc2_cx"])
@@ -48,9 +52,25 @@ def dragged(values: dict[str, float], name: str, x_mm: float, y_mm: float) -> di
     x, y = 1e-3 * x_mm, 1e-3 * y_mm
     if name == "arc2_cx":
         return {"arc2_cx": x}
+    if name == "arc2_R":
+        return {name: bent(values, x, y)}
     i = int(name[3])
     cx, cy = values[f"arc{i}_cx"], values[f"arc{i}_cy"]
     return {name: math.hypot(x - cx, y - cy)}
+
+
+def bent(values: dict[str, float], x: float, y: float) -> float:
+    """[m] The radius of the mid-foot arc that keeps its heel-side end and tangent there and passes
+    through (x, y) [m], within the design's range (``design_space.BOUNDS``)."""
+    cx, cy, R, pa, _ = _arc(values, 2)
+    ax, ay = arc_point(cx, cy, R, pa)
+    nx, ny = (cx - ax) / R, (cy - ay) / R            # towards the centre
+    dx, dy = x - ax, y - ay
+    towards = nx * dx + ny * dy
+    lo, hi = BOUNDS["arc2_R"]
+    if towards <= 0:                                  # on or beyond the tangent: as flat as allowed
+        return hi
+    return min(max((dx * dx + dy * dy) / (2 * towards), lo), hi)
 
 
 class SoleDrawing:
