@@ -1,9 +1,15 @@
-"""Shared fixtures: the compiled library, the preset, the walking stance, and the SymPy model
-lambdified with NumPy (derive/lambdified.py, the reference that runners/benchmark.py runs too)."""
+"""Shared fixtures: the compiled library, the preset, the walking stance, the SymPy model
+lambdified with NumPy (derive/lambdified.py, the reference that runners/benchmark.py runs too), and
+a command run in this process as its runner script runs it (:func:`command`)."""
 from __future__ import annotations
 
+import io
+import os
+import subprocess
+from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -12,6 +18,7 @@ import sympy as sp
 
 from derive import dynamics
 from derive.lambdified import ARGS, Lambdified, lambdified
+from footsim.cli import main as footsim_main
 from footsim.model import params, simulation
 from footsim.model.library import load
 
@@ -76,3 +83,26 @@ def symbolic() -> Callable[[str], Symbolic]:
     """The SymPy model of a contact mode lambdified with NumPy (derive/lambdified.py, built once per
     mode), its residual on its own (:class:`Symbolic`)."""
     return cache(Symbolic)
+
+
+def run_command(*argv: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """``footsim ARGV`` in this process, as runners/NAME.py calls it (footsim.cli.main, which ends in
+    sys.exit), run in the folder ``cwd``: its exit status, stdout and stderr (an uncaught exception
+    fails the test). It spares a test an interpreter's start-up and imports; a test of what a real
+    process does (its exit status and stderr, a signal) runs the script instead."""
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(cwd or here)
+        with redirect_stdout(out), redirect_stderr(err), pytest.raises(SystemExit) as done:
+            footsim_main([str(a) for a in argv])
+    finally:
+        os.chdir(here)
+    code = done.value.code
+    return subprocess.CompletedProcess(argv, code if isinstance(code, int) else 1 if code else 0,
+                                       out.getvalue(), err.getvalue())
+
+
+@pytest.fixture(scope="session")
+def command() -> Callable[..., subprocess.CompletedProcess]:
+    """:func:`run_command`: ``command("identify", FILE, "--out", DIR, cwd=...)``."""
+    return run_command
