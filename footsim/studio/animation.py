@@ -59,19 +59,19 @@ def rolled(x: np.ndarray, y: np.ndarray, r: Result, i: int) -> float:
     return at(i) - at(0)
 
 
-def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
+def frame(r: Result, k: int) -> dict[str, dict]:
     """The drawn geometry [mm] of frame ``k``: sole, shank, ankle, contact point, force vector."""
     i = step(r, k)
     c = r.channels
     th1, th2, q1, force = (float(c[n][i]) for n in ("theta1_rad", "theta2_rad", "q1_m", "contact_force_N"))
-    x, y = sole_outline(r.values, OUTLINE_POINTS)
+    x, y = sole_outline(r.values)
     gx, gy = _turned(x, y, th1 + th2)
     ankle_y = -float(np.min(gy)) - q1
-    contact = float(c["lever_arm_m"][0]) + rolled(x, y, r, i)     # on the ground, from the ankle at heel strike
+    contact = float(c["lever_arm_m"][0]) + rolled(*sole_outline(r.values, OUTLINE_POINTS), r, i)   # from heel strike's ankle
     ankle_x = contact - float(c["lever_arm_m"][i])
     mm = 1e3
     return {
-        "sole": {"x": list(mm * (gx + ankle_x)), "y": list(mm * (gy + ankle_y))},
+        "sole": {"x": mm * (gx + ankle_x), "y": mm * (gy + ankle_y)},
         "shank": {"x": [mm * ankle_x, mm * (ankle_x - SHANK_M * math.sin(th1))],
                   "y": [mm * ankle_y, mm * (ankle_y + SHANK_M * math.cos(th1))]},
         "ankle": {"x": [mm * ankle_x], "y": [mm * ankle_y]},
@@ -79,6 +79,10 @@ def frame(r: Result, k: int) -> dict[str, dict[str, list[float]]]:
         "force": {"x0": [mm * contact], "y0": [-mm * q1], "x1": [mm * contact], "y1": [mm * (FORCE_SCALE * force - q1)]},
         "text": {"t": [r.time[i]], "theta2": [math.degrees(th2)], "force": [force]},
     }
+
+
+def _same(drawn: dict, data: dict) -> bool:
+    return drawn.keys() == data.keys() and all(np.array_equal(drawn[c], data[c]) for c in data)
 
 
 class Animation:
@@ -99,12 +103,14 @@ class Animation:
         self.figure = fig
 
     def show(self, r: Result | None, k: int) -> None:
-        """Draw frame ``k`` of the stance (nothing for None)."""
+        """Draw frame ``k`` of the stance (nothing for None); a source whose data is that drawn is
+        not sent again (at heel strike a change of most parameters leaves the frame as it is, and
+        the browser need not paint it)."""
         if r is None:
             return
         f = frame(r, k)
         for name, data in f.items():
-            if name in self.sources:
+            if name in self.sources and not _same(self.sources[name].data, data):
                 self.sources[name].data = data
         t = f["text"]
         self.figure.title.text = (f"t = {t['t'][0]:.3f} s   theta2 = {t['theta2'][0]:+.2f} deg   "

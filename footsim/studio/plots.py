@@ -70,26 +70,32 @@ def span(values: list[np.ndarray]) -> tuple[float, float] | None:
 
 
 class Plots:
-    """The four figures, their sources (the design and :data:`MAX_BASELINES` baselines) and cursors.
+    """The four figures, their sources (the design's, one per plot, and :data:`MAX_BASELINES`
+    baselines) and cursors.
 
-    The ranges are set with the data (one time range for the four, linked), not found by Bokeh in
-    the browser: that would paint each plot a second time per change."""
+    A change sends only the columns that changed, so a plot whose lines stay (the effective mass
+    under a new K_T) is not painted again. The ranges are set with the data (one time range for
+    the four, linked), not found by Bokeh in the browser: that would paint each plot a second time
+    per change. The contact force's source is named ``design`` (the browser tests read it)."""
 
     def __init__(self, width: int = 430, height: int = 250) -> None:
-        self.design = ColumnDataSource(columns(None), name="design")
+        empty = columns(None)
+        self.designs = [ColumnDataSource({c: empty[c] for c in ("t", *(ch for ch, _, _ in p.lines))},
+                                         name="design" if i == 0 else f"design {p.title}")
+                        for i, p in enumerate(PANELS)]
         self.baselines: list[ColumnDataSource] = []    # drawn when pinned (a page loads faster without them)
         self.spans: list[Span] = []
         self.figures = []
         self._baseline_renderers: list[list] = []
         self._shown: list[int] = []
         self.time_range = Range1d(0.0, 1.0)
-        for p in PANELS:
+        for p, design in zip(PANELS, self.designs):
             fig = figure(title=p.title, width=width, height=height, x_axis_label=TIME_LABEL,
                          x_range=self.time_range, y_range=Range1d(0.0, 1.0), y_axis_label=p.ylabel, tools=TOOLS,
                          toolbar_location="above", name=f"plot {p.title}")
             for k, (ch, _, name) in enumerate(p.lines):
                 dash = "solid" if k == 0 else "dotdash"
-                fig.line("t", ch, source=self.design, color=COLORS[0], line_width=2, line_dash=dash,
+                fig.line("t", ch, source=design, color=COLORS[0], line_width=2, line_dash=dash,
                          **({"legend_label": name} if len(p.lines) > 1 else {}))
             if len(p.lines) > 1:
                 fig.legend.location = "top_right"
@@ -100,17 +106,20 @@ class Plots:
             self.figures.append(fig)
 
     def show(self, r: Result | None) -> None:
-        """Draw the design's result."""
-        self.design.data = columns(r)
+        """Draw the design's result (the columns that changed)."""
+        new = columns(r)
+        for design in self.designs:
+            changed = {c: new[c] for c in design.data if not np.array_equal(design.data[c], new[c])}
+            if changed:
+                design.data.update(changed)
         self._fit()
 
     def _fit(self) -> None:
         """Set the ranges to the drawn lines (the design and the baselines shown)."""
-        sources = [self.design] + [src for src, lines in zip(self.baselines, self._baseline_renderers)
-                                   if lines[0].visible]
-        ranges = [(self.time_range, [src.data["t"] for src in sources])]
-        ranges += [(fig.y_range, [src.data[ch] for src in sources for ch, _, _ in p.lines])
-                   for fig, p in zip(self.figures, PANELS)]
+        shown = [src for src, lines in zip(self.baselines, self._baseline_renderers) if lines[0].visible]
+        ranges = [(self.time_range, [src.data["t"] for src in [self.designs[0], *shown]])]
+        ranges += [(fig.y_range, [src.data[ch] for src in [design, *shown] for ch, _, _ in p.lines])
+                   for fig, p, design in zip(self.figures, PANELS, self.designs)]
         for rng, values in ranges:
             bounds = span(values)
             if bounds is not None and (rng.start, rng.end) != bounds:
