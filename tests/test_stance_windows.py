@@ -159,7 +159,7 @@ def test_the_other_foot_steps_off_the_plates_before_this_stance_ends(monkeypatch
     full, completed = fit(rec), fit(with_contra(rec, contra))
     assert any("effective mass completed from the walking template" in w for w in completed.warnings)
     assert completed.to_json()["stances_used"][0]["effective_mass_completed"][0]["where"] == "end of the stance"
-    (effect,) = completed.intervals.fixed_effects[:4].T
+    (effect,) = completed.intervals.fixed_effects.per_sd[:4].T
     assert np.all(np.abs(completed.z[:4] - full.z[:4]) < 1.5 * np.hypot(full.std_z[:4], effect))
     monkeypatch.setattr(contralateral, "gait", lambda *a: contralateral.Gait("running", "pretended"))
     uncompleted = fit(with_contra(rec, contra))

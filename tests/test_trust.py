@@ -134,8 +134,11 @@ def test_body_mass_off_by_5_percent_with_its_uncertainty(tmp_path):
 
 def test_the_contribution_table_sums_to_one_and_widens_the_wald_half_width():
     """Per fitted parameter the shares (noise, each fixed input) of the squared half-width sum to
-    1, and a Wald interval's half-width in its coordinate is the noise's and the inputs' in
-    quadrature; an input without uncertainty adds nothing."""
+    1, and each side of a Wald interval in its coordinate is the noise's half-width and the input's
+    reach on that side in quadrature; an input without uncertainty adds nothing. m_p's effect on a
+    running stance is monotone over its range: its reach on each side is where a fit of its own
+    (from the estimate, m_p 1.96 standard uncertainties off) puts the estimate, within 2 %."""
+    from scipy.optimize import least_squares
     t, force, contra, _, v = running()
     mass = v["M_max"] + v["m_p"]
     rec = Recording("running", t, force, contra, "force", "contra")
@@ -148,11 +151,23 @@ def test_the_contribution_table_sums_to_one_and_widens_the_wald_half_width():
     iv = res.intervals
     half, share = iv.shares(2)
     assert np.allclose(share.sum(axis=1), 1.0) and np.all(share[:, 2] == 0.0) and np.all(share[:, 1] > 0)
+    e = iv.fixed_effects
+    assert np.all(e.low[:2, 1] == 0.0) and np.all(e.high[:2, 1] == 0.0) and np.all(e.per_sd[:2, 1] == 0.0)
+    problem = identification.FitProblem(stances, v, ["K_T", "zeta"])
+    ends = []
+    for sign in (1.0, -1.0):
+        moved = problem.moved(*fixed[0].move(sign * NORMAL_975 * 0.2))
+        ends.append(least_squares(moved.residuals, res.z, jac=moved.jacobian, bounds=moved.z_bounds(),
+                                  method="trf").x[:2] - res.z[:2])
+    assert np.all(np.sign(ends[0]) == -np.sign(ends[1]))
+    np.testing.assert_allclose(e.high[:2, 0], np.maximum(*ends), rtol=0.02)
+    np.testing.assert_allclose(e.low[:2, 0], -np.minimum(*ends), rtol=0.02)
     for i, c in enumerate(res.ci):
         if c.note is None:   # not cut at a bound
             z_lo, z_hi = (math.log(x / v[res.names[i]]) if res.log[i] else x for x in (c.low, c.high))
-            assert (z_hi - z_lo) / 2 == pytest.approx(math.hypot(iv.quantile * iv.std_z[i],
-                                                                 NORMAL_975 * iv.fixed_effects[i, 0]), rel=1e-9)
+            noise = iv.quantile * iv.std_z[i]
+            assert res.z[i] - z_lo == pytest.approx(math.hypot(noise, e.low[i, 0]), rel=1e-9)
+            assert z_hi - res.z[i] == pytest.approx(math.hypot(noise, e.high[i, 0]), rel=1e-9)
     json_shares = res.fixed_contributions()["by_parameter"]["K_T"]
     assert sum(v for k, v in json_shares.items() if k.startswith("share_")) == pytest.approx(1.0)
 
@@ -219,7 +234,7 @@ def test_the_other_plates_noise_widens_the_intervals_as_refits_scatter():
     res = identification.identify([stance], v, names, starts=[np.zeros(2)], threads=1, intervals="wald",
                                   fixed=[noise])
     iv = res.intervals
-    effect = iv.fixed_effects[:2, 0]
+    effect = iv.fixed_effects.per_sd[:2, 0]
     rng = np.random.default_rng(11)
     shifts = []
     for _ in range(8):
@@ -230,7 +245,7 @@ def test_the_other_plates_noise_widens_the_intervals_as_refits_scatter():
     assert np.all((0.52 < ratio) & (ratio < 1.48)), ratio
     double = fixed_inputs.PlateNoise(noise.stances, tuple(2 * x for x in noise.sd_share), noise.weight_N)
     problem = FitProblem([stance], v, names)
-    twice = fixed_inputs.effects(problem, res.z, problem.jacobian(res.z), [double])[:2, 0]
+    twice = fixed_inputs.effects(problem, res.z, problem.jacobian(res.z), [double]).per_sd[:2, 0]
     np.testing.assert_allclose(twice, 2 * effect, rtol=0.1)
     for i, c in enumerate(res.ci):
         if c.note is None:
@@ -254,3 +269,35 @@ def test_an_assumed_leg_angle_and_a_completed_share_have_their_stated_uncertaint
     assert "other_plate_noise" in preset and "body_mass" in preset
     fitted = {f.name for f in from_files.prepare(opts, fit=FIT, leg_angle="fit").fixed}
     assert "theta1_start" not in fitted and "other_plate_noise" in fitted
+
+
+def test_the_refits_go_as_far_as_the_shape_of_the_effect_needs(monkeypatch):
+    """The refits of a fixed input, with its shift a known function of the step (no model runs):
+    a linear effect is refitted at +-1 and +-1.96 standard uncertainties; one that turns back
+    inside its range (a dip at +-0.5, nothing at +-1: its slope at the estimate says so) at +-0.5
+    too, and its reach is the dip's; one negligible against the noise only at +-1, its ends the
+    parabola's."""
+    from types import SimpleNamespace
+
+    from footsim.fitting import fixed_inputs
+    shapes = {"linear": lambda d: np.array([0.1 * d]), "dip": lambda d: np.array([-0.5 * math.sin(math.pi * d)]),
+              "tiny": lambda d: np.array([1e-4 * d + 1e-5 * d * d])}
+    asked: dict[str, list[float]] = {k: [] for k in shapes}
+
+    def shift(self, problem, z, start, step):
+        asked[self.name].append(round(step, 6))
+        return shapes[self.name](step)
+
+    monkeypatch.setattr(fixed_inputs.FixedInput, "shift", shift)
+    monkeypatch.setattr(fixed_inputs.FixedInput, "slope",
+                        lambda self, problem, z, solve: (shapes[self.name](1e-6) - shapes[self.name](-1e-6)) / 2e-6)
+    fixed = [fixed_inputs.FixedInput(k, 1.0, 0.1, "-", "given", None) for k in shapes]
+    problem = SimpleNamespace(unknowns=SimpleNamespace(n_params=1))
+    e = fixed_inputs.effects(problem, np.zeros(1), np.eye(1), fixed, threads=1, noise_half=np.array([0.1]))
+    z95 = round(NORMAL_975, 6)
+    assert sorted(asked["linear"]) == [-z95, -1.0, 1.0, z95]
+    assert sorted(asked["dip"]) == [-z95, -1.0, -0.5, 0.5, 1.0, z95]
+    assert sorted(asked["tiny"]) == [-1.0, 1.0]
+    np.testing.assert_allclose(e.low[0], [0.1 * NORMAL_975, 0.5, 1e-4 * NORMAL_975 - 1e-5 * NORMAL_975 ** 2])
+    np.testing.assert_allclose(e.high[0], [0.1 * NORMAL_975, 0.5, 1e-4 * NORMAL_975 + 1e-5 * NORMAL_975 ** 2])
+    np.testing.assert_allclose(e.per_sd[0], [0.1, 0.0, 1e-4], atol=1e-12)

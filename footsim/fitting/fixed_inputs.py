@@ -2,26 +2,37 @@
 foot's mass m_p, any parameter declared uncertain), and their part of the fitted parameters' intervals.
 
     fixed = [FixedInput("m_p", 1.2, 0.2, "kg", "given", lambda d: (stances, dict(values, m_p=1.2 + d)))]
-    D = fixed_inputs.effects(problem, z_hat, Jw, fixed)   # (n_z, k): the estimates' shift per input sd
+    eff = fixed_inputs.effects(problem, z_hat, Jw, fixed)   # eff.per_sd, eff.low, eff.high: (n_z, k)
 
-Each input moves the fitted force; at the optimum the estimates follow by the linearised least
-squares, ``dz = -J^+ dr`` (``J`` the weighted Jacobian in ``z``, ``dr`` the change of the weighted
-residuals when the input moves by one standard uncertainty, a central difference over +-1 sd of
-the plain runner: the inputs' own nonlinearity over their uncertainty is in it). The fitted
-coordinates' covariance gains ``D D^T`` (``J^+ J_fixed Sigma_fixed J_fixed^T J^+T``, the inputs
-independent). :mod:`footsim.fitting.intervals` adds ``1.96 |D_ik|`` in quadrature to each
-interval's half-widths (docs/identification.md, "What is fitted, what is assumed").
+A fixed input enters by refits: the fit is repeated with the input moved by +-1 standard
+uncertainty (from the estimate) and, unless that and the slope at the estimate say its effect is
+negligible against the noise (:data:`NEGLIGIBLE`), by +-1.96 (from the +-1 refits, so that the
+chain follows the same optimum); where the points at +-1 or the slope lie off the parabola through
+the estimate and the ends (:data:`CURVATURE`), at +-0.5 too. The slope at the estimate is the
+linearised least squares, ``dz = -J^+ dr`` (``J`` the weighted Jacobian in ``z``, ``dr`` the
+central difference of the weighted residuals over +-1 sd: two runs of the plain runner). The estimates' lowest and highest values over those points are how far the input's
+95 % range reaches below and above the estimate (``eff.low``, ``eff.high``, in the fitting
+coordinate). Refits, not the linearised least squares at the estimate,
+because an input's effect can be far from linear over its uncertainty: walking, the body mass 1 %
+high or low moves ln K_theta by -0.73 and +0.59, and the slope at the estimate is -0.52, in other
+draws near 0 on one side and -1.3 on the other (docs/identification.md, "What is fitted, what is
+assumed"). ``eff.per_sd`` is the secant over +-1 sd, each parameter's shift per standard
+uncertainty of the input, for the report. :mod:`footsim.fitting.intervals` adds ``eff.low`` and
+``eff.high`` in quadrature to each side of an interval, the inputs independent.
 
 What the fit assumes of its own is added by :func:`assumed` (``identification.identify`` does): the
 other plate's noise (:class:`PlateNoise`: white noise of the standard deviation measured on that
-plate, propagated by Monte Carlo draws through the same linearised least squares), each stance's
-weight share completed from the walking template (+-:data:`COMPLETION_SD`), and an assumed leg angle
-(the preset's, +-:data:`LEG_ANGLE_SD_DEG` at touchdown and at toe-off).
+plate, propagated by Monte Carlo draws through the linearised least squares at the estimate,
+``dz = -J^+ dr``, as many small independent errors are: its 95 % reach is 1.96 times the shifts'
+root mean square on both sides), each stance's weight share completed from the walking template
+(+-:data:`COMPLETION_SD`), and an assumed leg angle (the preset's, +-:data:`LEG_ANGLE_SD_DEG` at
+touchdown and at toe-off).
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -52,9 +63,48 @@ of the stance longer or shorter moves the share in the unloading by about that m
 LEG_ANGLE_SD_DEG = 3.0
 """[deg] an assumed leg angle (the preset's) is known to 3 deg at touchdown and at toe-off (the
 spread of shank angles between subjects walking at one speed)."""
+NEGLIGIBLE = 0.05
+"""A fixed input whose reach at +-1.96 standard uncertainties, extrapolated from its refits at +-1 as
+the parabola through them and the estimate, and from its slope at the estimate, is below 5 % of the
+noise's half-width for every fitted parameter is not refitted further (it widens the intervals by
+at most 0.1 %)."""
+CURVATURE = 0.1
+"""The refits at +-0.5 standard uncertainty are added where a fitted parameter's shifts at +-1, or
+1.96 times its slope at the estimate, lie further than 10 % of its reach from the parabola through
+the estimate and the refits at +-1.96 (the effect is not always monotone: the lowest and highest
+estimates over the points bound the interval)."""
+REFIT_NFEV = 40
+"""Model evaluations per refit at most (a refit starts next to its optimum: 5-20 are usual)."""
 
 Solve = Callable[[np.ndarray], np.ndarray]
 """``dz = solve(dr)``: the estimates' shift for a change ``dr`` of the weighted residuals, ``-J^+ dr``."""
+
+
+@dataclass(frozen=True)
+class Effects:
+    """What the fixed inputs do to the fitted coordinates (module docstring).
+
+    Attributes
+    ----------
+    per_sd : ndarray, (n_z, k)
+        Each coordinate's shift per standard uncertainty of input k (the refits' secant over +-1 sd;
+        the other plate's noise: the shifts' root mean square).
+    low, high : ndarray, (n_z, k)
+        How far input k's 95 % range reaches below and above the estimate (>= 0).
+    """
+
+    per_sd: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+    @classmethod
+    def none(cls, n_z: int) -> Effects:
+        """No fixed inputs."""
+        return cls(*(np.zeros((n_z, 0)) for _ in range(3)))
+
+    def sides(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n_z,) each: the inputs' reach below and above the estimate together, in quadrature."""
+        return np.sqrt(np.sum(self.low ** 2, axis=1)), np.sqrt(np.sum(self.high ** 2, axis=1))
 
 
 @dataclass(frozen=True)
@@ -88,11 +138,16 @@ class FixedInput:
     def json(self) -> dict:
         return {"value": self.value, "standard_uncertainty": self.sd, "unit": self.unit, "source": self.source}
 
-    def effect(self, problem: FitProblem, z: np.ndarray, solve: Solve) -> np.ndarray:
-        """(n_z,): the estimates' shift when the input moves by one standard uncertainty, from the
-        central difference of the weighted residuals over +-sd."""
+    def slope(self, problem: FitProblem, z: np.ndarray, solve: Solve) -> np.ndarray:
+        """(n_z,): the estimates' shift per standard uncertainty at the estimate, linearised (module
+        docstring)."""
         r = [problem.moved(*self.move(sign * self.sd)).fast_residuals(z) for sign in (1.0, -1.0)]
         return solve(0.5 * (r[0] - r[1]))
+
+    def shift(self, problem: FitProblem, z: np.ndarray, start: np.ndarray, step: float) -> np.ndarray:
+        """(n_z,): the estimate's shift from the optimum ``z`` when the input moves by ``step``
+        standard uncertainties (signed), the refit started from ``start``."""
+        return refit(problem.moved(*self.move(step * self.sd)), start) - z
 
 
 @dataclass(frozen=True)
@@ -204,29 +259,86 @@ def assumed(stances: list[StanceWindow], values: dict[str, float], fit_leg: bool
     return out
 
 
-def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list) -> np.ndarray:
-    """(n_z, k): the shift of each fitted coordinate when fixed input k moves by one standard
-    uncertainty, ``-J^+ (r(+sd) - r(-sd)) / 2`` (module docstring; the other plate's noise: the
-    root-mean-square shift, :class:`PlateNoise`); zero for an input without uncertainty."""
-    out = np.zeros((z.size, len(fixed)))
-    if not fixed:
-        return out
+def refit(problem: FitProblem, z0: np.ndarray) -> np.ndarray:
+    """The optimum of ``problem`` (a fixed input moved) from ``z0`` next to it, within its bounds."""
+    from scipy.optimize import least_squares
+    lo, hi = problem.z_bounds()
+    x0 = np.clip(z0, lo + 1e-10, hi - 1e-10)
+    return least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
+                         x_scale=1.0, max_nfev=REFIT_NFEV).x
+
+
+def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, threads: int = 2,
+            noise_half: np.ndarray | None = None) -> Effects:
+    """What each fixed input does to the fitted coordinates at the optimum ``z`` (module docstring):
+    the refits of a :class:`FixedInput` (in ``threads``; ``noise_half``, the noise's 95 % half-width
+    of each coordinate, decides what is negligible), the linearised Monte Carlo of
+    :class:`PlateNoise` (``Jw`` the weighted Jacobian at ``z``); nothing for an input without
+    uncertainty."""
+    z = np.asarray(z, dtype=float)
+    out = Effects(*(np.zeros((z.size, len(fixed))) for _ in range(3)))
+    refitted = [k for k, f in enumerate(fixed) if f.sd > 0 and isinstance(f, FixedInput)]
+    n = problem.unknowns.n_params
     U, S, Vt = np.linalg.svd(Jw, full_matrices=False)
     keep = S > (S[0] if S.size else 0.0) * 1e-10
 
     def solve(dr: np.ndarray) -> np.ndarray:
         return -(Vt[keep].T @ ((U[:, keep].T @ dr) / S[keep]))
 
+    with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
+        def run(tasks: list[tuple[int, np.ndarray, float]]) -> dict[tuple[int, float], np.ndarray]:
+            return {(k, d): dz for (k, _, d), dz in zip(tasks, pool.map(
+                lambda t: fixed[t[0]].shift(problem, z, t[1], t[2]), tasks))}
+
+        slopes = dict(zip(refitted, pool.map(lambda k: fixed[k].slope(problem, z, solve)[:n], refitted)))
+        points = run([(k, z, d) for k in refitted for d in (1.0, -1.0)])
+        half = None if noise_half is None else np.asarray(noise_half)[:n]
+        ends = [k for k in refitted if half is None or np.any(np.maximum.reduce(
+            [_parabola(points, k, 1.0)[:n], _parabola(points, k, -1.0)[:n], NORMAL_975 * np.abs(slopes[k])]
+        ) > NEGLIGIBLE * half)]
+        points.update(run([(k, z + points[(k, d)], NORMAL_975 * d) for k in ends for d in (1.0, -1.0)]))
+        bent = [k for k in ends if _bent(points, slopes[k], k, n)]
+        points.update(run([(k, z, 0.5 * d) for k in bent for d in (1.0, -1.0)]))
+        for k in set(refitted) - set(ends):   # negligible: the parabola's ends
+            for d in (1.0, -1.0):
+                points[(k, NORMAL_975 * d)] = _parabola(points, k, d, signed=True)
     for k, f in enumerate(fixed):
-        if f.sd > 0:
-            out[:, k] = f.effect(problem, z, solve)
+        if f.sd <= 0:
+            continue
+        if k in refitted:
+            both = np.vstack([dz for (j, _), dz in points.items() if j == k])
+            out.per_sd[:, k] = 0.5 * (points[(k, 1.0)] - points[(k, -1.0)])
+            out.low[:, k] = np.maximum(-both.min(axis=0), 0.0)
+            out.high[:, k] = np.maximum(both.max(axis=0), 0.0)
+        else:
+            out.per_sd[:, k] = f.effect(problem, z, solve)
+            out.low[:, k] = out.high[:, k] = NORMAL_975 * out.per_sd[:, k]
     return out
 
 
-def shares(noise_half: np.ndarray, effect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per fitted coordinate: the total half-width ``sqrt(noise_half^2 + sum_k (1.96 D_ik)^2)`` and
-    (n, 1 + k) the shares of its square (the residual noise's first, then each input's), which sum to 1."""
-    parts = np.column_stack([noise_half ** 2, (NORMAL_975 * effect) ** 2])
+def _parabola(points: dict, k: int, side: float, signed: bool = False) -> np.ndarray:
+    """Input ``k``'s shift at 1.96 standard uncertainties to ``side`` on the parabola through its
+    refits at +-1 and the estimate (its absolute value unless ``signed``)."""
+    up, down = points[(k, 1.0)], points[(k, -1.0)]
+    at = side * NORMAL_975 * 0.5 * (up - down) + NORMAL_975 ** 2 * 0.5 * (up + down)
+    return at if signed else np.abs(at)
+
+
+def _bent(points: dict, slope: np.ndarray, k: int, n: int) -> bool:
+    """Whether input ``k``'s shifts at +-1, or 1.96 times its ``slope`` at the estimate, lie off the
+    parabola through the estimate and its refits at +-1.96 by more than :data:`CURVATURE` of the
+    reach, for one of the ``n`` fitted parameters."""
+    hi, lo = points[(k, NORMAL_975)][:n], points[(k, -NORMAL_975)][:n]
+    b, c = 0.5 * (hi - lo) / NORMAL_975, 0.5 * (hi + lo) / NORMAL_975 ** 2
+    off = [np.abs(points[(k, d)][:n] - (d * b + c)) for d in (1.0, -1.0)] + [NORMAL_975 * np.abs(slope - b)]
+    return bool(np.any(np.maximum.reduce(off) > CURVATURE * np.maximum(np.abs(hi), np.abs(lo))))
+
+
+def shares(noise_half: np.ndarray, effects: Effects) -> tuple[np.ndarray, np.ndarray]:
+    """Per fitted coordinate: the half-width ``sqrt(noise_half^2 + sum_k (low_ik^2 + high_ik^2) / 2)``
+    (each input's two sides averaged) and (n, 1 + k) the shares of its square (the residual noise's
+    first, then each input's), which sum to 1."""
+    parts = np.column_stack([noise_half ** 2, 0.5 * (effects.low ** 2 + effects.high ** 2)])
     total = np.sum(parts, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.sqrt(total), np.where(np.isfinite(total[:, None]) & (total[:, None] > 0), parts / total[:, None],

@@ -194,7 +194,7 @@ def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int,
     for s in found:
         t, theta = rec.leg.over(s.heel_strike_s - s.shift_bound_s, s.heel_strike_s + s.duration_s,
                                 f"{rec.path}, stance {s.number}")
-        out.append(replace(s, leg_time=t - s.heel_strike_s, leg_angle=theta))
+        out.append(replace(s, leg_time=t - s.heel_strike_s, leg_angle=theta, leg_source=LEG_SOURCES[rec.leg.kind]))
     return out, skipped
 
 

@@ -15,9 +15,10 @@ with ``rho`` from the residuals' lag-1 correlation allowing for what the fit abs
 :mod:`footsim.fitting.autocorrelation`), each parameter's variance is the least-squares
 sandwich under that noise, and the ``m`` samples count as ``n_eff = m (1 - rho) / (1 + rho)``
 independent ones: when ``n_eff <= n_z + 1`` nothing is determined that way. The fixed inputs'
-uncertainty (:mod:`footsim.fitting.fixed_inputs`: the body mass, m_p, ...) widens both kinds: each
-input's linearised effect ``1.96 |dz|`` is added in quadrature to the half-width, a Wald one's or
-each side of a profile one's (in the fitting coordinate: relative for log-coordinates).
+uncertainty (:mod:`footsim.fitting.fixed_inputs`: the body mass, m_p, ...) widens both kinds: how
+far each input's 95 % range moves the estimate below and above it (refits) is added in quadrature
+to that side's half-width, a Wald one's or a profile one's (in the fitting coordinate: relative
+for log-coordinates).
 """
 from __future__ import annotations
 
@@ -75,19 +76,13 @@ class Intervals:
     profiled: list[str]
     inflation: np.ndarray | None = None   # per fitted parameter: AR(1) variance / independent-residual variance
     fixed: tuple = ()                     # the fixed inputs with an uncertainty (fixed_inputs.FixedInput)
-    fixed_effects: np.ndarray | None = None   # (n_z, inputs): each coordinate's shift per input's sd
-
-    def fixed_half(self, i: int) -> float:
-        """The fixed inputs' part of coordinate i's 95 % half-width, ``1.96 sqrt(sum_k D_ik^2)``."""
-        if self.fixed_effects is None or not self.fixed_effects.shape[1]:
-            return 0.0
-        return fixed_mod.NORMAL_975 * float(np.sqrt(np.sum(self.fixed_effects[i] ** 2)))
+    fixed_effects: fixed_mod.Effects | None = None   # each coordinate's shift per input's sd, its reach each side
 
     def shares(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Of the first ``n`` coordinates (the fitted parameters): the Wald half-width with the fixed
         inputs, and the shares of its square, noise first (:func:`footsim.fitting.fixed_inputs.shares`)."""
-        effect = self.fixed_effects[:n] if self.fixed_effects is not None else np.zeros((n, 0))
-        return fixed_mod.shares(self.quantile * self.std_z[:n], effect)
+        e = self.fixed_effects or fixed_mod.Effects.none(n)
+        return fixed_mod.shares(self.quantile * self.std_z[:n], fixed_mod.Effects(e.per_sd[:n], e.low[:n], e.high[:n]))
 
 
 def covariance(Jw: np.ndarray, s2: float) -> np.ndarray:
@@ -136,9 +131,9 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
     s2 = float(r @ r) / dof
     full = covariance(Jw, s2)
     std = np.sqrt(np.abs(np.diag(full)))
-    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed))
-    f_half = fixed_mod.NORMAL_975 * np.sqrt(np.sum(effects ** 2, axis=1))
     q = float(special.stdtrit(dof, 0.975))   # Student's t quantile (scipy.stats.t.ppf's own)
+    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed), threads, q * std)
+    f_low, f_high = effects.sides()
     sizes = [s.tau.size for s in problem.stances]
     rho1 = allowed_rho(Jw, sizes, lag1(r, sizes), nz)
     tau = (1 + rho1) / (1 - rho1) if rho1 < 1 else math.inf
@@ -167,9 +162,10 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
         need, ends = needs[i], all_ends.get(i, {})
         for kind, thr in thresholds[i].items():
             if need[kind]:
-                out[kind].append(_from_profile(c, ends[thr], kind, float(z[i]), float(f_half[i])))
+                out[kind].append(_from_profile(c, ends[thr], kind, float(z[i]), (float(f_low[i]), float(f_high[i]))))
             else:
-                out[kind].append(_wald(c, float(z[i]), math.hypot(math.sqrt(thr) * std[i], f_half[i]), kind))
+                half = math.sqrt(thr) * std[i]
+                out[kind].append(_wald(c, float(z[i]), (math.hypot(half, f_low[i]), math.hypot(half, f_high[i])), kind))
         if not correlated:
             out["correlated"].append(out["white"][-1] if tau == 1.0 else Interval(
                 None, None, "none", f"not determined allowing for the correlated residuals: they count as "
@@ -178,14 +174,14 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
                      tuple(fixed), effects)
 
 
-def _wald(coord, z: float, half: float, kind: str) -> Interval:
-    """``z +- half`` mapped to the parameter, cut at the physical bounds (with the reason)."""
+def _wald(coord, z: float, half: tuple[float, float], kind: str) -> Interval:
+    """``[z - half[0], z + half[1]]`` mapped to the parameter, cut at the physical bounds (with the reason)."""
     what = "allowing for the correlated residuals, " if kind == "correlated" else ""
     zl, zh = coord.z_bounds()
-    if not math.isfinite(half) or (z - half <= zl and z + half >= zh):
+    if not all(map(math.isfinite, half)) or (z - half[0] <= zl and z + half[1] >= zh):
         return Interval(None, None, "wald", f"not determined: {what}the Wald interval covers the whole physical "
                                             f"range [{coord.lower:.4g}, {coord.upper:.4g}]")
-    lo, hi = max(z - half, zl), min(z + half, zh)
+    lo, hi = max(z - half[0], zl), min(z + half[1], zh)
     note = None
     if lo == zl or hi == zh:
         note = f"{what}the Wald interval reaches beyond the physical range and is cut at its bound"
@@ -193,15 +189,16 @@ def _wald(coord, z: float, half: float, kind: str) -> Interval:
 
 
 def _from_profile(coord, ends: dict[int, tuple[float, bool]], kind: str, z: float = 0.0,
-                  fixed_half: float = 0.0) -> Interval:
+                  fixed: tuple[float, float] = (0.0, 0.0)) -> Interval:
     """An interval from the two profile ends (z, reached the threshold?), each end that was reached
-    moved out by the fixed inputs' half-width ``fixed_half`` in quadrature to its distance from ``z``
-    (and cut at the bound)."""
+    moved out by the fixed inputs' reach on its side, ``fixed`` (below, above), in quadrature to its
+    distance from ``z`` (and cut at the bound)."""
     (z_lo, got_lo), (z_hi, got_hi) = ends[-1], ends[+1]
-    if fixed_half > 0:
-        zl, zh = coord.z_bounds()
-        z_lo = max(z - math.hypot(z - z_lo, fixed_half), zl) if got_lo else z_lo
-        z_hi = min(z + math.hypot(z_hi - z, fixed_half), zh) if got_hi else z_hi
+    zl, zh = coord.z_bounds()
+    if got_lo and fixed[0] > 0:
+        z_lo = max(z - math.hypot(z - z_lo, fixed[0]), zl)
+    if got_hi and fixed[1] > 0:
+        z_hi = min(z + math.hypot(z_hi - z, fixed[1]), zh)
     lo_v, hi_v = coord.value(z_lo), coord.value(z_hi)
     unit = f" {coord.unit}" if coord.unit != "-" else ""
     what = "allowing for the correlated residuals, " if kind == "correlated" else ""

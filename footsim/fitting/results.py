@@ -166,12 +166,14 @@ class FitResult:
         return "\n".join(lines)
 
     def leg_angle_json(self, k: int) -> dict:
-        """Stance k's leg angle: where it comes from ("fitted", "given column" or "preset") and, unless
-        given, its values at touchdown and toe-off [deg]."""
+        """Stance k's leg angle: where it comes from ("fitted", "given column", "markers" or "preset")
+        and, unless measured, its values at touchdown and toe-off [deg]."""
         s = self.stances[k]
         if s.leg_time is not None:
-            return {"source": "given column", "theta1": "the recording's leg-angle column, interpolated to the "
-                                                        "model's RK4 stages"}
+            what = "knee and ankle markers (the shank to the vertical)" if s.leg_source == "markers" else \
+                "leg-angle column"
+            return {"source": s.leg_source or "given column",
+                    "theta1": f"the recording's {what}, interpolated to the model's RK4 stages"}
         if self.leg_angle_deg is not None:
             td, to = (float(a) for a in self.leg_angle_deg[k])
             htd, hto = (float(a) for a in self.leg_angle_ci_deg[k])
@@ -187,8 +189,9 @@ class FitResult:
     def fixed_contributions(self) -> dict:
         """identified.json's ``fixed_inputs``: each fixed input with its uncertainty, and per fitted
         parameter the shares of its squared 95 % half-width (Wald, in the fitting coordinate) from
-        the residual noise and from each input (summing to 1), and each input's effect on the
-        estimate (the parameter's shift per standard uncertainty of the input, its unit)."""
+        the residual noise and from each input (summing to 1), each input's effect on the estimate
+        (the parameter's shift per standard uncertainty of the input, its unit) and the estimate's
+        range while the input sweeps its own 95 % range (refits; :mod:`footsim.fitting.fixed_inputs`)."""
         iv = self.intervals
         n = len(self.names)
         half, share = iv.shares(n)
@@ -197,16 +200,28 @@ class FitResult:
             scale = self.value[i] if self.log[i] else 1.0
             row = {"half_width_z_with_fixed": float(half[i]) if np.isfinite(half[i]) else None,
                    "share_residual_noise": _num(share[i, 0])}
+            e = iv.fixed_effects
             for k, f in enumerate(iv.fixed):
                 row[f"share_{f.name}"] = _num(share[i, 1 + k])
-                row[f"effect_per_sd_{f.name}"] = float(iv.fixed_effects[i, k] * scale)
+                row[f"effect_per_sd_{f.name}"] = float(e.per_sd[i, k] * scale)
+                row[f"range95_{f.name}"] = [self._moved(i, -float(e.low[i, k])), self._moved(i, float(e.high[i, k]))]
             table[name] = row
         return {"inputs": {f.name: f.json() for f in iv.fixed}, "by_parameter": table,
                 "shares": "of each fitted parameter's squared 95 % half-width in its fitting coordinate: the "
-                          "residual noise's (t quantile x standard error) and each fixed input's (1.96 x its "
-                          "linearised effect); they sum to 1",
-                "widening": "each input's 1.96 x effect is added in quadrature to the half-widths of ci95 and "
-                            "ci95_correlated_residuals (Wald, or each side of a profile interval)"}
+                          "residual noise's (t quantile x standard error) and each fixed input's (the mean of "
+                          "the squares of its reach below and above the estimate); they sum to 1",
+                "effect_per_sd": "the estimate's shift when the input moves by one standard uncertainty (the "
+                                 "secant of refits at -1 and +1; the other plate's noise: the root mean square "
+                                 "of Monte Carlo draws through the linearised fit)",
+                "range95": "the estimate over refits with the input at -1.96 ... +1.96 standard uncertainties "
+                           "(lowest, highest; the other plate's noise: +- 1.96 effect_per_sd)",
+                "widening": "each input's reach below and above the estimate (range95) is added in quadrature to "
+                            "that side's half-width of ci95 and ci95_correlated_residuals (Wald, or a profile "
+                            "interval's end)"}
+
+    def _moved(self, i: int, dz: float) -> float:
+        """Parameter ``i`` with its fitting coordinate moved by ``dz`` (relative for a log coordinate)."""
+        return float(self.value[i] * math.exp(dz) if self.log[i] else self.value[i] + dz)
 
     def fixed_table(self) -> list[str]:
         """The console lines of :meth:`fixed_contributions` (none without fixed inputs)."""

@@ -73,13 +73,9 @@ class StanceWindow:
                                                # centre-of-mass extension's static share)
     leg_time: np.ndarray | None = None   # the measured leg angle: time after the heel strike [s] ...
     leg_angle: np.ndarray | None = None  # ... and theta1 [rad] (None: linear, theta1_start to theta1_end)
+    leg_source: str = ""                 # where the measured leg angle comes from: "given column" or "markers"
     completion_offset: float = 0.0       # [-] added to the template's share where it completes the other
                                          # plate (its uncertainty, footsim.fitting.fixed_inputs)
-
-    @property
-    def leg_angle_source(self) -> str:
-        """'given column' where the recording has the leg angle, else 'model' (the fit says which)."""
-        return "given column" if self.leg_time is not None else "model"
 
     @property
     def mass_source(self) -> str:
