@@ -1,4 +1,4 @@
-"""C3D files (footsim.recordings.c3d through footsim.recordings.readers.read_recording and runners/identify.py).
+"""C3D files (footsim.recordings.c3d through footsim.recordings.readers.read_recording and footsim identify).
 
 The files are written here with ezc3d: a marker at 100 Hz and force platforms sampled at 1000 Hz,
 their vertical channels holding the force on the plate (negative while loaded).
@@ -22,8 +22,6 @@ from footsim.model.library import load
 from footsim.recordings.readers import read_recording
 from footsim.recordings.recording import Recording
 
-ROOT = Path(__file__).resolve().parents[1]
-RUNNER = ROOT / "runners" / "identify.py"
 RATE = 1000.0  # analog rate [Hz]
 POINT_RATE = 100.0  # marker rate [Hz]
 AXES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
@@ -224,20 +222,17 @@ def test_force_not_finite(tmp_path: Path) -> None:
     assert "platform 1: not a finite force at 0.12 s" in error(path)
 
 
-# --- runners/identify.py -------------------------------------------------------------------------
+# --- footsim identify (in this process, as runners/identify.py runs it: conftest's command) -----------
 
 
-def cli(*args: str | Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(RUNNER), *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
-
-
-def test_identify_c3d_equals_mot(tmp_path: Path) -> None:
+def test_identify_c3d_equals_mot(tmp_path: Path, command) -> None:
+    """The body mass known exactly (KG:0): no refits for its uncertainty, which is not the point here."""
     rec, mass = synthetic()
     reports = {}
     for path in (two_plates(tmp_path / "walk.c3d", rec), write_mot(tmp_path / "walk.mot", rec)):
         out = tmp_path / path.suffix[1:]
-        run = cli(path, "--mass", f"{mass:.3f}", "--fit", "K_T,zeta", "--leg-angle", "preset", "--out", out)
+        run = command("identify", path, "--mass", f"{mass:.3f}:0", "--fit", "K_T,zeta", "--leg-angle", "preset",
+                      "--out", out)
         assert run.returncode == 0, run.stderr
         reports[path.suffix] = json.loads((out / "identified.json").read_text())
     c3d, mot = reports[".c3d"], reports[".mot"]
@@ -253,7 +248,7 @@ def test_identify_c3d_equals_mot(tmp_path: Path) -> None:
     ("platform 3", "no force platform 3; the file has 2 platforms (1-2)"),
     ("not c3d", "not a C3D file, or a damaged one (File must be a valid c3d file)"),
 ])
-def test_identify_refuses_bad_c3d(tmp_path: Path, case: str, message: str) -> None:
+def test_identify_refuses_bad_c3d(tmp_path: Path, command, case: str, message: str) -> None:
     rec, _ = synthetic()
     path, extra = tmp_path / "bad.c3d", []
     if case == "no platforms":
@@ -264,7 +259,7 @@ def test_identify_refuses_bad_c3d(tmp_path: Path, case: str, message: str) -> No
     else:
         path.write_text("time,force\n" + "".join(f"{0.001 * i:.3f},700\n" for i in range(20)))
     out = tmp_path / "out"
-    run = cli(path, "--mass", "70", "--out", out, *extra)
+    run = command("identify", path, "--mass", "70", "--out", out, *extra)
     assert run.returncode == 2, run.stdout + run.stderr
     assert "Traceback" not in run.stderr
     line = run.stderr.strip()

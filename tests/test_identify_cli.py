@@ -1,10 +1,12 @@
 """runners/identify.py end to end: outputs, readers through the command line, and every bad input.
 
 Bad input must give exit status 2, one line on stderr naming the file and the line or column, no
-traceback, and no output folder. The full run and the round trip of a simulated walk run the script
-in a fresh interpreter (script); the other cases call the command's main in this process as the
-script does (cli: its exit status, stdout and stderr; an uncaught exception fails the test), which
-spares each an interpreter's start-up and imports.
+traceback, and no output folder. The full run runs the script in a fresh interpreter (script); the
+other cases call the command's main in this process as the script does (cli: its exit status,
+stdout and stderr; an uncaught exception fails the test), which spares each an interpreter's
+start-up and imports. Where a test is about something else than the intervals, the body mass is
+given exactly (``--mass KG:0``, the synthetic recording's own): the fit then makes no refits for
+the mass's uncertainty (the full run, the round trip and test_trust.py make them).
 """
 from __future__ import annotations
 
@@ -36,14 +38,15 @@ def script(*args: str | Path) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
-def cli(*args: str | Path, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """``footsim identify ARGS`` in this process, as runners/identify.py calls it (footsim.cli.main,
-    which ends in sys.exit), run in the folder ``cwd``: its exit status, stdout and stderr."""
+def cli(*args: str | Path, cwd: Path | None = None, command: str = "identify") -> subprocess.CompletedProcess:
+    """``footsim identify ARGS`` (or another ``command``) in this process, as runners/identify.py calls
+    it (footsim.cli.main, which ends in sys.exit), run in the folder ``cwd``: its exit status, stdout
+    and stderr."""
     out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
     try:
         os.chdir(cwd or here)
         with redirect_stdout(out), redirect_stderr(err), pytest.raises(SystemExit) as done:
-            main(["identify", *map(str, args)])
+            main([command, *map(str, args)])
     finally:
         os.chdir(here)
     code = done.value.code
@@ -143,7 +146,7 @@ def test_opensim_left_side(tmp_path: Path) -> None:
              "1_ground_force_vx", "1_ground_force_vy", "1_ground_force_vz"]
     path = write(tmp_path / "walk_grf.mot", mot_text(names, [rec.time, zero, rec.contra, zero,
                                                              zero, rec.force, zero]))
-    run = cli(path, "--side", "left", "--mass", f"{mass:.3f}", "--fit", "zeta", "--out", tmp_path / "o")
+    run = cli(path, "--side", "left", "--mass", f"{mass:.3f}:0", "--fit", "zeta", "--out", tmp_path / "o")
     assert run.returncode == 0, run.stderr
     report = json.loads((tmp_path / "o" / "identified.json").read_text())
     assert report["force_column"] == "1_ground_force_vy"
@@ -308,14 +311,14 @@ def test_bad_arguments(tmp_path: Path, args: tuple[str, ...], message: str) -> N
 
 def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> None:
     """A two-plate CSV and a one-plate .mot of the same foot: one fit, the table, identified.json
-    and fit.png per file and per stance; --mass for both, --side for one file only."""
+    and fit.png per file and per stance; --mass for both (known exactly), --side for one file only."""
     rec, mass, zeta = synthetic_zeta(12)
     other, _, _ = synthetic_zeta(13)
     a = write(tmp_path / "a.csv", csv_lines(rec=rec))
     b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [other.time, other.force]))
     out = tmp_path / "o"
-    run = cli(a, b, "--mass", f"{mass:.4f}", "--side", "b.mot=left", "--fit", "zeta",
-              "--bounds", "zeta=0.05:1.5", "--leg-angle", "preset", "--out", out)
+    run = cli(a, b, "--mass", f"{mass:.4f}:0", "--side", "b.mot=left", "--fit", "zeta",
+              "--bounds", "zeta=0.05:1.5", "--out", out)
     assert run.returncode == 0, run.stderr
     assert f"{a}: R^2" in run.stdout and f"{b}: R^2" in run.stdout
     report = json.loads((out / "identified.json").read_text())
@@ -341,7 +344,7 @@ def test_a_result_at_a_bound_is_flagged(tmp_path: Path) -> None:
     rec, mass, _ = synthetic_zeta()
     data = write(tmp_path / "walk.csv", csv_lines(rec=rec))
     out = tmp_path / "o"
-    run = cli(data, "--mass", f"{mass:.4f}", "--fit", "zeta", "--bounds", "zeta=0.5:1", "--out", out)
+    run = cli(data, "--mass", f"{mass:.4f}:0", "--fit", "zeta", "--bounds", "zeta=0.5:1", "--out", out)
     assert run.returncode == 0, run.stderr
     assert "(at lower bound)" in run.stdout
     assert "warning: zeta ended at the lower bound of its physical range [0.5, 1] -" in run.stdout
@@ -356,8 +359,7 @@ def test_simulated_walk_round_trip(tmp_path: Path) -> None:
     resampled to 1 kHz with 1 % noise it is identified with the body mass M_max + m_p: the
     preset's parameters lie inside the reported 95 % intervals, and the assumptions are said."""
     sim = tmp_path / "sim"
-    done = subprocess.run([sys.executable, str(ROOT / "runners" / "simulate.py"), "--case", "walk", "--out", str(sim)],
-                          capture_output=True, text=True, timeout=300)
+    done = cli("--case", "walk", "--out", sim, command="simulate")
     assert done.returncode == 0, done.stderr
     table = np.genfromtxt(sim / "walk.csv", delimiter=",", names=True)
     t = np.arange(0.0, table["time_s"][-1] + 1e-9, 1e-3)
@@ -366,7 +368,7 @@ def test_simulated_walk_round_trip(tmp_path: Path) -> None:
     data = write(tmp_path / "walk_1khz.csv", ["time_s,contact_force_N"] + [f"{a:.6f},{b:.4f}" for a, b in zip(t, force)])
     v = params.load()
     out = tmp_path / "o"
-    run = script(data, "--force-col", "contact_force_N", "--mass", f"{v['M_max'] + v['m_p']:g}", "--out", out)
+    run = cli(data, "--force-col", "contact_force_N", "--mass", f"{v['M_max'] + v['m_p']:g}", "--out", out)
     assert run.returncode == 0, run.stderr
     report = json.loads((out / "identified.json").read_text())
     for name, entry in report["parameters"].items():
