@@ -23,7 +23,6 @@ from footsim.studies.survey import chunks, report, sampling
 
 ROOT = Path(__file__).resolve().parent.parent
 SURVEY = ROOT / "runners" / "survey.py"
-SIMULATE = ROOT / "runners" / "simulate.py"
 RESIDUAL = "eq6_residual_max_Nm"
 """Zero up to rounding (1e-14 N m): compared absolutely, to 1e-9 N m."""
 WELL_POSED = ["--case", "impact", "--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5", "--vary", "M_min=0.1:80",
@@ -113,11 +112,12 @@ def test_rows_equal_simulate_in_process(surveyed):
         assert str(exc.value) == r["message"]
 
 
-def test_a_row_equals_the_simulate_cli(surveyed, tmp_path):
+def test_a_row_equals_the_simulate_cli(surveyed, tmp_path, command):
+    """footsim simulate in this process, as runners/simulate.py runs it."""
     _, rows = surveyed["well_posed"]
     r = next(r for r in rows if r["status"] == "ok")
-    proc = cli(SIMULATE, "--case", "impact", *[f"--set={s}" for s in _sets(r, ("E", "K_T", "M_min"))],
-               "--out", str(tmp_path / "sim"))
+    proc = command("simulate", "--case", "impact", *[f"--set={s}" for s in _sets(r, ("E", "K_T", "M_min"))],
+                   "--out", tmp_path / "sim")
     assert proc.returncode == 0, proc.stderr
     assert_same_summary(r, json.loads((tmp_path / "sim" / "summary.json").read_text())["impact"])
 
@@ -189,15 +189,35 @@ def test_sensitivity_refused_with_samples_not_ok(tmp_path, capsys):
     assert len(read(out / "samples.csv")) == 32 and not (out / "sensitivity.json").exists()
 
 
+SECOND_CHUNK_WAITS = """
+import runpy, sys, time
+from footsim.studies.survey import cluster
+evaluate = cluster.evaluate
+def evaluate_once_interrupted(job, threads):
+    if job.index == 1:
+        time.sleep(120)     # the second chunk is where the test's SIGINT finds the survey
+    return evaluate(job, threads)
+cluster.evaluate = evaluate_once_interrupted
+sys.argv = sys.argv[1:]
+runpy.run_path(sys.argv[0], run_name="__main__")
+"""
+"""runners/survey.py ARGS (``python -c SECOND_CHUNK_WAITS runners/survey.py ARGS``) whose second chunk
+waits for the signal, however slowly the machine runs the test: the survey is interrupted while it
+evaluates a chunk, after the first is written, never after it has finished."""
+
+
 def test_interrupted_survey_resumes_to_the_uninterrupted_rows(tmp_path):
-    """SIGINT after the first chunk: the finished chunks stay, --resume completes them; the rows
-    equal a run that was not interrupted (and another number of chunks), byte for byte."""
+    """SIGINT after the first chunk (a real process, a real signal): the finished chunks stay,
+    --resume completes them; the rows equal a run that was not interrupted (and another number of
+    chunks), byte for byte."""
     args = ["--vary", "E=1e6:1e7:log", "--vary", "K_T=1e5:5e5", "--samples", "1024", "--chunk", "64"]
     out = tmp_path / "s"
-    proc = subprocess.Popen([sys.executable, str(SURVEY), *args, "--out", str(out)], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", SECOND_CHUNK_WAITS, str(SURVEY), *args, "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = out / "chunks" / "000000.csv"
-    while not first.exists() and proc.poll() is None:
+    deadline = time.monotonic() + 120
+    while not first.exists():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.002)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
