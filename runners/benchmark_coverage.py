@@ -6,7 +6,10 @@ Each draw is a synthetic two-plate recording (footsim.fitting.synthetic.two_plat
 the preset's foot, walking (one stance of 0.75 s, the leg angle 24 deg to -18 deg) or running (one
 stance of 0.26 s, 8 deg to -22 deg; the preset's is 18.9 deg to -22.3 deg), at 500 Hz in even
 draws and 1 kHz in odd ones, with 1.5 % white noise and a +4 N offset on the prosthesis plate and
-1 % of body weight on the other plate. The body mass and m_p of the truth are drawn from their
+1 % of body weight on the other plate; in every other walk (draws 2, 3, 6, 7, ...) the other foot
+steps off its plate for the last 80 ms of the stance and the true weight share is the walking
+template's stretched in time by a factor drawn from 1 +- 3 % (uniform), so that the share completed
+from the template is not the truth's. The body mass and m_p of the truth are drawn from their
 stated uncertainties (56 kg +- 1 %, 2.0 kg +- 0.2 kg, normal) and the fit is given the nominal
 values with those standard uncertainties, as a user states them (``mass=(kg, sd)``,
 ``uncertain={"m_p": (kg, sd)}``); the leg angle is fitted (the default). The fit is what a user
@@ -20,9 +23,9 @@ determined (or an interval that holds the truth), never a tight interval in the 
 
 Per gait and parameter: how often the interval held the truth; the widths against the spread of
 the estimates, ``mean((z_hat - z_true)^2 / sd^2)`` with ``sd`` the standard deviation each
-interval stands for (its width / (2 x 1.96) in the fitting coordinate, ln for positive
-parameters), 1 when the widths match the spread, above the chi-square band when they are too
-narrow, below it when too wide; and how many draws ended a nuisance (heel-strike shift, duration
+interval stands for on the truth's side of the estimate (that side's half-width / 1.96 in the
+fitting coordinate, ln for positive parameters: the intervals are not symmetric), 1 when the
+widths match the spread, above the chi-square band when they are too narrow, below it when too wide; and how many draws ended a nuisance (heel-strike shift, duration
 change) at its bound. ``run() -> dict`` returns the numbers and writes the table into
 docs/identification.md between its markers; ``table(dict) -> str`` prints them (runners/benchmark.py's
 SECTIONS; ``make bench``). Draws run in ``--processes`` worker processes (default 2), with a
@@ -62,6 +65,9 @@ DT_S = 2e-4
 GAITS = {"walk": {"T": 0.75, "theta1_start": math.radians(24.0), "theta1_end": math.radians(-18.0)},
          "run": {"T": 0.26, "theta1_start": math.radians(8.0), "theta1_end": math.radians(-22.0)}}
 NOISE, CONTRA_NOISE, OFFSET_N = 0.015, 0.01, 4.0
+CONTRA_OFF_S, SHARE_STRETCH = 0.08, 0.03
+"""The lab walks (every other pair of walks): the other foot off its plate for the last 80 ms, the
+true weight share the template's stretched by a factor in 1 +- 3 %."""
 ALPHA = 0.01
 """The bands below hold by chance with probability 1 - ALPHA."""
 Z95 = float(stats.norm.ppf(0.975))
@@ -81,10 +87,13 @@ def draw(gait: str, k: int, names: tuple[str, ...] = FIT, rate_hz: float | None 
     mass, m_p = rng.normal(MASS_KG, MASS_SD_KG), rng.normal(M_P_KG, M_P_SD_KG)
     truth = dict(_preset(), **GAITS[gait], m_p=m_p, M_max=mass - m_p)
     rate = rate_hz or RATES_HZ[k % len(RATES_HZ)]
-    rec, _ = synthetic.two_plate_recording(truth, gait, rate, 1, NOISE, CONTRA_NOISE, OFFSET_N, seed)
+    lab = gait == "walk" and k % 4 >= 2
+    stretch = float(rng.uniform(-SHARE_STRETCH, SHARE_STRETCH)) if lab else 0.0
+    rec, _ = synthetic.two_plate_recording(truth, gait, rate, 1, NOISE, CONTRA_NOISE, OFFSET_N, seed,
+                                           contra_off_s=CONTRA_OFF_S if lab else 0.0, share_stretch=stretch)
     t0 = time.perf_counter()
     head = {"gait": gait, "draw": k, "rate_hz": rate, "names": list(names), "truth": {n: float(truth[n]) for n in names},
-            "body_mass_kg": float(mass), "m_p_kg": float(m_p)}
+            "body_mass_kg": float(mass), "m_p_kg": float(m_p), "other_foot_off": lab, "share_stretch": stretch}
     try:
         with tempfile.TemporaryDirectory() as tmp:
             path = synthetic.write_csv(rec, Path(tmp) / f"{gait}_{k}.csv")
@@ -123,8 +132,8 @@ def summarize(draws: list[dict], names: tuple[str, ...]) -> dict:
                 undetermined += 1
                 continue
             held += ci[0] <= truth <= ci[1]
-            s = (_z(ci[1], log) - _z(ci[0], log)) / (2 * Z95)
             e = _z(d["values"][n], log) - _z(truth, log)
+            s = (_z(d["values"][n], log) - _z(ci[0], log) if e > 0 else _z(ci[1], log) - _z(d["values"][n], log)) / Z95
             err.append(e)
             sd.append(s)
             e2.append((e / s) ** 2 if s > 0 else math.inf)
@@ -191,6 +200,7 @@ def run(draws: int = DRAWS, processes: int = 2, state: str | None = None, page: 
     cases = {g: summarize([d for d in main if d["gait"] == g], FIT) for g in GAITS}
     by_rate = {f"{g} {r:g} Hz": summarize([d for d in main if d["gait"] == g and d["rate_hz"] == r], FIT)
                for g in GAITS for r in RATES_HZ}
+    by_rate["walk, other foot off its plate"] = summarize([d for d in main if d.get("other_foot_off")], FIT)
     out = {"coverage_draws_per_gait": draws, "coverage_fits": len(done), "coverage_wall_s": time.perf_counter() - t0,
            "coverage_cases": cases, "coverage_by_rate": by_rate,
            "coverage_undetermined": summarize(nd, UNDETERMINED_FIT),
@@ -234,8 +244,8 @@ def _effects_table(r: dict) -> str:
     return ("\nThe fixed inputs' effects: the estimate's shift in its fitting coordinate (ln for these parameters) "
             "when the value given to the fit lies one standard uncertainty above the truth. Measured: minus the slope "
             "of the errors on the drawn body mass and m_p over the draws (least squares, both at once; +- its standard "
-            "error); reported: the median of the fits' linearised effects (identified.json's `effect_per_sd_*`, "
-            "relative). Alike when the propagation is right.\n\n"
+            "error); reported: the median of the fits' effects (identified.json's `effect_per_sd_*`, the secant of refits "
+            "at -1 and +1 standard uncertainty, relative). Alike when the propagation is right.\n\n"
             "| gait | parameter | body mass: measured | reported | m_p: measured | reported |\n"
             "| --- | --- | --- | --- | --- | --- |\n" + "\n".join(rows) + "\n")
 
@@ -252,8 +262,8 @@ def markdown(r: dict) -> str:
     return (f"{r['coverage_draws_per_gait']} draws per gait ({r['coverage_fits']} fits, {r['coverage_wall_s'] / 60:.0f} "
             f"min; median fit {fit_s}).{state} \"held the truth\": of the determined intervals (fewer than {lowest} "
             f"of {r['coverage_draws_per_gait']} is **low**: below the binomial 1 % quantile of 95 % coverage); "
-            "\"mean (error / sd)^2\" near 1 when the widths match the spread of the estimates, above the band too "
-            "narrow, below it too wide; \"spread / width\" the estimates' RMS error over the RMS of the sd the "
+            "\"mean (error / sd)^2\" near 1 when the widths match the spread of the estimates (sd: the half-width on "
+            "the truth's side / 1.96), above the band too narrow, below it too wide; \"spread / width\" the estimates' RMS error over the RMS of the sd the "
             "intervals stand for; a nuisance ended at its bound in "
             f"{bounds} draws.\n\n{HEADER}\n" + "\n".join(rows) + "\n" + _effects_table(r))
 

@@ -96,15 +96,14 @@ WALK_SWING_S = 0.4
 """Walking: the prosthetic foot's swing between its stances [s] (the other foot alone on its plate)."""
 
 
-def _true_stance(truth: dict[str, float], hs: float, t: np.ndarray, step: float, share: bool,
-                 lib: Library | None) -> tuple[np.ndarray, np.ndarray]:
+def _true_stance(truth: dict[str, float], hs: float, t: np.ndarray, step: float,
+                 table: tuple, lib: Library | None) -> tuple[np.ndarray, np.ndarray]:
     """The samples overlapping the stance of ``truth`` from heel strike ``hs`` (a mask of ``t``) and
-    the sharp model's force there, each sample the mean over its interval; ``share``: the whole
-    body on the foot (running), else the walking template's weight share."""
+    the sharp model's force there, each sample the mean over its interval; ``table``: the weight
+    share (time after the heel strike [s], share [-]; (None, None): the walking template's)."""
     T = truth["T"]
     inside = (t > hs - step / 2) & (t <= hs + T)
     tau = t[inside] - hs
-    table = (np.array([-0.1, T + 0.1]), np.ones(2)) if share else (None, None)
     st = StanceWindow(1, hs, T, np.flatnonzero(inside), tau, np.zeros(tau.size), 1.0, *table,
                       sample_interval_s=step)
     return inside, FitProblem([st], truth, ["E"], lib, nuisance=False, smooth=False).force(np.zeros(1))
@@ -112,7 +111,8 @@ def _true_stance(truth: dict[str, float], hs: float, t: np.ndarray, step: float,
 
 def two_plate_recording(truth: dict[str, float], gait: str = "walk", rate_hz: float = 500.0, stances: int = 2,
                         noise: float = 0.015, contra_noise: float = 0.01, offset_N: float = 4.0, seed: int = 0,
-                        lib: Library | None = None) -> tuple[Recording, list[float]]:
+                        lib: Library | None = None, contra_off_s: float = 0.0,
+                        share_stretch: float = 0.0) -> tuple[Recording, list[float]]:
     """A two-plate recording of ``stances`` stances of the foot ``truth``, as a lab records it.
 
     Parameters
@@ -141,6 +141,12 @@ def two_plate_recording(truth: dict[str, float], gait: str = "walk", rate_hz: fl
         Seed of the heel strikes' positions and of the noise.
     lib : Library, optional
         The compiled model (default :func:`footsim.model.library.load`).
+    contra_off_s : float
+        Walking: the other foot lands beside its plate this long [s] before each of this foot's
+        toe-offs and stays there through this foot's swing (the plate reads only its noise).
+    share_stretch : float
+        Walking: the true weight share is the walking template's stretched in time by
+        ``1 + share_stretch`` [-] (0: the template itself), for the truth's force and the other plate.
 
     Returns
     -------
@@ -171,17 +177,23 @@ def two_plate_recording(truth: dict[str, float], gait: str = "walk", rate_hz: fl
     force = np.zeros_like(t)
     other = np.zeros_like(t) if running else np.full_like(t, weight)
     strikes = []
+    if running:
+        table = (np.array([-0.1, T + 0.1]), np.ones(2))
+    else:
+        template = walk(T, truth["theta1_start"], truth["theta1_end"])
+        table = (template.time * (1.0 + share_stretch), template.weight_share)
+    model_table = table if running or share_stretch else (None, None)   # (None, None): the template itself
     for k in range(stances):
         hs = swing + k * (T + swing) + rng.uniform(0.0, step)
         strikes.append(hs)
-        inside, force[inside] = _true_stance(truth, hs, t, step, running, lib)
+        inside, force[inside] = _true_stance(truth, hs, t, step, model_table, lib)
         if running:
             for start in (hs - RUN_FLIGHT_S - T, hs + T + RUN_FLIGHT_S):
                 hump = (t >= start) & (t <= start + T)
                 other[hump] = RUN_OTHER_PEAK * weight * np.sin(np.pi * (t[hump] - start) / T)
         else:
-            template = walk(T, truth["theta1_start"], truth["theta1_end"])
-            other[inside] = (1.0 - np.interp(t[inside] - hs, template.time, template.weight_share)) * weight
+            other[inside] = (1.0 - np.interp(t[inside] - hs, *table)) * weight
+            other[(t > hs + T - contra_off_s) & (t <= hs + T + swing)] = 0.0
     force += offset_N + rng.normal(0.0, noise * float(np.max(force)), t.size)
     other += rng.normal(0.0, contra_noise * weight, t.size)
     return Recording("synthetic", t, force, other, "force_R_N", "force_L_N"), strikes
