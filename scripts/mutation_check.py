@@ -140,13 +140,20 @@ MUTATIONS = (
              'return -force, f"-{label}"', 'return force, f"-{label}"', ("test_readers.py", "test_c3d.py")),
     # the intervals' counts
     Mutation("n_eff_inverted", "AR(1) effective samples m (1 + rho) / (1 - rho)", "footsim/fitting/intervals.py",
-             "tau = (1 + rho1) / (1 - rho1) if significant", "tau = (1 - rho1) / (1 + rho1) if significant",
+             "tau = (1 + rho1) / (1 - rho1) if rho1 < 1", "tau = (1 - rho1) / (1 + rho1) if rho1 < 1",
              ("test_effective_samples.py",)),
     Mutation("t_dof", "Student's t of m - n_z + 1 degrees of freedom", "footsim/fitting/intervals.py",
              "special.stdtrit(dof, 0.975)", "special.stdtrit(dof + 1, 0.975)", ("test_effective_samples.py",)),
     Mutation("t_dof_correlated", "the correlated intervals' t of n_eff - n_z + 1 degrees of freedom",
              "footsim/fitting/intervals.py", "special.stdtrit(max(n_eff - nz, 1.0), 0.975)",
              "special.stdtrit(max(n_eff - nz + 1, 1.0), 0.975)", ("test_effective_samples.py",)),
+    # the fixed inputs' refits
+    Mutation("fixed_reach_one_sd", "a fixed input's reach from its refits at +-1 standard uncertainty only",
+             "footsim/fitting/fixed_inputs.py", "both = np.vstack([dz for (j, _), dz in points.items() if j == k])",
+             "both = np.vstack([points[(k, 1.0)], points[(k, -1.0)]])", ("test_trust.py",)),
+    Mutation("fixed_sides_swapped", "a fixed input's reach below the estimate put above it",
+             "footsim/fitting/fixed_inputs.py", "out.low[:, k] = np.maximum(-both.min(axis=0), 0.0)",
+             "out.low[:, k] = np.maximum(both.max(axis=0), 0.0)", ("test_trust.py",)),
     # the C drivers' reductions (the library is recompiled in the copy)
     Mutation("lanes_theta2", "the lanes' theta2 minimum and maximum swapped", "footsim/csrc/batch.c",
              "    m[M_THETA2_MIN] = t2min[l];\n    m[M_THETA2_MAX] = t2max[l];",

@@ -317,7 +317,7 @@ class FitResult:
             "converged": self.converged, "optimizer_message": self.message,
             "wall_time_s": self.wall_s,
             "reduced_chi_square": iv.reduced_chi_square,
-            "residual_autocorrelation_lag1": iv.lag1,
+            "residual_ar1_correlation": iv.lag1,
             "residual_variance_inflation_ar1": iv.correlation_time,
             "effective_samples": iv.effective_samples,
             "profiled_parameters": iv.profiled,
@@ -477,7 +477,7 @@ def warnings_for(res: FitResult) -> list[str]:
     iv = res.intervals
     if iv.correlation_time > CORRELATION_INFLATION_WARN:
         none = all(c.method == "none" for c in res.ci_correlated)
-        out.append(f"the residuals are strongly correlated (lag-1 autocorrelation {iv.lag1:.3f}: the {res.samples} "
+        out.append(f"the residuals are strongly correlated (AR(1) correlation {iv.lag1:.3f} allowing for the fit: the {res.samples} "
                    f"samples count as {iv.effective_samples:.3g} independent ones): the model does not describe this "
                    "force within its noise; ci95 assumes independent residuals, ci95_correlated_residuals allows "
                    "for AR(1) residuals" + (f" and is null for every parameter ({iv.effective_samples:.3g} effective "
