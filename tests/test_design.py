@@ -1,5 +1,8 @@
 """runners/design.py: the design space, the goals, the search, its files (re-simulated through
-simulate.py's CLI) and bad input (one line, exit status 2, nothing written)."""
+simulate.py's CLI) and bad input (one line, exit status 2, nothing written).
+
+The commands run in this process as their scripts run them (conftest's ``command``), but for a bad
+preset file, whose one line on stderr is a real process's."""
 from __future__ import annotations
 
 import json
@@ -18,7 +21,6 @@ from footsim.studies import design, design_goals, design_space
 
 ROOT = Path(__file__).resolve().parent.parent
 DESIGN = ROOT / "runners" / "design.py"
-SIMULATE = ROOT / "runners" / "simulate.py"
 
 
 def run(script: Path, *args: str) -> subprocess.CompletedProcess:
@@ -26,9 +28,9 @@ def run(script: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def designed(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+def designed(tmp_path_factory, command) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("design") / "out"
-    return out, run(DESIGN, "--maxiter", "3", "--popsize", "4", "--out", str(out))
+    return out, command("design", "--maxiter", "3", "--popsize", "4", "--out", out, cwd=ROOT)
 
 
 def test_sole_stays_tangent_with_ankle_height_and_spans(preset):
@@ -193,13 +195,13 @@ def test_preset_file_round_trip(tmp_path):
     assert path.read_text().startswith("# a test\n\n[masses]")
 
 
-def test_files_and_resimulation_through_the_cli(designed, tmp_path):
+def test_files_and_resimulation_through_the_cli(designed, tmp_path, command):
     out, res = designed
     assert res.returncode == 0, res.stderr
     assert "walk peak contact force" in res.stdout
     report = json.loads((out / "design.json").read_text())
     sim = tmp_path / "sim"
-    again = run(SIMULATE, "--case", "all", "--params", str(out / "design.toml"), "--out", str(sim))
+    again = command("simulate", "--case", "all", "--params", out / "design.toml", "--out", sim, cwd=ROOT)
     assert again.returncode == 0, again.stderr
     assert json.loads((sim / "summary.json").read_text()) == report["after"]
     assert report["before"] == {c: simulation.simulate(c, params.load()).summary for c in simulation.CASES}
@@ -242,18 +244,18 @@ def test_default_design_keeps_the_other_cases_at_or_below_the_preset(designed):
     assert report["search_wall_time_s"] > 0 and math.isfinite(report["search_wall_time_s"])
 
 
-def test_infeasible_constraints_write_the_least_violating_design(tmp_path):
+def test_infeasible_constraints_write_the_least_violating_design(tmp_path, command):
     out = tmp_path / "out"
-    res = run(DESIGN, "--maxiter", "1", "--popsize", "2", "--constraint", "body=:0.1", "--out", str(out))
+    res = command("design", "--maxiter", "1", "--popsize", "2", "--constraint", "body=:0.1", "--out", out, cwd=ROOT)
     assert res.returncode == 1 and "no design met every constraint" in res.stderr
     report = json.loads((out / "design.json").read_text())
     assert report["feasible"] is False
 
 
-def test_other_objective_and_variables(tmp_path):
+def test_other_objective_and_variables(tmp_path, command):
     out = tmp_path / "out"
-    res = run(DESIGN, "--maxiter", "1", "--popsize", "3", "--objective", "walk=0.5,run=0.5",
-              "--vary", "zeta", "--vary", "K_T=1e5:1e6", "--constraint", "run.foot=:8", "--out", str(out))
+    res = command("design", "--maxiter", "1", "--popsize", "3", "--objective", "walk=0.5,run=0.5",
+                  "--vary", "zeta", "--vary", "K_T=1e5:1e6", "--constraint", "run.foot=:8", "--out", out, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     report = json.loads((out / "design.json").read_text())
     assert set(report["variables"]) == {"zeta", "K_T"} and report["variables"]["K_T"]["upper"] == 1e6
@@ -278,15 +280,16 @@ def test_other_objective_and_variables(tmp_path):
     (["--set", "K_T=-1"], "K_T"),
     (["--set", "arc2_phi_a=-1.0"], "sole"),
 ])
-def test_bad_input_is_one_line_status_2_nothing_written(tmp_path, args, fragment):
+def test_bad_input_is_one_line_status_2_nothing_written(tmp_path, command, args, fragment):
     out = tmp_path / "out"
-    res = run(DESIGN, *args, "--out", str(out))
+    res = command("design", *args, "--out", out, cwd=ROOT)
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1 and fragment in lines[0], res.stderr
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_bad_preset_file(tmp_path):
+    """runners/design.py in a fresh interpreter: its whole stderr is the one line."""
     bad = tmp_path / "bad.toml"
     bad.write_text(preset_file.dumps(dict(params.load(), arc3_R=0.05), ["toe arc radius changed: a gap"]))
     out = tmp_path / "out"

@@ -105,10 +105,10 @@ def test_a_worker_with_another_library_is_refused(tmp_path):
     assert not out.exists()
 
 
-def test_dask_scheduler_and_worker_rows_equal_the_local_run(tmp_path, scheduler, local_rows):
+def test_dask_scheduler_and_worker_rows_equal_the_local_run(tmp_path, scheduler, local_rows, command):
+    """The survey command in this process (as runners/survey.py runs it), its client of the scheduler."""
     out = tmp_path / "s"
-    proc = subprocess.run([sys.executable, str(ROOT / "runners" / "survey.py"), *ARGS, "--scheduler", scheduler,
-                           "--out", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    proc = command("survey", *ARGS, "--scheduler", scheduler, "--out", out, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert (out / "samples.csv").read_bytes() == local_rows
 
