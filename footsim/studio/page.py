@@ -9,6 +9,7 @@ animation's frame and, when the sole changed, its drawing, in one batch of the B
 from __future__ import annotations
 
 import io
+from contextlib import nullcontext
 from html import escape
 from pathlib import Path
 
@@ -35,6 +36,7 @@ class Page:
     def __init__(self, preset: Path | None = None, scheduler: str | None = None) -> None:
         self.session = Session(preset)
         self.scheduler = scheduler
+        self.doc = None                               # the tab's Bokeh document, once served
         self.frame = 0
         self._drawn_sole: dict[str, float] = {}
         self._pending: dict[str, float | str] = {}
@@ -60,9 +62,15 @@ class Page:
     def serve(self, doc) -> pn.viewable.Viewable:
         """The layout for the tab of the Bokeh document ``doc`` (None: no tab), whose end cancels
         the page's jobs and removes its upload."""
+        self.doc = doc
         if doc is not None:
             doc.on_session_destroyed(lambda context: self.close())
         return self.layout
+
+    def _hold(self):
+        """One batch of the tab's document for the changes inside (nothing before it is served: a
+        page built ahead, in another thread, must not hold the document of a tab in view)."""
+        return pn.io.hold(self.doc) if self.doc is not None else nullcontext()
 
     def close(self) -> None:
         """The tab closed: its jobs cancelled, its upload removed."""
@@ -154,7 +162,7 @@ class Page:
         """A parameter's change; the changes that arrive together (a dragged slider's) are simulated
         once, with the latest values, at the document's next tick."""
         self._pending[name] = value
-        doc = pn.state.curdoc
+        doc = self.doc
         if doc is None or doc.session_context is None:
             self._flush()
         elif not self._scheduled:
@@ -224,7 +232,7 @@ class Page:
     def _frame(self, event) -> None:
         self.frame = int(event.new)
         r = self.session.result
-        with pn.io.hold():
+        with self._hold():
             self.animation.show(r, self.frame)
             self.plots.cursor(self.animation.time(r, self.frame))
 
@@ -233,7 +241,7 @@ class Page:
     def refresh(self) -> None:
         """Redraw from the session: result, baselines, table, message, sole, animation frame."""
         s = self.session
-        with pn.io.hold():
+        with self._hold():
             self.plots.show(s.result)
             self.plots.show_baselines([b.result for b in s.baselines])
             self.table.object = table.html(s)
