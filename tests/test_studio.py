@@ -126,6 +126,7 @@ def test_the_plots_ranges_hold_the_design_and_the_baselines():
     p.show(walk)
     force = p.figures[0].y_range
     assert force.start < 0.0 < walk.summary["peak_contact_force_N"] < force.end
+    assert (force.reset_start, force.reset_end) == (force.start, force.end)
     p.show_baselines([impact])
     assert force.end > impact.summary["peak_contact_force_N"] > walk.summary["peak_contact_force_N"]
     assert p.figures[1].x_range is p.figures[0].x_range and p.figures[0].x_range.end >= walk.time[-1]

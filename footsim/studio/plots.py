@@ -115,7 +115,8 @@ class Plots:
         self._fit()
 
     def _fit(self) -> None:
-        """Set the ranges to the drawn lines (the design and the baselines shown)."""
+        """Set the ranges to the drawn lines (the design and the baselines shown), where the
+        toolbar's reset returns to."""
         shown = [src for src, lines in zip(self.baselines, self._baseline_renderers) if lines[0].visible]
         ranges = [(self.time_range, [src.data["t"] for src in [self.designs[0], *shown]])]
         ranges += [(fig.y_range, [src.data[ch] for src in [design, *shown] for ch, _, _ in p.lines])
@@ -123,7 +124,7 @@ class Plots:
         for rng, values in ranges:
             bounds = span(values)
             if bounds is not None and (rng.start, rng.end) != bounds:
-                rng.update(start=bounds[0], end=bounds[1])
+                rng.update(start=bounds[0], end=bounds[1], reset_start=bounds[0], reset_end=bounds[1])
 
     def _add_baseline(self) -> None:
         i = len(self.baselines)
