@@ -44,6 +44,14 @@ ROW = -2
 """Pseudo-operation of the scalar print: a chain of selects among invariants, read from a table."""
 TABLE = -3
 """Pseudo-operation of the scalar print: the row pointer of a table, chosen once by its conditions."""
+PREDICTED = "FOOTSIM_PREDICTED"
+"""The macro around a table's conditions (defined at the top of the C source): GCC's and clang's
+``__builtin_expect_with_probability``, so that the compiler keeps the branches (which the processor
+predicts: an arc changes twice per stance) instead of selects, which would put the conditions, the
+junction residuals, on the path of every Newton step's data."""
+_PREDICTED_DEFINITION = (f"#if defined(__has_builtin)\n#if __has_builtin(__builtin_expect_with_probability)\n"
+                         f"#define {PREDICTED}(c) __builtin_expect_with_probability((c), 1, 0.999)\n#endif\n#endif\n"
+                         f"#ifndef {PREDICTED}\n#define {PREDICTED}(c) (c)\n#endif\n")
 
 
 @dataclass
@@ -174,7 +182,11 @@ class Printer:
             elif op == ca.OP_INPUT:
                 v = _Value(op, source=(ins[0], ins[1]), invariant=ins[0] in self._invariant_inputs)
             else:
-                v = self._operation(op, tuple(slot[i] for i in ins))
+                deps = tuple(slot[i] for i in ins)
+                if self._is_truth(op, deps):
+                    slot[outs[0]] = deps[1]
+                    continue
+                v = self._operation(op, deps)
             if v.op != ca.OP_CONST:
                 v.name = f"a{index}"
             v.position = index
@@ -194,6 +206,14 @@ class Printer:
             raise NotImplementedError(f"{self.f.name()}: no C for CasADi operation {op}")
         is_bool = op in _COMPARE or op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR)
         return _Value(op, deps, is_bool=is_bool, invariant=invariant)
+
+    def _is_truth(self, op: int, deps: tuple[int, ...]) -> bool:
+        """c < b with b a comparison (0 or 1) and 0 <= c < 1 is b itself (Eq. 6's solver passes
+        its arc choice as comparisons to the model, which reads each as side > 1/2)."""
+        if op != ca.OP_LT:
+            return False
+        c, b = (self.values[d] for d in deps)
+        return c.op == ca.OP_CONST and 0 <= c.constant < 1 and b.is_bool
 
     def _is_select(self, deps: tuple[int, ...]) -> bool:
         """ADD(if_else_zero(c, a), if_else_zero(!c, b)): CasADi's if_else(c, a, b)."""
@@ -289,12 +309,11 @@ class Printer:
             return f"{self.f.name_in(v.source[0])}[{v.source[1]}]"
         if op == ROW:
             return f"{self.values[d[0]].name}[{v.slot}]"
-        if op == TABLE:
-            choice = str(len(d))
-            for i in reversed(range(len(d))):
-                choice = f"{self._cond(d[i], fl)} ? {i} : ({choice})"
+        if op == TABLE:   # an if-else chain: branches that predict well (see _tabled), not selects
             base, rows = v.source
-            return f"d + {base} + {rows} * ({choice})"
+            row = lambda i: f"{v.name} = d + {base + i * rows};"  # noqa: E731
+            chain = [f"if ({PREDICTED}({self._cond(c, fl)})) {row(i)}" for i, c in enumerate(d)]
+            return " else ".join(chain + [row(len(d))])
         if op == SELECT:
             return fl.select(self._cond(d[0], fl), r(1, True), r(2, True))
         if op == ca.OP_IF_ELSE_ZERO:
@@ -326,7 +345,8 @@ class Printer:
                 continue
             ctype = fl.boolean if v.is_bool else fl.real
             if v.op == TABLE:
-                ctype = f"{fl.real} *restrict"
+                lines += [f"  const {fl.real} *restrict {v.name};", f"  {self._code(k, fl)}"]
+                continue
             code = loads[k] if loads and k in loads else self._code(k, fl)
             if not v.is_bool and v.deps and all(self.values[d].op == ca.OP_CONST for d in v.deps):
                 code = fl.arg(code, True)   # an operation on literals alone is a scalar: broadcast it
@@ -428,8 +448,24 @@ class Printer:
                     entries += [(base + i * len(distinct) + j, leaves[i]) for j, leaves in enumerate(distinct)]
                 base += len(distinct) * (len(conds) + 1)
             values[t].source = (written[distinct], len(distinct))
+        tab._numeric_flags(needed)
         self._tabled_cache = (tab, entries)
         return self._tabled_cache
+
+    def _numeric_flags(self, needed: set[int]) -> None:
+        """Comparisons of the invariants that the variant part uses as numbers only (a 0 or 1 weight
+        of a term) become doubles, 0.0 or 1.0, so that ``_fast`` reads them from d as they are
+        (a comparison read back from d is a test at each use)."""
+        as_number = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_NEG}
+        used: dict[int, bool] = {}
+        for k in needed:
+            v = self.values[k]
+            for dep in v.deps:
+                if self.values[dep].is_bool:
+                    used[dep] = used.get(dep, True) and v.op in as_number
+        for k, numeric in used.items():
+            if numeric and self.values[k].invariant:
+                self.values[k].is_bool = False
 
     def _fast(self, name: str, var_in: list[int], d: list[int], everything: set[int], fl: Scalar) -> str:
         fast = {k for k in everything if not self.values[k].invariant} | set(d)
@@ -501,7 +537,7 @@ def module(printers: list[Printer], name: str) -> tuple[str, str]:
     head += [p.declarations() for p in printers]
     head += ["#ifdef __cplusplus", "}", "#endif", f"#endif /* {guard} */", ""]
     body = [f"/* {name}.c: generated by derive (make derive); do not edit. */", "#include <math.h>",
-            '#include "numerics.h"', f'#include "{name}.h"', ""]
+            '#include "numerics.h"', f'#include "{name}.h"', "", _PREDICTED_DEFINITION]
     for p in printers:
         body += [p.c(), p.batch()]
     return "\n".join(body), "\n".join(head)

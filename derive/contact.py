@@ -102,10 +102,10 @@ def viscous_coefficient(K_H: sp.Expr) -> sp.Expr:
     return 2 * s["zeta"] * sp.sqrt(s["m_p"] * sp.Rational(3, 2) * K_H)
 
 
-def viscous_damping(root: sp.Expr, coefficient: sp.Expr) -> sp.Expr:
-    """c_H = coefficient delta^(1/4), the viscous contact damping of Eq. 5 [N s/m] (delta^(1/4) as
-    the square root of :func:`penetration`'s root)."""
-    return coefficient * (sp.sqrt(root) - DELTA_REG ** sp.Rational(1, 4))
+def quarter_power(root: sp.Expr) -> sp.Expr:
+    """delta^(1/4) of the viscous contact damping c_H = coefficient delta^(1/4) of Eq. 5, as the
+    square root of :func:`penetration`'s root (less the regularisation's own: zero at delta = 0)."""
+    return sp.sqrt(root) - DELTA_REG ** sp.Rational(1, 4)
 
 
 PATCH_DELTA_MIN = sp.Float(1e-6)
@@ -199,13 +199,27 @@ def contact_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, visc
     return _positive(damped_force(d, root, ddelta, K_H, viscous), SMOOTH_FORCE, smooth)
 
 
-def damped_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, viscous: sp.Expr) -> sp.Expr:
+def damped_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, viscous: sp.Expr,
+                 rate_last: bool = False) -> sp.Expr:
     """The Hertz force with the selected damping law, before :func:`contact_force` keeps it from
-    pulling: linear in (``K_H``, ``viscous``)."""
+    pulling: linear in (``K_H``, ``viscous``).
+
+    Written K_H d sqrt(d) (1 + chi ddelta / v_impact) + c_H ddelta: the factors of the penetration
+    and its rate shared by every stiffness (three operations per stiffness). With ``rate_last``
+    written A + C ddelta instead, A = F_H and C of the penetration alone (the rate, the RK4 stage's
+    velocity, is the value known last: it enters with one multiplication and one addition), C the
+    law's coefficient times its penetration term: c_H's delta^(1/4) for the viscous law, the Hertz
+    force's d sqrt(d) times chi / v_impact for the others (one of the two is zero in every law: the
+    term is chosen once per penetration, the coefficient is one constant per stiffness)."""
     s = parameters.SYMBOLS
-    is_viscous = sp.Piecewise((1, s["law"] < sp.Rational(1, 2)), (0, True))
-    return (hertz_force(d, root, K_H) * (1 + hysteresis_factor() * ddelta / s["v_impact"])
-            + is_viscous * viscous_damping(root, viscous) * ddelta)
+    is_viscous = s["law"] < sp.Rational(1, 2)
+    if not rate_last:
+        return (hertz_force(d, root, K_H) * (1 + hysteresis_factor() * ddelta / s["v_impact"])
+                + sp.Piecewise((viscous, is_viscous), (0, True)) * quarter_power(root) * ddelta)
+    coefficient = sp.Piecewise((viscous, is_viscous), (K_H * hysteresis_factor() / s["v_impact"], True))
+    weight = Step(sp.Rational(1, 2) - s["law"])   # 1 for the viscous law, else 0: a weight, not a branch
+    term = weight * quarter_power(root) + (1 - weight) * d * root
+    return hertz_force(d, root, K_H) + coefficient * term * ddelta
 
 
 def active_contact_force(delta: sp.Expr, ddelta: sp.Expr, c: "sole.Contact") -> sp.Expr:
@@ -220,7 +234,7 @@ def active_contact_force(delta: sp.Expr, ddelta: sp.Expr, c: "sole.Contact") -> 
     if not c.arcs or c.sharp:
         return c.select([_positive(damped_force(d, root, ddelta, k, v), SMOOTH_FORCE, c.smooth)
                          for k, v in zip(K, visc)])
-    damped = damped_force(d, root, ddelta, K[0], visc[0]) + sp.Add(*[
-        f * damped_force(d, root, ddelta, K[j + 1] - K[j], visc[j + 1] - visc[j])
+    damped = damped_force(d, root, ddelta, K[0], visc[0], True) + sp.Add(*[
+        f * damped_force(d, root, ddelta, K[j + 1] - K[j], visc[j + 1] - visc[j], True)
         for j, f in enumerate(patch_shares(c, root))])
     return _positive(damped, SMOOTH_FORCE, c.smooth)

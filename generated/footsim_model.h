@@ -4,7 +4,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-#define FOOTSIM_MODEL_ND_MAX 167  /* the longest derived vector d */
+#define FOOTSIM_MODEL_ND_MAX 147  /* the longest derived vector d */
 
 /* footsim_theta2_tangent: x[4], w_theta1[2], p[31] -> theta2[1], residual[1] */
 #define FOOTSIM_THETA2_TANGENT_NNZ_X 4
@@ -45,7 +45,7 @@ void footsim_geometry_tangent(const double *theta, const double *p, double *x_c,
 void footsim_geometry_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
 /* footsim_step_tangent: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
-#define FOOTSIM_STEP_TANGENT_ND 86
+#define FOOTSIM_STEP_TANGENT_ND 75
 #define FOOTSIM_STEP_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_TANGENT_NNZ_CARRY 3
 #define FOOTSIM_STEP_TANGENT_NNZ_P 31
@@ -69,7 +69,7 @@ void footsim_seed_tangent(const double *x, const double *p, const double *stages
 void footsim_seed_tangent_batch(long n, const double *const *in, const long *stride, double *const *out);
 
 /* footsim_step_dir_tangent: x[4], carry[3], dz[7], p[31], dp[31], stages[6], dt[1] -> x_next[4], carry_next[3], dz_next[7], y[14], dy[14] */
-#define FOOTSIM_STEP_DIR_TANGENT_ND 151
+#define FOOTSIM_STEP_DIR_TANGENT_ND 133
 #define FOOTSIM_STEP_DIR_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_DIR_TANGENT_NNZ_CARRY 3
 #define FOOTSIM_STEP_DIR_TANGENT_NNZ_DZ 7
@@ -188,7 +188,7 @@ void footsim_geometry_smooth(const double *theta, const double *p, double *x_c, 
 void footsim_geometry_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
 /* footsim_step_smooth: x[4], carry[3], p[31], stages[6], dt[1] -> x_next[4], carry_next[3], y[14] */
-#define FOOTSIM_STEP_SMOOTH_ND 98
+#define FOOTSIM_STEP_SMOOTH_ND 83
 #define FOOTSIM_STEP_SMOOTH_NNZ_X 4
 #define FOOTSIM_STEP_SMOOTH_NNZ_CARRY 3
 #define FOOTSIM_STEP_SMOOTH_NNZ_P 31
@@ -212,7 +212,7 @@ void footsim_seed_smooth(const double *x, const double *p, const double *stages,
 void footsim_seed_smooth_batch(long n, const double *const *in, const long *stride, double *const *out);
 
 /* footsim_step_dir_smooth: x[4], carry[3], dz[7], p[31], dp[31], stages[6], dt[1] -> x_next[4], carry_next[3], dz_next[7], y[14], dy[14] */
-#define FOOTSIM_STEP_DIR_SMOOTH_ND 167
+#define FOOTSIM_STEP_DIR_SMOOTH_ND 147
 #define FOOTSIM_STEP_DIR_SMOOTH_NNZ_X 4
 #define FOOTSIM_STEP_DIR_SMOOTH_NNZ_CARRY 3
 #define FOOTSIM_STEP_DIR_SMOOTH_NNZ_DZ 7
@@ -293,7 +293,7 @@ void footsim_seed_sharp(const double *x, const double *p, const double *stages, 
 void footsim_seed_sharp_batch(long n, const double *const *in, const long *stride, double *const *out);
 
 /* footsim_step_incremental_tangent: x[4], carry[4], p[31], stages[6], dt[1] -> x_next[4], carry_next[4], y[14] */
-#define FOOTSIM_STEP_INCREMENTAL_TANGENT_ND 89
+#define FOOTSIM_STEP_INCREMENTAL_TANGENT_ND 74
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_X 4
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_CARRY 4
 #define FOOTSIM_STEP_INCREMENTAL_TANGENT_NNZ_P 31
