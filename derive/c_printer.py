@@ -14,7 +14,10 @@ d)`` into a derived vector ``d``, and ``NAME_fast(other inputs..., d, outputs...
 rest; ``NAME(all inputs..., outputs...)`` is the two in one. Every value is a ``const`` local, so
 that the C compiler allocates registers; ``if_else`` is a select, ``fmin``/``fmax`` compare and
 select (no calls through the PLT), every division by a value is a multiplication by its reciprocal,
-sin and cos are footsim/csrc/numerics.h's (branch-free, the lanes' own operations).
+sin and cos are footsim/csrc/numerics.h's (branch-free, the lanes' own operations). In the scalar
+print, the row of a table of invariants (an arc's constants) and a step's 0 or 1 times a value (the
+slope of a force kept from pulling) are branches that the processor predicts (:data:`PREDICTED`),
+so that their conditions stay off the path of the data.
 
 Two flavours print the same graph: :class:`Scalar` (doubles) and :class:`Lanes` (``NAME_lanesW``:
 GCC vectors of W = ``FS_LANES`` doubles, one stance per lane, branch-free; the vector helpers are in
@@ -45,10 +48,11 @@ ROW = -2
 TABLE = -3
 """Pseudo-operation of the scalar print: the row pointer of a table, chosen once by its conditions."""
 PREDICTED = "FOOTSIM_PREDICTED"
-"""The macro around a table's conditions (defined at the top of the C source): GCC's and clang's
-``__builtin_expect_with_probability``, so that the compiler keeps the branches (which the processor
-predicts: an arc changes twice per stance) instead of selects, which would put the conditions, the
-junction residuals, on the path of every Newton step's data."""
+"""The macro around the conditions of a table's row and of a step's product (defined at the top of
+the C source): GCC's and clang's ``__builtin_expect_with_probability``, so that the compiler keeps
+the branches (which the processor predicts: an arc changes twice per stance, the force is positive
+throughout the contact) instead of selects or a conversion, which would put the conditions (the
+junction residuals, the force's sign) on the path of every Newton step's data."""
 _PREDICTED_DEFINITION = (f"#if defined(__has_builtin)\n#if __has_builtin(__builtin_expect_with_probability)\n"
                          f"#define {PREDICTED}(c) __builtin_expect_with_probability((c), 1, 0.999)\n#endif\n#endif\n"
                          f"#ifndef {PREDICTED}\n#define {PREDICTED}(c) (c)\n#endif\n")
@@ -318,6 +322,9 @@ class Printer:
             return fl.select(self._cond(d[0], fl), r(1, True), r(2, True))
         if op == ca.OP_IF_ELSE_ZERO:
             return fl.select(self._cond(d[0], fl), r(1, True), fl.arg("0.0", True))
+        if op == ca.OP_MUL and type(fl) is Scalar and any(self.values[i].is_bool for i in d):
+            b = 0 if self.values[d[0]].is_bool else 1   # a step's 0 or 1 times x: a branch, x or 0
+            return f"{PREDICTED}({self._cond(d[b], fl)}) ? {r(1 - b, True)} : 0.0"
         if op in _BINARY:
             return _BINARY[op].format(r(0), r(1))
         if op in _COMPARE:
