@@ -130,11 +130,13 @@ def markdown(r: dict) -> list[str]:
             "",
             "The step's speed comes from the translation (`derive/`): parameter-only expressions (K_H per arc, E*, "
             "the damping coefficients, the damping law's switches) hoisted into a per-run vector, an arc's constants "
-            "read from a table row chosen once per geometry point, the contact force of each arc (or of each "
-            "stiffness step of the patch blend) once per stage and shared by Newton's steps and the junction "
-            "residuals, a sum's terms free of Eq. 6's unknown computed outside Newton's loop, the tangent point's "
-            "lever arm and height in closed form, sin and cos of the foot angle advanced by Taylor rotations, one "
-            "division per divisor."]
+            "read from a table row chosen once per geometry point by a branch that the processor predicts (not a "
+            "select: the junction residuals stay off the path of Newton's data), the contact force of each arc (or "
+            "of each stiffness step of the patch blend) once per stage and shared by Newton's steps and the junction "
+            "residuals, the blended force written A + C u1 (A and C of the penetration alone: the stage's velocity "
+            "waits on one multiply-add), the slope of the force kept from pulling by a predicted branch, a sum's "
+            "terms free of Eq. 6's unknown computed outside Newton's loop, the tangent point's lever arm and height "
+            "in closed form, sin and cos of the foot angle advanced by Taylor rotations, one division per divisor."]
 
 
 def main() -> int:
