@@ -206,11 +206,12 @@ def damped_force(d: sp.Expr, root: sp.Expr, ddelta: sp.Expr, K_H: sp.Expr, visco
 
     Written K_H d sqrt(d) (1 + chi ddelta / v_impact) + c_H ddelta: the factors of the penetration
     and its rate shared by every stiffness (three operations per stiffness). With ``rate_last``
-    written A + C ddelta instead, A = F_H and C of the penetration alone (the rate, the RK4 stage's
-    velocity, is the value known last: it enters with one multiplication and one addition), C the
-    law's coefficient times its penetration term: c_H's delta^(1/4) for the viscous law, the Hertz
-    force's d sqrt(d) times chi / v_impact for the others (one of the two is zero in every law: the
-    term is chosen once per penetration, the coefficient is one constant per stiffness)."""
+    written A + C ddelta instead, A = F_H and C ddelta the law's coefficient (one constant per
+    stiffness) times its penetration term times the rate (the term times the rate shared by every
+    stiffness): c_H's delta^(1/4) for the viscous law, the Hertz force's d sqrt(d) times chi /
+    v_impact for the others (one of the two is zero in every law; the term is chosen by a 0 or 1
+    weight). The rate, the RK4 stage's velocity, is the value known last: it enters with two
+    multiplications and an addition, not through the Hertz factor (1 + chi ddelta / v_impact)."""
     s = parameters.SYMBOLS
     is_viscous = s["law"] < sp.Rational(1, 2)
     if not rate_last:

@@ -30,6 +30,9 @@ from footsim.model.library import load  # noqa: E402
 REFERENCE = Path(__file__).resolve().parent / "reference"
 TARGET_RATIO = 1.0
 MODES = ("tangent", "sharp")
+REPEATS = 300
+"""Runs of each step per mode, the best kept: a run is 2 ms, and on a shared machine a best of 30
+was seen 10 % off (the instruction counts do not care)."""
 
 
 def _stance(mode: str) -> np.ndarray:
@@ -52,7 +55,7 @@ def _instructions(exe: Path, data: Path, mode: str, which: str, steps: int, tmp:
     return int(total.group(1)) / steps
 
 
-def run(repeats: int = 30) -> dict:
+def run(repeats: int = REPEATS) -> dict:
     """Per mode: ns and (with valgrind) instructions per step of both, their ratios and the largest
     output difference [N]."""
     counted = shutil.which("valgrind") is not None
@@ -133,15 +136,15 @@ def markdown(r: dict) -> list[str]:
             "read from a table row chosen once per geometry point by a branch that the processor predicts (not a "
             "select: the junction residuals stay off the path of Newton's data), the contact force of each arc (or "
             "of each stiffness step of the patch blend) once per stage and shared by Newton's steps and the junction "
-            "residuals, the blended force written A + C u1 (A and C of the penetration alone: the stage's velocity "
-            "waits on one multiply-add), the slope of the force kept from pulling by a predicted branch, a sum's "
+            "residuals, the blended force written A + C u1 per stiffness step (A and C of the penetration alone: the "
+            "stage's velocity waits on two multiplications and an addition), the slope of the force kept from pulling by a predicted branch, a sum's "
             "terms free of Eq. 6's unknown computed outside Newton's loop, the tangent point's lever arm and height "
             "in closed form, sin and cos of the foot angle advanced by Taylor rotations, one division per divisor."]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--repeats", type=int, default=REPEATS)
     print(table(run(ap.parse_args().repeats)))
     return 0
 
