@@ -6,7 +6,8 @@
 Panel 1.9's HTML pane sends its stylesheets again with every new text, as new models, and a new
 stylesheet makes Bokeh lay out the whole page again: about 30 ms of the browser's CPU per change
 of the summary table (measured, docs/studio.md). The stylesheets of this pane are those it was
-built with; only its text (and the other properties, when they change) follows ``object``.
+built with; a new ``object`` sends its text alone (the pane's other properties follow their
+parameters as in Panel).
 """
 from __future__ import annotations
 
@@ -17,6 +18,4 @@ class HTML(pn.pane.HTML):
     """:class:`panel.pane.HTML` without the stylesheets re-sent on every change of ``object``."""
 
     def _update(self, ref: str, model) -> None:
-        props = self._get_properties(model.document)
-        props.pop("stylesheets", None)
-        model.update(**props)
+        model.text = self._transform_object(self.object)["object"]
