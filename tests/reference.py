@@ -130,10 +130,13 @@ def sphere_contact(theta, p, n: int):
 def contact_point(theta, p, mode, n: int = 0, arc=None):
     """Contact modes tangent and smooth (the patch stiffness at the junctions) and sharp (the arc's)
     share the tangent point (on the given ``arc``, if any); spheres: the lowest of n per arc.
-    ``mode``: one name, or one per row (tangent, sharp and smooth only)."""
-    if mode != "spheres":
+    ``mode``: one name, or one per row (the spheres rows' point the lowest sphere's, whatever ``arc``)."""
+    if isinstance(mode, str):
+        return sphere_contact(theta, p, n) if mode == "spheres" else tangent_contact(theta, p, arc)
+    spheres = np.asarray(mode) == "spheres"
+    if not spheres.any():
         return tangent_contact(theta, p, arc)
-    return sphere_contact(theta, p, n)
+    return tuple(np.where(spheres, s, t) for t, s in zip(tangent_contact(theta, p, arc), sphere_contact(theta, p, n)))
 
 
 def lever_arm(x, y, theta):
@@ -481,15 +484,16 @@ def stacked_residual(x, u, p, mode, n, k):
                                         None if arc is None else np.ravel(arc)).reshape(k, N)
 
 
-def solver_arc(x, u, p, mode):
+def solver_arc(x, u, p, mode, n=0):
     """The arc Eq. 6's solver works on (tangent, sharp and smooth modes), 0-based: junction j is
     passed when the residual at its foot angle -pi/2 - b_j, on arc j, is not negative. None in
-    sphere mode (the arc from the foot angle)."""
+    sphere mode (the arc from the foot angle); per-row modes: the spheres rows' arc is computed
+    alike and not used (:func:`contact_point`)."""
     if mode == "spheres":
         return None
     A, N = arcs(p), len(x)
     junctions = [np.broadcast_to(-np.pi / 2 - A[..., j, 4] - u[..., 1], (N,)) for j in (0, 1)]
-    before = stacked_residual(x, u, p, mode, 0, 2)(junctions, np.repeat([[0], [1]], N, axis=1)) < 0
+    before = stacked_residual(x, u, p, mode, n, 2)(junctions, np.repeat([[0], [1]], N, axis=1)) < 0
     return np.where(before[0], 0, np.where(before[1], 1, 2))
 
 
@@ -499,7 +503,7 @@ def warm_step(x, carry, stages, dt, p, mode, n=0, h=1e-7):
     solver's arc (the derivative by central differences of step h); the right-hand side on the
     arc of the foot angle. Returns x_next, carry_next, theta2 at the first stage."""
     def root(i, xs, u, t2s):
-        arc = solver_arc(xs, u, p, mode)
+        arc = solver_arc(xs, u, p, mode, n)
         r = stacked_residual(xs, u, p, mode, n, 3)
         arcs3 = None if arc is None else np.tile(arc, (3, 1))
 
@@ -514,7 +518,9 @@ def warm_step(x, carry, stages, dt, p, mode, n=0, h=1e-7):
 def walk(x0, stages, dt, p, mode, n=0):
     """The stance chained from x0 (rows: independent stances) with the first carry zero (at heel
     strike without force theta2 = 0, as footsim_seed gives): states (steps + 1, N, 4), theta2 at
-    the first stage of each step (steps, N) and the active arc or sphere there (1-based; steps, N)."""
+    the first stage of each step (steps, N) and the active arc or sphere there (1-based; steps, N).
+    ``mode``: one name, or one per row (n spheres per arc in the spheres rows): the loop's NumPy
+    calls are its cost, whatever the rows."""
     x, carry = np.atleast_2d(np.asarray(x0, dtype=float)), np.zeros((np.atleast_2d(x0).shape[0], 3))
     X, T2, ARC = [x], [], []
     for s in stages:

@@ -25,8 +25,8 @@ TOL = 1e-7
 
 @pytest.fixture(scope="module")
 def walks() -> dict:
-    """Each mode's compiled walk and the reference's; the tangent, sharp and smooth modes share the
-    tangent point and run as the rows of one reference walk."""
+    """Each mode's compiled walk and the reference's; the four modes run as the rows of one
+    reference walk (each row its own mode and parameters)."""
     lib = load()
     values = params.load(overrides=[f"dt={DT}"])
     v, inp = simulation.case_setup("walk", values)
@@ -34,12 +34,11 @@ def walks() -> dict:
     stages, x0 = inp.stages(DT, n), simulation.initial_state(v["v0"])
     P = {mode: simulation.parameter_vector(dict(v, n_spheres=float(spheres)), float(inp.theta1[0]), lib, mode)
          for mode, spheres in CASES}
-    rows = [m for m, _ in CASES if m != "spheres"]
-    reference = dict(zip(rows, zip(*(a.transpose(1, 0, *range(2, a.ndim))
-                                     for a in ref.walk(np.tile(x0, (len(rows), 1)), stages, DT,
-                                                       np.array([P[m] for m in rows]), rows)))))
-    reference["spheres"] = tuple(a[:, 0] for a in ref.walk(x0, stages, DT, P["spheres"][None], "spheres",
-                                                           dict(CASES)["spheres"]))
+    modes = [m for m, _ in CASES]
+    reference = dict(zip(modes, zip(*(a.transpose(1, 0, *range(2, a.ndim))
+                                      for a in ref.walk(np.tile(x0, (len(modes), 1)), stages, DT,
+                                                        np.array([P[m] for m in modes]), modes,
+                                                        dict(CASES)["spheres"])))))
     for mode, _ in CASES:
         X, Y, done = lib.run(x0, P[mode], stages, DT, simulation.BOUND, mode)
         assert done == n
