@@ -186,8 +186,8 @@ def test_the_wheel_installed_on_its_own(tmp_path, lib):
     rec, _ = synthetic_recording(truth, samples=400, stances=1, lib=lib)
     data = work / "one_stance.csv"
     data.write_text("time_s,force_N\n" + "".join(f"{t:.6f},{f:.4f}\n" for t, f in zip(rec.time, rec.force)))
-    proc = installed("identify", data.name, "--mass", f"{truth['M_max'] + truth['m_p']:g}", "--fit", "E,K_T",
-                     "--intervals", "wald", "--out", "fit")
+    proc = installed("identify", data.name, "--mass", f"{truth['M_max'] + truth['m_p']:g}:0", "--fit", "E,K_T",
+                     "--intervals", "wald", "--out", "fit")   # the mass known exactly: no refits for it
     assert proc.returncode == 0, proc.stderr
     assert "body mass 56.0 kg (given (--mass))" in proc.stdout
     assert all((work / "fit" / f).is_file() for f in ("identified.json", "fit.csv", "fit.png"))
