@@ -286,7 +286,10 @@ def test_the_refits_go_as_far_as_the_shape_of_the_effect_needs(monkeypatch):
 
     def shift(self, problem, z, start, step):
         asked[self.name].append(round(step, 6))
-        return shapes[self.name](step)
+        if abs(step) > 1:   # the chain: from the refit at +-1 on its side
+            np.testing.assert_allclose(start, z + shapes[self.name](math.copysign(1.0, step)))
+        note = "ended with E at a bound" if self.name == "dip" and step == -0.5 else None
+        return shapes[self.name](step), note
 
     monkeypatch.setattr(fixed_inputs.FixedInput, "shift", shift)
     monkeypatch.setattr(fixed_inputs.FixedInput, "slope",
@@ -301,3 +304,35 @@ def test_the_refits_go_as_far_as_the_shape_of_the_effect_needs(monkeypatch):
     np.testing.assert_allclose(e.low[0], [0.1 * NORMAL_975, 0.5, 1e-4 * NORMAL_975 - 1e-5 * NORMAL_975 ** 2])
     np.testing.assert_allclose(e.high[0], [0.1 * NORMAL_975, 0.5, 1e-4 * NORMAL_975 + 1e-5 * NORMAL_975 ** 2])
     np.testing.assert_allclose(e.per_sd[0], [0.1, 0.0, 1e-4], atol=1e-12)
+    assert e.notes == ((1, "-0.50 standard uncertainties: ended with E at a bound"),)
+
+
+def test_a_profile_interval_takes_each_side_of_the_fixed_inputs_on_its_own_side():
+    """The fixed inputs' reach below the estimate widens the profile interval's lower end (in
+    quadrature with its distance from the estimate), the reach above its upper end; an end the
+    profile did not reach stays at the bound."""
+    from footsim.fitting import coordinates, intervals
+    (coord,) = coordinates.coordinates(["zeta"], params.load(None))
+    z = 0.0
+    c = intervals._from_profile(coord, {-1: (z - 0.3, True), +1: (z + 0.2, True)}, "white", z, (0.4, 0.0))
+    assert math.log(c.low / coord.value(z)) == pytest.approx(-0.5) and math.log(c.high / coord.value(z)) == \
+        pytest.approx(0.2)
+    c = intervals._from_profile(coord, {-1: (z - 0.3, True), +1: (z + 0.2, True)}, "white", z, (0.0, 0.15))
+    assert math.log(c.low / coord.value(z)) == pytest.approx(-0.3) and math.log(c.high / coord.value(z)) == \
+        pytest.approx(0.25)
+
+
+def test_an_uncertainty_whose_range_leaves_the_physical_one_is_refused(tmp_path):
+    """m_p 0.3 +- 0.2 kg reaches below 0 kg within 1.96 standard uncertainties, a body mass of 60 +- 30 kg
+    below the foot's mass: refused, naming the argument."""
+    from footsim.errors import InputError
+    from footsim.fitting import from_files
+    from footsim.recordings.options import RecordingOptions
+    t, force, contra, theta, v = running()
+    path = _write(tmp_path / "run.csv", t, force, contra, theta)
+    opts = {str(path): RecordingOptions(mass=v["M_max"] + v["m_p"], force_col="force_R", contra_col="force_L")}
+    with pytest.raises(InputError, match=r"^uncertain m_p=0.3:0.2: its 95 % range reaches -0.092 kg"):
+        from_files.prepare(opts, fit=FIT, uncertain={"m_p": (0.3, 0.2)})
+    heavy = {str(path): RecordingOptions(mass=60.0, mass_sd=30.0, force_col="force_R", contra_col="force_L")}
+    with pytest.raises(InputError, match=r"run.csv: mass 60:30: its 95 % range reaches"):
+        from_files.prepare(heavy, fit=FIT)

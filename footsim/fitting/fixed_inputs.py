@@ -10,15 +10,17 @@ negligible against the noise (:data:`NEGLIGIBLE`), by +-1.96 (from the +-1 refit
 chain follows the same optimum); where the points at +-1 or the slope lie off the parabola through
 the estimate and the ends (:data:`CURVATURE`), at +-0.5 too. The slope at the estimate is the
 linearised least squares, ``dz = -J^+ dr`` (``J`` the weighted Jacobian in ``z``, ``dr`` the
-central difference of the weighted residuals over +-1 sd: two runs of the plain runner). The estimates' lowest and highest values over those points are how far the input's
-95 % range reaches below and above the estimate (``eff.low``, ``eff.high``, in the fitting
-coordinate). Refits, not the linearised least squares at the estimate,
-because an input's effect can be far from linear over its uncertainty: walking, the body mass 1 %
-high or low moves ln K_theta by -0.73 and +0.59, and the slope at the estimate is -0.52, in other
-draws near 0 on one side and -1.3 on the other (docs/identification.md, "What is fitted, what is
-assumed"). ``eff.per_sd`` is the secant over +-1 sd, each parameter's shift per standard
-uncertainty of the input, for the report. :mod:`footsim.fitting.intervals` adds ``eff.low`` and
-``eff.high`` in quadrature to each side of an interval, the inputs independent.
+central difference of the weighted residuals over +-1 sd: two runs of the plain runner). The
+estimates' lowest and highest values over those points are how far the input's 95 % range
+reaches below and above the estimate (``eff.low``, ``eff.high``, in the fitting coordinate); a
+refit that did not converge or ended at a bound is in ``eff.notes``. Refits, not the linearised
+least squares at the estimate, because an input's effect can be far from linear over its
+uncertainty: walking, the body mass 1 % high or low moved one walk's ln K_theta by -0.75 and
++0.39, and the slope at the estimate was -0.52 on the median of 40 walks, near 0 on one side and
+-1.3 on the other in some (docs/identification.md, "What is fitted, what is assumed").
+``eff.per_sd`` is the secant over +-1 sd, each parameter's shift per standard uncertainty of the
+input, for the report. :mod:`footsim.fitting.intervals` adds ``eff.low`` and ``eff.high`` in
+quadrature to each side of an interval, the inputs independent.
 
 What the fit assumes of its own is added by :func:`assumed` (``identification.identify`` does): the
 other plate's noise (:class:`PlateNoise`: white noise of the standard deviation measured on that
@@ -70,11 +72,14 @@ noise's half-width for every fitted parameter is not refitted further (it widens
 at most 0.1 %)."""
 CURVATURE = 0.1
 """The refits at +-0.5 standard uncertainty are added where a fitted parameter's shifts at +-1, or
-1.96 times its slope at the estimate, lie further than 10 % of its reach from the parabola through
-the estimate and the refits at +-1.96 (the effect is not always monotone: the lowest and highest
-estimates over the points bound the interval)."""
-REFIT_NFEV = 40
-"""Model evaluations per refit at most (a refit starts next to its optimum: 5-20 are usual)."""
+1.96 times its slope at the estimate, lie further than 10 % of its reach (or of its noise
+half-width, if larger) from the parabola through the estimate and the refits at +-1.96 (the
+effect is not always monotone: the lowest and highest estimates over the points bound the
+interval)."""
+REFIT_NFEV = 100
+"""Model evaluations per refit at most (a refit starts next to its optimum: 5-40 are usual); one
+that stops there, or ends with a coordinate at a bound that the estimate was not at, is noted
+(:attr:`Effects.notes`, a warning of the fit)."""
 
 Solve = Callable[[np.ndarray], np.ndarray]
 """``dz = solve(dr)``: the estimates' shift for a change ``dr`` of the weighted residuals, ``-J^+ dr``."""
@@ -96,6 +101,8 @@ class Effects:
     per_sd: np.ndarray
     low: np.ndarray
     high: np.ndarray
+    notes: tuple[tuple[int, str], ...] = ()
+    """(input k, what): the refits that did not converge or ended at a bound (:data:`REFIT_NFEV`)."""
 
     @classmethod
     def none(cls, n_z: int) -> Effects:
@@ -144,10 +151,13 @@ class FixedInput:
         r = [problem.moved(*self.move(sign * self.sd)).fast_residuals(z) for sign in (1.0, -1.0)]
         return solve(0.5 * (r[0] - r[1]))
 
-    def shift(self, problem: FitProblem, z: np.ndarray, start: np.ndarray, step: float) -> np.ndarray:
+    def shift(self, problem: FitProblem, z: np.ndarray, start: np.ndarray,
+              step: float) -> tuple[np.ndarray, str | None]:
         """(n_z,): the estimate's shift from the optimum ``z`` when the input moves by ``step``
-        standard uncertainties (signed), the refit started from ``start``."""
-        return refit(problem.moved(*self.move(step * self.sd)), start) - z
+        standard uncertainties (signed), the refit started from ``start``; and what went wrong
+        with the refit (:func:`refit`), if anything."""
+        x, note = refit(problem.moved(*self.move(step * self.sd)), start, z)
+        return x - z, note
 
 
 @dataclass(frozen=True)
@@ -259,13 +269,25 @@ def assumed(stances: list[StanceWindow], values: dict[str, float], fit_leg: bool
     return out
 
 
-def refit(problem: FitProblem, z0: np.ndarray) -> np.ndarray:
-    """The optimum of ``problem`` (a fixed input moved) from ``z0`` next to it, within its bounds."""
+def refit(problem: FitProblem, z0: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, str | None]:
+    """The optimum of ``problem`` (a fixed input moved) from ``z0`` next to it, within its bounds,
+    and None or why it may not be one: it stopped at :data:`REFIT_NFEV` model runs, or it ended with
+    a coordinate at a bound where the estimate ``z`` was not."""
     from scipy.optimize import least_squares
     lo, hi = problem.z_bounds()
     x0 = np.clip(z0, lo + 1e-10, hi - 1e-10)
-    return least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-                         x_scale=1.0, max_nfev=REFIT_NFEV).x
+    res = least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
+                        x_scale=1.0, max_nfev=REFIT_NFEV)
+    if res.status == 0:
+        return res.x, f"did not converge within {REFIT_NFEV} model runs"
+    width = np.maximum(hi - lo, 1e-12)
+    before = (np.abs(z - lo) < 1e-6 * width) | (np.abs(hi - z) < 1e-6 * width)
+    at = np.flatnonzero((res.active_mask != 0) & ~before)
+    if not at.size:
+        return res.x, None
+    n = problem.unknowns.n_params
+    names = dict.fromkeys(problem.coords[i].name if i < n else "a nuisance or leg angle" for i in at)
+    return res.x, f"ended with {', '.join(names)} at a bound"
 
 
 def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, threads: int = 2,
@@ -276,7 +298,9 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
     :class:`PlateNoise` (``Jw`` the weighted Jacobian at ``z``); nothing for an input without
     uncertainty."""
     z = np.asarray(z, dtype=float)
-    out = Effects(*(np.zeros((z.size, len(fixed))) for _ in range(3)))
+    per_sd, low, high = (np.zeros((z.size, len(fixed))) for _ in range(3))
+    if not fixed:
+        return Effects(per_sd, low, high)
     refitted = [k for k, f in enumerate(fixed) if f.sd > 0 and isinstance(f, FixedInput)]
     n = problem.unknowns.n_params
     U, S, Vt = np.linalg.svd(Jw, full_matrices=False)
@@ -285,10 +309,16 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
     def solve(dr: np.ndarray) -> np.ndarray:
         return -(Vt[keep].T @ ((U[:, keep].T @ dr) / S[keep]))
 
+    notes: list[tuple[int, str]] = []
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         def run(tasks: list[tuple[int, np.ndarray, float]]) -> dict[tuple[int, float], np.ndarray]:
-            return {(k, d): dz for (k, _, d), dz in zip(tasks, pool.map(
-                lambda t: fixed[t[0]].shift(problem, z, t[1], t[2]), tasks))}
+            out = {}
+            for (k, _, d), (dz, note) in zip(tasks, pool.map(lambda t: fixed[t[0]].shift(problem, z, t[1], t[2]),
+                                                              tasks)):
+                out[(k, d)] = dz
+                if note:
+                    notes.append((k, f"{d:+.2f} standard uncertainties: {note}"))
+            return out
 
         slopes = dict(zip(refitted, pool.map(lambda k: fixed[k].slope(problem, z, solve)[:n], refitted)))
         points = run([(k, z, d) for k in refitted for d in (1.0, -1.0)])
@@ -297,7 +327,7 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
             [_parabola(points, k, 1.0)[:n], _parabola(points, k, -1.0)[:n], NORMAL_975 * np.abs(slopes[k])]
         ) > NEGLIGIBLE * half)]
         points.update(run([(k, z + points[(k, d)], NORMAL_975 * d) for k in ends for d in (1.0, -1.0)]))
-        bent = [k for k in ends if _bent(points, slopes[k], k, n)]
+        bent = [k for k in ends if _bent(points, slopes[k], k, n, half)]
         points.update(run([(k, z, 0.5 * d) for k in bent for d in (1.0, -1.0)]))
         for k in set(refitted) - set(ends):   # negligible: the parabola's ends
             for d in (1.0, -1.0):
@@ -307,13 +337,13 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
             continue
         if k in refitted:
             both = np.vstack([dz for (j, _), dz in points.items() if j == k])
-            out.per_sd[:, k] = 0.5 * (points[(k, 1.0)] - points[(k, -1.0)])
-            out.low[:, k] = np.maximum(-both.min(axis=0), 0.0)
-            out.high[:, k] = np.maximum(both.max(axis=0), 0.0)
+            per_sd[:, k] = 0.5 * (points[(k, 1.0)] - points[(k, -1.0)])
+            low[:, k] = np.maximum(-both.min(axis=0), 0.0)
+            high[:, k] = np.maximum(both.max(axis=0), 0.0)
         else:
-            out.per_sd[:, k] = f.effect(problem, z, solve)
-            out.low[:, k] = out.high[:, k] = NORMAL_975 * out.per_sd[:, k]
-    return out
+            per_sd[:, k] = f.effect(problem, z, solve)
+            low[:, k] = high[:, k] = NORMAL_975 * per_sd[:, k]
+    return Effects(per_sd, low, high, tuple(sorted(notes)))
 
 
 def _parabola(points: dict, k: int, side: float, signed: bool = False) -> np.ndarray:
@@ -324,14 +354,16 @@ def _parabola(points: dict, k: int, side: float, signed: bool = False) -> np.nda
     return at if signed else np.abs(at)
 
 
-def _bent(points: dict, slope: np.ndarray, k: int, n: int) -> bool:
+def _bent(points: dict, slope: np.ndarray, k: int, n: int, half: np.ndarray | None) -> bool:
     """Whether input ``k``'s shifts at +-1, or 1.96 times its ``slope`` at the estimate, lie off the
     parabola through the estimate and its refits at +-1.96 by more than :data:`CURVATURE` of the
-    reach, for one of the ``n`` fitted parameters."""
+    reach or of the noise's half-width ``half`` (the larger: what would change the interval), for
+    one of the ``n`` fitted parameters."""
     hi, lo = points[(k, NORMAL_975)][:n], points[(k, -NORMAL_975)][:n]
     b, c = 0.5 * (hi - lo) / NORMAL_975, 0.5 * (hi + lo) / NORMAL_975 ** 2
     off = [np.abs(points[(k, d)][:n] - (d * b + c)) for d in (1.0, -1.0)] + [NORMAL_975 * np.abs(slope - b)]
-    return bool(np.any(np.maximum.reduce(off) > CURVATURE * np.maximum(np.abs(hi), np.abs(lo))))
+    scale = np.maximum(np.abs(hi), np.abs(lo))
+    return bool(np.any(np.maximum.reduce(off) > CURVATURE * (scale if half is None else np.maximum(scale, half))))
 
 
 def shares(noise_half: np.ndarray, effects: Effects) -> tuple[np.ndarray, np.ndarray]:

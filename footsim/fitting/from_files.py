@@ -147,6 +147,7 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     from footsim.recordings.stances import body_mass, effective_mass_max, numbered, plateau_warning
     values = (params_mod.apply(params, source="params (a dict)") if isinstance(params, dict)
               else params_mod.load(Path(params) if params else None))
+    from footsim.fitting.fixed_inputs import NORMAL_975
     names = list(fit)
     for name, (value, sd) in (uncertain or {}).items():
         if name not in values or name in names or name == "M_max":
@@ -154,6 +155,10 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
                              + (" (it is fitted)" if name in names else ""))
         if not (math.isfinite(value) and math.isfinite(sd) and sd >= 0):
             raise InputError(f"$uncertain {name}={value}:{sd}: give a finite value and a standard uncertainty >= 0")
+        if value > 0 and _unit(name) != "rad" and value - NORMAL_975 * sd <= 0:
+            raise InputError(f"$uncertain {name}={value}:{sd}: its 95 % range reaches {value - NORMAL_975 * sd:.3g} "
+                             f"{_unit(name)}, not positive (the refits run the model 1.96 standard uncertainties "
+                             "below the value)")
         values[name] = float(value)
     coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
     end = stance_windows.END_FRACTION if end_fraction is None else end_fraction
@@ -201,7 +206,7 @@ def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int,
 def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) -> list:
     """The fixed inputs with their uncertainty: each recording's body mass (its ``mass_sd``, else
     1 % of a given mass and 2 % of an estimated one) and the ``uncertain`` parameters."""
-    from footsim.fitting.fixed_inputs import ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, FixedInput
+    from footsim.fitting.fixed_inputs import ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, NORMAL_975, FixedInput
     files = list(recs)
     base = [_stances(recs[f], opts[f], values, masses[j], len(names), end)[0] for j, f in enumerate(files)]
 
@@ -222,6 +227,9 @@ def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) ->
         else:
             sd, why = (ESTIMATED_MASS_SD_FRACTION * masses[j],
                        f"default: {100 * ESTIMATED_MASS_SD_FRACTION:g} % of a mass estimated from the recording")
+        if masses[j] - NORMAL_975 * sd <= values["m_p"]:
+            raise InputError(f"{f}: $mass {masses[j]:g}:{sd:g}: its 95 % range reaches {masses[j] - NORMAL_975 * sd:.3g} "
+                             f"kg, not above the foot's m_p {values['m_p']:g} kg (the refits run the model there)")
         name = "body_mass" if len(files) == 1 else f"body_mass[{Path(f).name}]"
         out.append(FixedInput(name, masses[j], sd, "kg", why, moved_mass(j)))
     everything = [s for group in base for s in group]

@@ -121,7 +121,7 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
             if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], layout.n_params, m - layout.n_z):
                 break
     best = min(results, key=lambda r: r.cost)
-    out = _summarize(problem, best, results, intervals, fixed)
+    out = _summarize(problem, best, results, intervals, fixed, threads)
     out.wall_s = _time.perf_counter() - t0
     return out
 
@@ -175,9 +175,9 @@ def bound_effects(problem: FitProblem, z: np.ndarray) -> list[dict]:
     return out
 
 
-def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = ()) -> FitResult:
+def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = (), threads: int = 2) -> FitResult:
     z = best.x
-    iv = intervals_mod.compute(problem, z, mode, fixed=fixed)
+    iv = intervals_mod.compute(problem, z, mode, threads, fixed=fixed)
     r = problem.residuals(z)[:problem.samples]
     f = r / problem.weights + problem.measured
     layout = problem.unknowns

@@ -214,7 +214,8 @@ class FitResult:
                                  "secant of refits at -1 and +1; the other plate's noise: the root mean square "
                                  "of Monte Carlo draws through the linearised fit)",
                 "range95": "the estimate over refits with the input at -1.96 ... +1.96 standard uncertainties "
-                           "(lowest, highest; the other plate's noise: +- 1.96 effect_per_sd)",
+                           "(lowest, highest; an input negligible against the noise: the parabola through its "
+                           "refits at -1 and +1; the other plate's noise: +- 1.96 effect_per_sd)",
                 "widening": "each input's reach below and above the estimate (range95) is added in quadrature to "
                             "that side's half-width of ci95 and ci95_correlated_residuals (Wald, or a profile "
                             "interval's end)"}
@@ -457,6 +458,9 @@ def warnings_for(res: FitResult) -> list[str]:
                     out.append(f"{name}: the {f.name} ({f.value:.4g} +- {f.sd:.3g} {f.unit}, {f.source}) makes "
                                f"{100 * share[i, 1 + k]:.0f} % of its 95 % interval: the estimate rests on it more "
                                f"than on the data ({f.advice})")
+        for k, what in iv.fixed_effects.notes:
+            out.append(f"the refit with the {iv.fixed[k].name} moved by {what}: the intervals' reach on that side "
+                       "may be understated")
     if res.com_m_s2 is not None:
         for k, s in enumerate(res.stances):
             lo, hi = res.com_bounds_m_s2[k]
@@ -477,9 +481,9 @@ def warnings_for(res: FitResult) -> list[str]:
     iv = res.intervals
     if iv.correlation_time > CORRELATION_INFLATION_WARN:
         none = all(c.method == "none" for c in res.ci_correlated)
-        out.append(f"the residuals are strongly correlated (AR(1) correlation {iv.lag1:.3f} allowing for the fit: the {res.samples} "
-                   f"samples count as {iv.effective_samples:.3g} independent ones): the model does not describe this "
-                   "force within its noise; ci95 assumes independent residuals, ci95_correlated_residuals allows "
+        out.append(f"the residuals are strongly correlated (AR(1) correlation {iv.lag1:.3f} allowing for the fit: "
+                   f"the {res.samples} samples count as {iv.effective_samples:.3g} independent ones): the model does not "
+                   "describe this force within its noise; ci95 assumes independent residuals, ci95_correlated_residuals allows "
                    "for AR(1) residuals" + (f" and is null for every parameter ({iv.effective_samples:.3g} effective "
                                             f"samples for {res.covariance.shape[0]} parameters and the nuisances)"
                                             if none else ""))
