@@ -93,11 +93,12 @@ def _write(path: Path, t, force, contra, theta, unit="deg") -> Path:
 
 def test_a_leg_angle_column_is_the_model_input(tmp_path):
     """The recording's leg angle (degrees by its name, or radians by the option) drives the model:
-    the stiffnesses come out close to the truth, and identified.json says where the angle came from."""
+    the stiffnesses come out close to the truth, and identified.json says where the angle came from
+    (the body mass known exactly: its uncertainty is another test's subject)."""
     t, force, contra, theta, v = running()
     mass = v["M_max"] + v["m_p"]
     path = _write(tmp_path / "run.csv", t, force, contra, theta)
-    ident = footsim.identify(path, fit=FIT, mass=mass, leg_angle_col="leg_deg", out=tmp_path / "o")
+    ident = footsim.identify(path, fit=FIT, mass=(mass, 0.0), leg_angle_col="leg_deg", out=tmp_path / "o")
     for n in FIT:
         assert abs(ident.values[n] / v[n] - 1) < 0.15, n
         lo, hi = ident.intervals[n]
