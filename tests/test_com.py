@@ -79,9 +79,10 @@ def test_zero_amplitudes_are_the_papers_model() -> None:
 
 def test_round_trip_and_the_default_unchanged(tmp_path: Path) -> None:
     """Through footsim.identify: the true amplitudes inside their 95 % intervals and the fit
-    within its noise; without ``com`` no amplitude is fitted and the force lacks the motion."""
+    within its noise; without ``com`` no amplitude is fitted and the force lacks the motion (the
+    body mass known exactly: no refits for its uncertainty, which is not the subject here)."""
     data = write_csv(tmp_path / "walk.csv")
-    extended = footsim.identify(data, fit="K_T,zeta", mass=mass(), com=1, intervals="wald").to_dict()
+    extended = footsim.identify(data, fit="K_T,zeta", mass=(mass(), 0.0), com=1, intervals="wald").to_dict()
     (stance,) = extended["stances_used"]
     c = stance["com_acceleration"]
     for true, (lo, hi) in zip(TRUE_COM, c["amplitudes_ci95_m_s2"]):
@@ -89,7 +90,7 @@ def test_round_trip_and_the_default_unchanged(tmp_path: Path) -> None:
     assert c["excursion_peak_to_peak_m"] == pytest.approx(com.excursion_m(TRUE_COM, truth()["T"]), rel=0.05)
     assert extended["r_squared"] > 0.99 and extended["com_extension"]["harmonics"] == 1
     assert abs(extended["parameters"]["K_T"]["value"] / truth()["K_T"] - 1) < 0.05
-    default = footsim.identify(data, fit="K_T,zeta", mass=mass(), intervals="wald").to_dict()
+    default = footsim.identify(data, fit="K_T,zeta", mass=(mass(), 0.0), intervals="wald").to_dict()
     assert default["com_extension"] == "off (the paper's model)"
     assert "com_acceleration" not in default["stances_used"][0]
     assert default["r_squared"] < 0.9
