@@ -44,7 +44,8 @@ def finished(recording) -> dict:
     truth, path = recording
     mine = jobs.Jobs(max_running=3)
     identify = {"recording": path, "fit": ["K_T"], "leg_angle": "preset", "intervals": "wald",
-                "mass": truth["M_max"] + truth["m_p"]}
+                "mass": truth["M_max"] + truth["m_p"], "mass_sd": 0.0,
+                "uncertain": {"theta1_start": [truth["theta1_start"], 0.0], "theta1_end": [truth["theta1_end"], 0.0]}}
     ids = {"survey": mine.start("survey", SURVEY), "design": mine.start("design", DESIGN),
            "identify": mine.start("identify", identify)}
     seen = {kind: wait(mine, job) for kind, job in ids.items()}

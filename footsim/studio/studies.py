@@ -250,7 +250,7 @@ def design(arguments: dict, progress: Progress) -> dict:
 
 IDENTIFY_ARGUMENTS = {"recording", "fit", "bounds", "mass", "side", "stance", "time_col", "force_col",
                       "contra_col", "zero", "lowpass", "contra_lowpass", "resample", "end_fraction", "intervals",
-                      "com", "leg_angle"}
+                      "com", "leg_angle", "mass_sd", "uncertain"}
 
 
 def identify(arguments: dict, progress: Progress) -> dict:
@@ -264,8 +264,10 @@ def identify(arguments: dict, progress: Progress) -> dict:
         the default search ranges; ``mass`` [kg], ``side``, ``stance`` (1-based or "all", the
         default), ``time_col``, ``force_col``, ``contra_col``, ``zero``, ``lowpass``,
         ``contra_lowpass``, ``resample``, ``end_fraction``, ``intervals``, ``com``, ``leg_angle``
-        as :func:`footsim.identify` takes them; and ``params``, ``set`` (the fixed parameters
-        and the starts).
+        as :func:`footsim.identify` takes them; ``mass_sd`` [kg] the body mass's standard
+        uncertainty and ``uncertain`` {name: [value, standard uncertainty]} the fixed parameters
+        known only so far, whose refits widen the intervals (:mod:`footsim.fitting.fixed_inputs`);
+        and ``params``, ``set`` (the fixed parameters and the starts).
     progress : callable
         ``progress(fraction, message)``, after reading the recording and after the fit.
 
@@ -301,11 +303,12 @@ def identify(arguments: dict, progress: Progress) -> dict:
         contra_col=arguments.get("contra_col"),
         zero=None if arguments.get("zero", True) is True else arguments.get("zero"),
         lowpass=arguments.get("lowpass"), contra_lowpass=arguments.get("contra_lowpass"),
-        resample=arguments.get("resample")).checked()
+        resample=arguments.get("resample"), mass_sd=arguments.get("mass_sd")).checked()
+    uncertain = {str(k): (float(v), float(sd)) for k, (v, sd) in (arguments.get("uncertain") or {}).items()}
     progress(0.0, f"reading {Path(path).name}")
     job = from_files.prepare({path: options}, base, names, bounds or None, arguments.get("end_fraction"),
                              arguments.get("intervals") or "auto", arguments.get("com") or 0,
-                             arguments.get("leg_angle") or "fit")
+                             arguments.get("leg_angle") or "fit", uncertain or None)
     progress(0.1, f"fitting {', '.join(names)} to {len(job.stances)} stance{'s' * (len(job.stances) != 1)}")
     done = from_files.fit(job)
     progress(0.95, "fitted; assembling the result")
