@@ -123,7 +123,7 @@ def expected_lag1(basis: tuple[np.ndarray, np.ndarray], sizes: list[int], rho: f
     """
     P, R = basis
     n = sum(sizes)
-    SR = _sigma(R, sizes, rho)
+    SR = ar1_times(R, sizes, rho)
     RtSR = R.T @ SR
     AP, DP = np.zeros_like(P), np.zeros_like(P)   # Q P for the numerator and the denominator
     AP[:n], DP[:n] = _shift(P[:n], sizes), P[:n]
@@ -172,7 +172,7 @@ def _column_space(Jw: np.ndarray) -> np.ndarray:
     return U[:, S > (S[0] if S.size else 0.0) * RANK_TOLERANCE]
 
 
-def _sigma(X: np.ndarray, sizes: list[int], rho: float) -> np.ndarray:
+def ar1_times(X: np.ndarray, sizes: list[int], rho: float) -> np.ndarray:
     """``Sigma(rho) X``: within each stance ``sum_j rho^|i-j| X_j`` (a forward and a backward AR(1)
     filter less the identity), the rows after the stances unchanged."""
     out = X.copy()

@@ -30,7 +30,7 @@ import numpy as np
 from scipy import optimize, special
 
 from footsim.fitting import fixed_inputs as fixed_mod
-from footsim.fitting.autocorrelation import allowed_rho, lag1
+from footsim.fitting.autocorrelation import allowed_rho, ar1_times, lag1
 
 LINEAR_TOLERANCE = 0.2
 """The Wald interval stands when the chi-square rise at its ends is within 20 % of the threshold."""
@@ -102,15 +102,7 @@ def ar1_inflation(Jw: np.ndarray, sizes: list[int], rho: float, cov: np.ndarray,
     ``R_ij = rho^|i - j|``, over its variance for independent residuals ``cov``; at least 1.
     Unlike the single factor ``(1 + rho) / (1 - rho)`` it allows for how smooth each parameter's
     Jacobian column is (a slowly varying column sees more of the correlated noise)."""
-    from scipy.signal import lfilter
-    RJ = Jw.copy()   # rows after the stances' samples (the nuisances' priors) are independent
-    offset = 0
-    for size in sizes:
-        block = Jw[offset: offset + size]
-        fwd = lfilter([1.0], [1.0, -rho], block, axis=0)
-        bwd = lfilter([1.0], [1.0, -rho], block[::-1], axis=0)[::-1]
-        RJ[offset: offset + size] = fwd + bwd - block
-        offset += size
+    RJ = ar1_times(Jw, sizes, rho)   # rows after the stances' samples (the nuisances' priors) are independent
     inv = cov / s2
     with np.errstate(invalid="ignore"):
         var = np.diag(inv @ (Jw.T @ RJ) @ inv) * s2
