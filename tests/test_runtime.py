@@ -1,5 +1,6 @@
 """The runtime stands on generated/ alone: simulating and identifying import neither SymPy, CasADi
-nor derive/ (checked in one fresh interpreter; this test process has imported them for others)."""
+nor derive/ (checked in one fresh interpreter; this test process has imported them for others). The
+body mass is given exactly: the refits for its uncertainty are not the subject (7 s of the test)."""
 from __future__ import annotations
 
 import json
@@ -23,7 +24,7 @@ truth = dict(values, zeta=0.6 * values["zeta"])
 rec, _ = synthetic_recording(truth, samples=300, noise=0.01, seed=1, contra=True)
 Path("rec.csv").write_text("time,force_R,force_L\\n" + "".join(
     f"{t:.6f},{f:.4f},{c:.4f}\\n" for t, f, c in zip(rec.time, rec.force, rec.contra)))
-report = footsim.identify("rec.csv", fit="zeta", mass=values["M_max"] + values["m_p"], intervals="wald")
+report = footsim.identify("rec.csv", fit="zeta", mass=(values["M_max"] + values["m_p"], 0.0), intervals="wald")
 for module in pkgutil.iter_modules(footsim.__path__):
     __import__(f"footsim.{module.name}")
 print(json.dumps({"peak_N": walk.summary["peak_contact_force_N"], "zeta": report.values["zeta"],
