@@ -103,6 +103,10 @@ def test_identification_result_is_the_fit_s(finished, recording):
     assert len(curve["time_s"]) == len(curve["measured_N"]) == len(curve["simulated_N"]) > 100
     assert len(curve["model_time_s"]) == len(curve["model_N"]) > 0
     assert out["report"]["parameters"]["K_T"]["value"] == out["values"]["K_T"]
+    fixed = out["report"]["fixed_inputs"]["inputs"]          # the page's mass_sd and uncertain reached the fit
+    assert {"body_mass", "theta1_start", "theta1_end"} <= set(fixed)
+    assert fixed["body_mass"]["standard_uncertainty"] == 0.0 and fixed["body_mass"]["source"] == "given"
+    assert fixed["theta1_end"]["value"] == truth["theta1_end"] and fixed["theta1_end"]["standard_uncertainty"] == 0.0
 
 
 def test_cancel_stops_the_process():
@@ -164,3 +168,16 @@ def test_studies_refuse_unknown_arguments():
         studies.survey({"samplez": 8}, lambda f, m: None)
     with pytest.raises(InputError, match="maxiter"):
         studies.design({"maxiter": 0}, lambda f, m: None)
+
+
+def test_the_identify_forms_uncertainties_are_read_or_refused_in_one_line():
+    from footsim.errors import InputError
+    assert studies.mass_sd(" 0.7 ") == 0.7 and studies.mass_sd("") is None
+    assert studies.uncertain(["m_p=1.2:0.2", "theta1_end = 0.3:0.01"]) == {"m_p": [1.2, 0.2], "theta1_end": [0.3, 0.01]}
+    for text, fragment in (("heavy", "mass_sd 'heavy': not a number"), ("-1", "mass_sd -1: give a standard")):
+        with pytest.raises(InputError, match=fragment):
+            studies.mass_sd(text)
+    for items, fragment in ((["m_p=1.2"], "NAME=VALUE:SD"), (["m_p=1.2:-1"], "SD >= 0"),
+                            (["m_p=1:0.1", "m_p=2:0.1"], "given twice")):
+        with pytest.raises(InputError, match=fragment):
+            studies.uncertain(items)

@@ -248,6 +248,61 @@ def design(arguments: dict, progress: Progress) -> dict:
 
 # --- identify -------------------------------------------------------------------------------------
 
+def mass_sd(text: str) -> float | None:
+    """The identify form's body mass uncertainty: a standard uncertainty [kg] >= 0 (None: empty, the
+    fit's default).
+
+    Raises
+    ------
+    footsim.errors.InputError
+        Not a number, not finite or negative.
+
+    Examples
+    --------
+    >>> mass_sd(" 0.5 "), mass_sd("")
+    (0.5, None)
+    """
+    if not text.strip():
+        return None
+    try:
+        sd = float(text)
+    except ValueError:
+        raise InputError(f"$mass_sd {text.strip()!r}: not a number (a standard uncertainty in kg)") from None
+    if not (math.isfinite(sd) and sd >= 0):
+        raise InputError(f"$mass_sd {text.strip()}: give a standard uncertainty >= 0 kg")
+    return sd
+
+
+def uncertain(items: list[str]) -> dict[str, list[float]]:
+    """The identify form's fixed parameters known only so far: ``NAME=VALUE:SD`` items (SI units, as
+    ``footsim identify --uncertain``) as {name: [value, standard uncertainty]}.
+
+    Raises
+    ------
+    footsim.errors.InputError
+        An item not NAME=VALUE:SD with finite numbers and SD >= 0, or a name given twice.
+
+    Examples
+    --------
+    >>> uncertain(["m_p=1.2:0.2"])
+    {'m_p': [1.2, 0.2]}
+    """
+    out: dict[str, list[float]] = {}
+    for item in items:
+        name, _, rest = item.partition("=")
+        value, _, sd = rest.partition(":")
+        try:
+            pair = [float(value), float(sd)]
+        except ValueError:
+            raise InputError(f"$uncertain {item!r}: give NAME=VALUE:SD (SI units)") from None
+        if not name.strip() or not all(math.isfinite(x) for x in pair) or pair[1] < 0:
+            raise InputError(f"$uncertain {item!r}: give NAME=VALUE:SD, finite numbers, SD >= 0 (SI units)")
+        if name.strip() in out:
+            raise InputError(f"$uncertain {name.strip()}: given twice")
+        out[name.strip()] = pair
+    return out
+
+
 IDENTIFY_ARGUMENTS = {"recording", "fit", "bounds", "mass", "side", "stance", "time_col", "force_col",
                       "contra_col", "zero", "lowpass", "contra_lowpass", "resample", "end_fraction", "intervals",
                       "com", "leg_angle", "mass_sd", "uncertain"}

@@ -6,7 +6,8 @@ progress bar and its result; the live path (the sliders' simulations) never wait
     panel.tabs          # [("identify", ...), ("survey", ...), ("design", ...)] for the page's Tabs
     panel.close()       # the tab closed: its jobs cancelled
 
-identify fits the uploaded recording (the names to fit and their bounds) and offers *use these
+identify fits the uploaded recording (the names to fit, their bounds, the body mass's standard
+uncertainty and the fixed parameters known only to a standard uncertainty) and offers *use these
 values*; survey shows the Sobol' total and first-order indices of the peak force as bars and the
 peak force against the first varied parameter; design pins its result as a new baseline.
 """
@@ -21,7 +22,7 @@ from bokeh.plotting import figure
 
 from footsim.errors import InputError
 from footsim.fitting.coordinates import parse_bounds
-from footsim.studio import jobs
+from footsim.studio import jobs, studies
 from footsim.studio.session import Session
 
 POLL_MS = 250
@@ -134,16 +135,23 @@ class StudiesPanel:
         fit = pn.widgets.TextInput(name="parameters to fit", value="E, K_T, K_theta, zeta", width=300,
                                    css_classes=["identify-fit"])
         bounds = pn.widgets.TextInput(name="bounds NAME=LO:HI (SI; empty: the defaults)", value="", width=360)
+        mass_sd = pn.widgets.TextInput(name="body mass's standard uncertainty [kg] (empty: 1 % of a given mass, "
+                                            "2 % of an estimated one)", value="", width=300,
+                                       css_classes=["identify-mass-sd"])
+        uncertain = pn.widgets.TextInput(name="fixed parameters known to NAME=VALUE:SD (SI units, e.g. m_p=1.2:0.2)",
+                                         value="", width=360, css_classes=["identify-uncertain"])
         area = pn.Column()
 
         def arguments() -> dict:
+            b = parse_bounds(_lines(bounds.value))
+            sd, known = studies.mass_sd(mass_sd.value), studies.uncertain(_lines(uncertain.value))
             if self.session.upload is None:
                 raise InputError("identify: upload a recording first (the case 'file')")
-            b = parse_bounds(_lines(bounds.value))
             stance = self.session.options.stance
             return {**self._base(), **self._recording(), "recording": str(self.session.upload.path),
                     "fit": _lines(fit.value), "bounds": {k: list(v) for k, v in b.items()},
-                    "stance": stance if stance is not None else "all"}
+                    "stance": stance if stance is not None else "all",
+                    **({"mass_sd": sd} if sd is not None else {}), **({"uncertain": known} if known else {})}
 
         def show(out: dict) -> None:
             rows = "".join(f"<tr><td>{escape(n)}</td><td>{v:.5g}</td><td>{escape(out['units'].get(n, ''))}</td>"
@@ -166,7 +174,7 @@ class StudiesPanel:
 
         return Study("identify", [pn.pane.Markdown("Fits the uploaded recording's stances (case *file*) with "
                                                    "its recording options; the other parameters are the design's."),
-                                  pn.Row(fit, bounds), area], arguments, show, self)
+                                  pn.Row(fit, bounds), pn.Row(mass_sd, uncertain), area], arguments, show, self)
 
     def _use(self, values: dict) -> None:
         self.session.use(values)
