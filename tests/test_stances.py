@@ -162,6 +162,24 @@ def test_the_edges_of_a_noisy_stance_are_not_moved_by_its_noise() -> None:
         assert abs(stance.toe_off_s - to) <= 1.5 * step, seed
 
 
+def test_the_dip_after_a_heel_strike_transient_is_not_the_swing() -> None:
+    """The model's walking heel strike as a 1 kHz plate records it with 1.5 % noise: the foot's
+    impact (75 N within 4 ms), then a dip at 18 N, below 3 sigma of the swing noise, for 20 ms
+    before the loading rises. Judged quiet over 20 ms, the dip was the swing in 2 of 30 synthetic
+    walks and the heel strike came 34 ms late (36 ms here); over 40 ms every heel strike of 20
+    draws is within 3 samples (40 draws: -0.04 to +2.7 ms, the noise on the transient's rise)."""
+    step = 1.0 / 1000.0
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        time = np.arange(0.0, 1.6, step)
+        hs = 0.4 + rng.uniform(0.0, step)
+        u = time - hs
+        force = np.interp(u, [0.0, 0.004, 0.015, 0.035, 0.12, 0.6, 0.7 - 1e-4, 0.7],
+                          [0.0, 75.0, 18.0, 18.0, 700.0, 700.0, 40.0, 0.0], 0.0, 0.0)
+        (stance,) = detect(time, force + rng.normal(0.0, 10.5, time.size))
+        assert -1.5 * step <= stance.heel_strike_s - hs <= 3.0 * step, seed
+
+
 def test_the_swing_noise_is_measured_below_the_contact_threshold() -> None:
     time, force, _, _ = impact_stance(3)
     assert swing_noise(force, contact_threshold(force)) == pytest.approx(13.5, rel=0.15)

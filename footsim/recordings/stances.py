@@ -11,7 +11,7 @@ least 20 N) for at least 0.2 s; runs split by a dip below it without a quiet str
 (after an impact transient, before toe-off) are one stance. Its heel strike is the force onset:
 between the last sample at or below ``L = max(2 % of the stance's peak, 10 N, 3 x the swing noise)``
 (2 x at the toe-off) after the swing
-(20 ms below ``L`` on a 10 ms running median) and the first above it, the line through both
+(40 ms below ``L`` on a 10 ms running median) and the first above it, the line through both
 samples extrapolated to zero force; the toe-off likewise. A stance the recording starts or ends
 in is cropped: its edge is assumed (one line in :attr:`Stance.assumptions`) or it is a fragment
 (:attr:`Stance.reason`). The definitions and their reasons are in docs/identification.md
@@ -45,8 +45,12 @@ ending at 30-50 N lost its last 16 ms at 3 sigma; the unloading is slow, so a ch
 the toe-off by less)."""
 ONSET_MEDIAN_S = 0.01
 """[s] width of the running median that locates the onset (not the extrapolation)."""
-ONSET_QUIET_S = 0.02
-"""[s] the foot counts as in the air when the running median stays below the onset level this long."""
+ONSET_QUIET_S = 0.04
+"""[s] the foot counts as in the air when the running median stays below the onset level this long:
+longer than the dip after a walking heel strike's transient (the foot's impact, then 15-20 N for
+about 20 ms before the loading rises), which over 20 ms passed for the swing in 2 of 30 synthetic
+walks at 1 kHz with 1.5 % noise and put the heel strike 34 ms late; shorter than a running
+flight (50 ms and more)."""
 CROPPED_START_MAX_FRACTION = 0.15
 """A recording that starts inside a stance is used when its first sample is below 15 % of the
 stance's peak (still in the loading's first milliseconds); the heel strike is extrapolated."""
@@ -79,7 +83,7 @@ class Stance:
     heel_strike_s, toe_off_s : float or None
         The edges [s, the recording's clock]; None where not found (see ``reason``).
     heel_strike_note, toe_off_note : str or None
-        What was assumed to find a cropped edge (None: found after 20 ms of swing).
+        What was assumed to find a cropped edge (None: found after 40 ms of swing).
     extrapolated_s : float
         [s] how far the heel strike lies before the recording's first sample.
     force_at_end : bool
