@@ -81,6 +81,10 @@ REFIT_NFEV = 100
 that stops there, or ends with a coordinate at a bound that the estimate was not at, is noted
 (:attr:`Effects.notes`, a warning of the fit)."""
 
+REFIT_TOL = 1e-6
+"""A refit stops as the fit does (``identification.FTOL``, ``XTOL``): where a step changes the cost by
+less than 1e-6 of it (far below one unit of chi-square) and the coordinates by less than 1e-6."""
+
 Solve = Callable[[np.ndarray], np.ndarray]
 """``dz = solve(dr)``: the estimates' shift for a change ``dr`` of the weighted residuals, ``-J^+ dr``."""
 
@@ -277,7 +281,7 @@ def refit(problem: FitProblem, z0: np.ndarray, z: np.ndarray) -> tuple[np.ndarra
     lo, hi = problem.z_bounds()
     x0 = np.clip(z0, lo + 1e-10, hi - 1e-10)
     res = least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-                        x_scale=1.0, max_nfev=REFIT_NFEV)
+                        x_scale=1.0, max_nfev=REFIT_NFEV, ftol=REFIT_TOL, xtol=REFIT_TOL, gtol=1e-8)
     if res.status == 0:
         return res.x, f"did not converge within {REFIT_NFEV} model runs"
     width = np.maximum(hi - lo, 1e-12)
