@@ -185,3 +185,31 @@ def test_undetermined_direction_has_infinite_variance() -> None:
     J = np.array([[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]])   # the two columns are parallel
     cov = intervals.covariance(J, 1.0)
     assert np.all(np.isinf(cov))
+
+
+def test_a_fit_that_missed_the_lowest_minimum_is_restarted_where_the_checks_found_it(monkeypatch) -> None:
+    """A fit that ends away from the lowest minimum (here: its first solve stopped 2 sd along E
+    from the optimum, the others at their conditional optimum) is found out by the intervals'
+    checks, which see a chi-square below the end's (intervals.LowerMinimum); identify restarts
+    there, ends at the optimum and says so."""
+    result, problem, z = draw(0)
+    sd = float(result.intervals.std_z[0])
+    prof = intervals._Profile(problem, z, result.intervals.covariance_full, result.intervals.reduced_chi_square)
+    _, off = prof.point(0, z[0] + 2.0 * sd, z)
+    with pytest.raises(intervals.LowerMinimum) as found:
+        intervals.compute(problem, off, "auto")
+    assert 2.0 * problem.fast_cost(found.value.z) < 2.0 * problem.fast_cost(off) - intervals.LOWER_CHI2 * prof.s2
+    solve, calls = identification._solve, []
+
+    def stopped_early(p, z0):
+        res = solve(p, z0)
+        if not calls:
+            res.x, res.cost = off.copy(), p.fast_cost(off)
+        calls.append(z0)
+        return res
+
+    monkeypatch.setattr(identification, "_solve", stopped_early)
+    stances, values = problem.stances, fit_values()
+    again = identification.identify(stances, values, NAMES, load(), starts=[z[:len(NAMES)]], threads=1)
+    assert len(calls) >= 2 and "the fit restarted there" in again.warnings[0]
+    np.testing.assert_allclose(again.z[:len(NAMES)], z[:len(NAMES)], atol=0.05 * sd)

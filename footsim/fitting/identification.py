@@ -8,7 +8,8 @@ Weighted nonlinear least squares with shared parameters over all stances (:mod:`
 each stance with its own heel-strike shift and duration change; a robust start (the preset and
 a Sobol scan ranked with the fast runner, the best :data:`STARTS` refined with SciPy's ``trf``
 and the exact Jacobian, two at a time on two threads); 95 % intervals by
-:mod:`footsim.fitting.intervals`; the report by :mod:`footsim.fitting.results`. The measurements behind the
+:mod:`footsim.fitting.intervals`, whose profiles, where they find a point below the optimum (a
+lower minimum along a ridge the start missed), restart the fit there (:data:`RESTARTS`); the report by :mod:`footsim.fitting.results`. The measurements behind the
 choices (optimizer, window, smoothing) are in docs/identification.md.
 """
 from __future__ import annotations
@@ -39,6 +40,9 @@ FTOL = 1e-6
 """Relative change of the cost that ends a start; 1e-6 of a cost of m/2 is far below one unit of
 chi-square, the scale on which optima differ statistically."""
 XTOL = 1e-6
+RESTARTS = 2
+"""Restarts from a lower minimum that the intervals' profiles find (:class:`footsim.fitting.intervals.LowerMinimum`)
+at most; after them such points count as the optimum's chi-square."""
 
 
 def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = STARTS,
@@ -121,7 +125,18 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
             if len(results) >= 2 and _same(*sorted(results, key=lambda r: r.cost)[:2], layout.n_params, m - layout.n_z):
                 break
     best = min(results, key=lambda r: r.cost)
-    out = _summarize(problem, best, results, intervals, fixed, threads)
+    restarts: list[str] = []
+    while True:
+        try:
+            out = _summarize(problem, best, results, intervals, fixed, threads, lower=len(restarts) < RESTARTS)
+            break
+        except intervals_mod.LowerMinimum as found:
+            again = _solve(problem.copy(), found.z)
+            results.append(again)
+            restarts.append(f"{found}: the fit restarted there and its cost fell by "
+                            f"{best.cost - again.cost:.3g} (the start had missed the lowest minimum)")
+            best = min(best, again, key=lambda r: r.cost)
+    out.warnings[:0] = restarts
     out.wall_s = _time.perf_counter() - t0
     return out
 
@@ -175,9 +190,10 @@ def bound_effects(problem: FitProblem, z: np.ndarray) -> list[dict]:
     return out
 
 
-def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = (), threads: int = 2) -> FitResult:
+def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | list = (), threads: int = 2,
+               lower: bool = True) -> FitResult:
     z = best.x
-    iv = intervals_mod.compute(problem, z, mode, threads, fixed=fixed)
+    iv = intervals_mod.compute(problem, z, mode, threads, fixed=fixed, lower=lower)
     r = problem.residuals(z)[:problem.samples]
     f = r / problem.weights + problem.measured
     layout = problem.unknowns

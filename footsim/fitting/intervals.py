@@ -41,6 +41,21 @@ MAX_STEPS = 5
 """Profile points per end and threshold before the last bracket is interpolated."""
 PROFILE_NFEV = 30
 RANK_TOLERANCE = 1e-10
+LOWER_CHI2 = 0.5
+"""A profile point (or a Wald end's check) whose chi-square lies this far below the optimum's (in units
+of s^2) is a lower minimum the fit missed (:class:`LowerMinimum`): the same optimum, within the fit's
+tolerance, differs by about 1e-4 (1e-6 of the cost); half a unit of chi-square moves a 95 %
+interval's ends visibly."""
+
+
+class LowerMinimum(Exception):
+    """The profile of a coordinate found a point below the fit's optimum by more than
+    :data:`LOWER_CHI2`: the fit's start missed the lowest minimum (on a ridge such as E with K_T);
+    ``identification.identify`` restarts the fit there."""
+
+    def __init__(self, z: np.ndarray, delta: float, coordinate: str) -> None:
+        super().__init__(f"the profile of {coordinate} found a chi-square {-delta:.3g} below the optimum's")
+        self.z, self.delta, self.coordinate = np.asarray(z, dtype=float), float(delta), coordinate
 
 
 @dataclass(frozen=True)
@@ -110,10 +125,14 @@ def ar1_inflation(Jw: np.ndarray, sizes: list[int], rho: float, cov: np.ndarray,
     return np.maximum(out, 1.0)
 
 
-def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed: tuple | list = ()) -> Intervals:
+def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed: tuple | list = (),
+            lower: bool = True) -> Intervals:
     """The intervals of the fitted parameters of ``problem`` at its optimum ``z``; ``mode``: "auto"
     (Wald where it holds, else profile), "profile" (always profile) or "wald" (never profile; cut
-    at the bounds); ``fixed``: the fixed inputs whose uncertainty widens them (module docstring)."""
+    at the bounds); ``fixed``: the fixed inputs whose uncertainty widens them (module docstring).
+    With ``lower``, a profile or Wald check that finds a point below the optimum raises
+    :class:`LowerMinimum` (before the fixed inputs' refits); without, such points count as the
+    optimum's chi-square."""
     if mode not in ("auto", "profile", "wald"):
         raise ValueError(f"interval mode {mode!r}: auto, profile or wald")
     Jw = problem.jacobian(z)   # first: the residuals then come from the same run (cached)
@@ -124,8 +143,6 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
     full = covariance(Jw, s2)
     std = np.sqrt(np.abs(np.diag(full)))
     q = float(special.stdtrit(dof, 0.975))   # Student's t quantile (scipy.stats.t.ppf's own)
-    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed), threads, q * std)
-    f_low, f_high = effects.sides()
     sizes = [s.tau.size for s in problem.stances]
     rho1 = allowed_rho(Jw, sizes, lag1(r, sizes), nz)
     tau = (1 + rho1) / (1 - rho1) if rho1 < 1 else math.inf
@@ -143,11 +160,16 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
 
     def run(i: int) -> dict:
         worker = _Profile(problem.copy(), z, full, s2, prof.chi2)
-        worker.checked = prof.checked
+        worker.checked, worker.found = prof.checked, prof.found
         return worker.ends(i, [thr for k, thr in thresholds[i].items() if needs[i][k]])
 
     with ThreadPoolExecutor(max_workers=max(1, min(threads, len(todo)))) as pool:
         all_ends = dict(zip(todo, pool.map(run, todo)))
+    if lower and prof.found:
+        chi2, at, i = min(prof.found, key=lambda f: f[0])
+        raise LowerMinimum(at, (chi2 - prof.chi2) / s2, problem.coords[i].name if i < n else "a nuisance")
+    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed), threads, q * std)
+    f_low, f_high = effects.sides()
     profiled = [problem.coords[i].name for i in todo]
     for i in range(n):
         c = problem.coords[i]
@@ -220,6 +242,15 @@ class _Profile:
         self.lo, self.hi = problem.z_bounds()
         self.chi2 = 2.0 * problem.fast_cost(self.z) if chi2 is None else chi2
         self.checked: dict[tuple[int, int], tuple[float, float]] = {}   # Wald-end checks: (distance, delta)
+        self.found: list[tuple[float, np.ndarray, int]] = []   # (chi2, z, coordinate): below the optimum (LOWER_CHI2)
+
+    def _delta(self, chi2: float, z: np.ndarray, i: int) -> float:
+        """The rise ``(chi2 - chi2_hat) / s^2`` >= 0, the point kept where it lies below the optimum
+        by more than :data:`LOWER_CHI2`."""
+        delta = (chi2 - self.chi2) / self.s2
+        if delta < -LOWER_CHI2:
+            self.found.append((chi2, np.array(z, dtype=float), i))
+        return max(delta, 0.0)
 
     def _direction(self, i: int) -> np.ndarray:
         """dz per unit of z_i along the conditional optimum of the quadratic approximation."""
@@ -248,7 +279,7 @@ class _Profile:
                 holds = False
                 continue
             zt = np.clip(self.z + sign * dist * d, self.lo, self.hi)
-            delta = max((2.0 * self.problem.fast_cost(zt) - self.chi2) / self.s2, 0.0)
+            delta = self._delta(2.0 * self.problem.fast_cost(zt), zt, i)
             if (i, sign) not in self.checked or self.checked[(i, sign)][0] > dist:
                 self.checked[(i, sign)] = (dist, delta)
             holds &= dist == half and (1.0 - LINEAR_TOLERANCE) * thr <= delta <= thr / (1.0 - LINEAR_TOLERANCE)
@@ -285,7 +316,7 @@ class _Profile:
         else:
             z_opt = full
             chi2 = 2.0 * self.problem.fast_cost(full)
-        return max((chi2 - self.chi2) / self.s2, 0.0), z_opt
+        return self._delta(chi2, z_opt, i), z_opt
 
     def ends(self, i: int, thresholds: list[float]) -> dict[float, dict[int, tuple[float, bool]]]:
         """For each threshold and side (-1, +1): the end in z and whether the threshold was reached
