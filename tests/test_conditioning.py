@@ -77,6 +77,24 @@ def test_offsets_removed_and_reported(tmp_path: Path) -> None:
     assert len(job.stances) == 2
 
 
+def test_the_offset_of_a_noisy_plate_is_not_biased() -> None:
+    """A running stance at 500 Hz (1200 N for 0.26 s) with 18 N of noise and a +4 N offset: the
+    band above the running median's lowest level alone kept only the swing's lower noise (about
+    50 samples) and the offset came out 4.7 N low on average over 20 draws; the symmetric passes
+    keep the swing (over 300 samples) and the mean error is within 0.6 N (3 of its standard errors,
+    the spread of one estimate being about 1.2 N)."""
+    errors, used = [], []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        time = np.arange(0.0, 1.0, 1.0 / 500.0)
+        u = time - 0.36 - rng.uniform(0.0, 1.0 / 500.0)
+        force = np.where((u >= 0) & (u <= 0.26), 1200.0 * np.sin(np.pi * np.clip(u, 0.0, 0.26) / 0.26), 0.0)
+        found = conditioning.offset(time, force + 4.0 + rng.normal(0.0, 18.0, time.size))
+        errors.append(found.value_N - 4.0)
+        used.append(found.samples)
+    assert abs(np.mean(errors)) < 0.6 and min(used) > 300, (np.mean(errors), min(used))
+
+
 def test_no_zero_keeps_the_raw_force(tmp_path: Path) -> None:
     path = with_offsets(tmp_path)
     raw = conditioning.read(str(path), RecordingOptions(zero=False, contra_lowpass=0))

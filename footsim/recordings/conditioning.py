@@ -11,7 +11,8 @@ In this order (docs/identification.md, "What footsim does to a recording before 
    (over :data:`RATE_WINDOW` steps) is refused by the reader (:func:`time_problem`, naming the line); ``resample`` HZ interpolates the
    recording linearly onto a uniform grid instead (a warning).
 2. **Zero offsets.** Each plate's offset is the median of its unloaded samples (:func:`offset`: the
-   flat stretches of the running median near its lowest level, the swing phases) and is subtracted
+   flat stretches of the running median near its lowest level, then within a band of its noise
+   about that offset on both sides: the swing phases) and is subtracted
    (``zero=False`` keeps the raw force). A plate that never unloads keeps its force (a warning). A
    plate no foot touches (its running median varies by less than :data:`UNTOUCHED_RANGE_N`) is not
    the other foot's force: the recording is used without an other plate (a warning).
@@ -21,6 +22,8 @@ In this order (docs/identification.md, "What footsim does to a recording before 
    (:data:`LOWPASS_DEFAULT_HZ`, :data:`CONTRA_LOWPASS_DEFAULT_HZ`).
 """
 from __future__ import annotations
+
+import math
 
 import dataclasses
 from dataclasses import dataclass
@@ -55,6 +58,19 @@ UNTOUCHED_RANGE_N = 50.0
 UNLOADED_BAND_FRACTION = 0.02
 UNLOADED_BAND_MIN_N = 10.0
 """The unloaded samples lie within max(2 % of the plate's range, 10 N) of its lowest running median."""
+UNLOADED_BAND_SDS = 4.0
+"""... and then within 4 standard deviations of the running median's noise of the offset found so far,
+on both sides (:func:`_band`). A band above the lowest level alone cut off the noise's upper half
+where the noise is comparable to the band, and the median of what was left lay below the offset:
+with 1.5 % noise, over 30 synthetic recordings each (runners' prosthesis plate at 500 Hz and 1 kHz,
+walkers' likewise), the offset came out -6.7, -1.0, -2.6 and -0.5 N on average; now -0.2, +0.0,
+-0.1 and -0.1 N (standard deviations 1.2, 0.8, 0.6, 0.4 N). A bias of -6.7 N over a running stance of
+130 samples with 19 N of noise weighs as much as 3 standard errors of the force's mean."""
+OFFSET_PASSES = 3
+"""Passes of the symmetric band (each about the previous pass's offset)."""
+UNLOADED_EDGE_S = 0.02
+"""[s] the ends of each unloaded stretch left out of the symmetric passes: where the running median
+is still low but the force already rising or falling (a heel strike or toe-off)."""
 UNLOADED_MIN_S = 0.05
 """[s] a plate is unloaded when at least this long in all, in stretches of at least ONSET_QUIET_S."""
 OFFSET_MAX_FRACTION = 0.25
@@ -129,19 +145,41 @@ def resampled(rec: Recording, rate_hz: float) -> Recording:
 
 
 def offset(time: np.ndarray, force: np.ndarray) -> Offset:
-    """A plate's zero offset [N] (module docstring, step 2)."""
+    """A plate's zero offset [N] (module docstring, step 2): the median of the samples near the
+    lowest level of the running median (within max(2 % of its range, :func:`_band`)) in stretches of
+    at least :data:`stances.ONSET_QUIET_S`, then
+    (:data:`OFFSET_PASSES` times) of those whose running median lies within :func:`_band` of that
+    offset on both sides, each stretch without its :data:`UNLOADED_EDGE_S` ends."""
     time, force = np.asarray(time, dtype=float), np.asarray(force, dtype=float)
     median = stances.running_median(time, force)
     low, high = float(np.percentile(median, 1.0)), float(np.percentile(median, 99.0))
     if high - low < UNTOUCHED_RANGE_N:
         return Offset(float(np.median(force)), force.size, True, True)
-    band = median <= low + max(UNLOADED_BAND_FRACTION * (high - low), UNLOADED_BAND_MIN_N)
     step = float(np.median(np.diff(time)))
-    quiet = _long_stretches(band, max(int(round(stances.ONSET_QUIET_S / step)), 1))
+    width = max(int(round(stances.ONSET_QUIET_S / step)), 1)
+    half = _band(time, force)
+    quiet = _long_stretches(median <= low + max(UNLOADED_BAND_FRACTION * (high - low), half), width)
+    value = float(np.median(force[quiet])) if np.any(quiet) else 0.0
+    if np.any(quiet):
+        edge = int(round(UNLOADED_EDGE_S / step))
+        for _ in range(OFFSET_PASSES):
+            around = _eroded(_long_stretches(np.abs(median - value) <= half, width), edge)
+            if not np.any(around):
+                break
+            quiet, value = around, float(np.median(force[around]))
     count = int(np.count_nonzero(quiet))
-    value = float(np.median(force[quiet])) if count else 0.0
     unloaded = count * step >= UNLOADED_MIN_S and abs(value) <= OFFSET_MAX_FRACTION * max(high, 1.0)
     return Offset(value if unloaded else 0.0, count if unloaded else 0, unloaded, False)
+
+
+def _band(time: np.ndarray, force: np.ndarray) -> float:
+    """[N] the half-width of the unloaded samples' band about the offset: :data:`UNLOADED_BAND_SDS`
+    standard deviations of the running median of the plate's noise (``1.2533 sigma / sqrt(w)``, w
+    its window in samples, sigma the swing's noise, :func:`stances.swing_noise`), at least
+    :data:`UNLOADED_BAND_MIN_N`."""
+    sigma = stances.swing_noise(force, stances.contact_threshold(force))
+    window = 2 * int(round(stances.ONSET_MEDIAN_S / float(np.median(np.diff(time))) / 2)) + 1
+    return max(UNLOADED_BAND_MIN_N, UNLOADED_BAND_SDS * 1.2533 * sigma / math.sqrt(window))
 
 
 def lowpass(time: np.ndarray, force: np.ndarray, cutoff_hz: float, name: str = "lowpass") -> np.ndarray:
@@ -244,6 +282,17 @@ def _contra_cutoff(rec: Recording, o: RecordingOptions, notes: list[str]) -> flo
                      f"below half the sampling rate ({rate / 2:.4g} Hz)")
         return None
     return CONTRA_LOWPASS_DEFAULT_HZ
+
+
+def _eroded(mask: np.ndarray, edge: int) -> np.ndarray:
+    """``mask`` with ``edge`` samples taken off both ends of each of its runs."""
+    out = np.zeros_like(mask)
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    for i0, i1 in zip(edges[::2], edges[1::2]):
+        if i1 - i0 > 2 * edge:
+            out[i0 + edge:i1 - edge] = True
+    return out
 
 
 def _long_stretches(mask: np.ndarray, width: int) -> np.ndarray:
