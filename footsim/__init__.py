@@ -327,7 +327,8 @@ def _as_set(overrides: dict[str, Any]) -> list[str]:
 
 
 def _warned(result: Result, notes: tuple[str, ...]) -> Result:
+    from footsim.errors import plain
     from footsim.model.simulation import warnings as result_warnings
     for line in (*notes, *result_warnings(result)):
-        warnings.warn(f"{result.case}: {line}", stacklevel=3)
+        warnings.warn(f"{result.case}: {plain(line)}", stacklevel=3)
     return result

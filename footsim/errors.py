@@ -20,6 +20,17 @@ FLAGS = {"source": "--inputs", "zero": "--no-zero", "mass_sd": "--mass KG:SD"}
 underscores): :meth:`InputError.render`'s default, for the command line and the studio's page alike."""
 
 
+def plain(text: str) -> str:
+    """``text`` with each ``$name`` written as the library's argument ``name`` (the Python API, JSON)."""
+    return _ARGUMENT.sub(r"\1", text)
+
+
+def with_flags(text: str, flags: Mapping[str, str] = FLAGS) -> str:
+    """``text`` with each ``$name`` written as ``flags[name]`` (default ``--name`` with dashes): the
+    command line's and the studio's form of an error or warning."""
+    return _ARGUMENT.sub(lambda m: flags.get(m[1], "--" + m[1].replace("_", "-")), text)
+
+
 class InputError(Exception):
     """Bad input: a malformed file, a missing column, an impossible parameter or argument.
 
@@ -33,7 +44,7 @@ class InputError(Exception):
         self.template = message
 
     def __str__(self) -> str:
-        return _ARGUMENT.sub(r"\1", self.template)
+        return plain(self.template)
 
     @property
     def arguments(self) -> tuple[str, ...]:
@@ -42,7 +53,7 @@ class InputError(Exception):
 
     def render(self, flags: Mapping[str, str] = FLAGS) -> str:
         """The message with each ``$name`` written as ``flags[name]`` (default ``--name`` with dashes)."""
-        return _ARGUMENT.sub(lambda m: flags.get(m[1], "--" + m[1].replace("_", "-")), self.template)
+        return with_flags(self.template, flags)
 
 
 class DivergenceError(Exception):

@@ -303,7 +303,7 @@ def test_the_body_mass_the_file_stores(tmp_path: Path, group: str, name: str) ->
     read = read_recording(path)
     assert read.stored_mass_kg == pytest.approx(82.7) and read.stored_mass_source == f"{group}:{name}"
     assert body_mass(read, None, 9.81) == (pytest.approx(82.7), f"read from the file ({group}:{name})")
-    assert body_mass(read, 70.0, 9.81) == (70.0, "given (--mass)")
+    assert body_mass(read, 70.0, 9.81) == (70.0, "given ($mass)")
     assert read_recording(two_plates(tmp_path / "none.c3d", rec)).stored_mass_kg is None
 
 

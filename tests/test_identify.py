@@ -240,7 +240,7 @@ def test_body_mass_given_or_estimated() -> None:
     impulse = float(np.trapezoid(np.where(inside, rec.force, 0.0), rec.time))
     stride = 2.0 * impulse / (body * truth()["g"])
     rec, _ = synthetic.synthetic_recording(truth(), 1100, 0.01, 7, 3, swing=stride - truth()["T"], lib=load())
-    assert body_mass(rec, 70.0, 9.81) == (70.0, "given (--mass)")
+    assert body_mass(rec, 70.0, 9.81) == (70.0, "given ($mass)")
     with pytest.raises(InputError) as err:
         body_mass(rec, 3.0, 9.81)
     assert "--mass 3: a body mass" in err.value.render({})   # as the command line shows it

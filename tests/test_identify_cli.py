@@ -327,7 +327,7 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
     assert [r["contra_column"] for r in report["recordings"]] == ["force_L", None]
     assert all(r["r_squared"] > 0.99 and r["stances"] == [1] for r in report["recordings"])
     assert [(s["recording"], s["number"]) for s in report["stances_used"]] == [(str(a), 1), (str(b), 1)]
-    assert report["search_ranges"] == {"zeta": {"bounds": [0.05, 1.5], "space": "log", "source": "--bounds"}}
+    assert report["search_ranges"] == {"zeta": {"bounds": [0.05, 1.5], "space": "log", "source": "bounds"}}
     lo, hi = report["parameters"]["zeta"]["ci95"]
     assert lo < zeta < hi
     assert "recording" not in report     # one recording's keys only for a single file
@@ -340,7 +340,8 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
 
 def test_a_result_at_a_bound_is_flagged(tmp_path: Path) -> None:
     """zeta's truth 0.44 below --bounds zeta=0.5:1: zeta ends at the lower bound, said in a
-    warning, in the table and in identified.json."""
+    warning (naming --bounds; identified.json the library's argument, bounds), in the table and in
+    identified.json."""
     rec, mass, _ = synthetic_zeta()
     data = write(tmp_path / "walk.csv", csv_lines(rec=rec))
     out = tmp_path / "o"
@@ -348,7 +349,10 @@ def test_a_result_at_a_bound_is_flagged(tmp_path: Path) -> None:
     assert run.returncode == 0, run.stderr
     assert "(at lower bound)" in run.stdout
     assert "warning: zeta ended at the lower bound of its physical range [0.5, 1] -" in run.stdout
-    entry = json.loads((out / "identified.json").read_text())["parameters"]["zeta"]
+    assert "(widen it with --bounds if the range is wrong" in run.stdout     # the command line's flag ...
+    report = json.loads((out / "identified.json").read_text())
+    assert any("(widen it with bounds if the range is wrong" in w for w in report["warnings"])   # ... the library's argument
+    entry = report["parameters"]["zeta"]
     assert entry["at_bound"] == "lower" and entry["value"] == pytest.approx(0.5, rel=1e-6)
     assert entry["bounds"] == [0.5, 1.0] and entry["ci95"][0] == pytest.approx(0.5)
     assert "cut at the bound" in entry["ci95_note"]

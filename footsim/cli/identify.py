@@ -58,7 +58,7 @@ import sys
 from pathlib import Path
 
 from footsim.cli.common import Parser, flags, frequency
-from footsim.errors import FLAGS, InputError
+from footsim.errors import FLAGS, InputError, with_flags
 from footsim.fitting import coordinates
 from footsim.recordings.options import RecordingOptions
 
@@ -253,15 +253,15 @@ def _main(args: argparse.Namespace) -> int:
     from footsim.recordings.stance_file import describe
     for f in job.files:
         for warning in f["warnings"]:
-            print(f"warning: {warning}")
+            print(f"warning: {with_flags(warning)}")
         print(f"{f['recording']}: force {f['force_column']!r}"
               + (f", contralateral {f['contra_column']!r}" if f["contra_column"] else ", no contralateral force")
-              + f"; body mass {f['body_mass_kg']:.1f} kg ({f['body_mass_source']})"
+              + f"; body mass {f['body_mass_kg']:.1f} kg ({with_flags(f['body_mass_source'])})"
               + (f"; leg angle from the {f['leg_angle_from']}" if f.get("leg_angle_from") else ""))
         print(f"  stance{'s' * (len(f['stances']) != 1)} {', '.join(map(str, f['stances']))}; effective mass "
               f"from the {f['effective_mass_from']}"
               + (f"; skipped {', '.join(_skip(s) for s in f['skipped_stances'])}" if f["skipped_stances"] else ""))
-        print(f"  {describe(f['conditioning'])}")
+        print(f"  {with_flags(describe(f['conditioning']))}")
     done = from_files.fit(job)
     result = done.result
     print(result.table())
@@ -270,7 +270,7 @@ def _main(args: argparse.Namespace) -> int:
         print(f"contact law smoothed (smooth maxima): force within "
               f"{sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of peak) of the sharp model")
     for warning in result.warnings:
-        print(f"warning: {warning}")
+        print(f"warning: {with_flags(warning)}")
     written = from_files.write(out, done)
     print(f"wrote {', '.join(map(str, written))}"
           + (f"; R^2 {done.r2:.3g} is BELOW 0: the fit is not usable" if done.r2 < 0 else ""))

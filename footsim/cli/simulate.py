@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from footsim.cli.common import Parser, add_recording_options, flags, recording_options
-from footsim.errors import InputError
+from footsim.errors import InputError, with_flags
 from footsim.model import output, params, simulation
 from footsim.model.paper import PEAK_FORCES_N, TARGETS
 
@@ -87,7 +87,7 @@ def _main(args: argparse.Namespace) -> int:
     results = {c: simulation.simulate(c, values) for c in cases}
     for c, r in results.items():
         for line in simulation.warnings(r):
-            print(f"warning: case {c}: {line}", file=sys.stderr)
+            print(f"warning: case {c}: {with_flags(line)}", file=sys.stderr)
     if args.out:
         from footsim.model import figures  # matplotlib: only when figures are written
         with output.staged(args.out) as tmp:
@@ -109,7 +109,7 @@ def stance(args: argparse.Namespace, values: dict[str, float]) -> int:
     r = simulation.simulate_stance(st.name, st.values, st.inputs)
     r.summary["leg_angle"] = st.leg_angle
     for line in (*st.notes, *simulation.warnings(r)):
-        print(f"warning: {st.name}: {line}", file=sys.stderr)
+        print(f"warning: {st.name}: {with_flags(line)}", file=sys.stderr)
     if args.out:
         from footsim.model import figures
         with output.staged(args.out) as tmp:

@@ -214,6 +214,61 @@ class PlateNoise:
         return np.sqrt(total / PLATE_NOISE_DRAWS)
 
 
+@dataclass(frozen=True)
+class PlateOffset:
+    """The error of a recording's zero offset (``footsim.recordings.conditioning.offset``: the median of
+    ``samples`` unloaded samples of noise ``sigma_N``, standard error ``1.2533 sigma / sqrt(samples)``),
+    subtracted from every fitted sample of that recording's stances. It enters the residuals
+    linearly, ``dr = sd w`` on those samples, and the estimates by the linearised least squares at
+    the estimate, ``dz = -J^+ dr`` (its 95 % reach 1.96 times that, on both sides).
+
+    Parameters
+    ----------
+    recording : str
+        The recording's path (``StanceWindow.source`` of its stances).
+    label : str
+        How the report names it.
+    value : float
+        [N] the offset subtracted.
+    sigma_N : float
+        [N] the plate's noise.
+    samples : int
+        The unloaded samples it is the median of.
+    """
+
+    recording: str
+    label: str
+    value: float
+    sigma_N: float
+    samples: int
+    unit: str = "N"
+    advice: str = "record more of the swing (the foot off the plate) before and after the stances"
+
+    @property
+    def name(self) -> str:
+        return self.label
+
+    @property
+    def sd(self) -> float:
+        """[N] the offset's standard error."""
+        return 1.2533 * self.sigma_N / math.sqrt(self.samples) if self.samples > 0 else 0.0
+
+    @property
+    def source(self) -> str:
+        return (f"measured: the median of {self.samples} unloaded samples with {self.sigma_N:.3g} N of noise, "
+                "standard error 1.2533 sigma / sqrt(samples)")
+
+    def json(self) -> dict:
+        return {"value": self.value, "standard_uncertainty": self.sd, "unit": self.unit, "source": self.source}
+
+    def effect(self, problem: FitProblem, z: np.ndarray, solve: Solve) -> np.ndarray:
+        """(n_z,): each coordinate's shift when the offset is ``sd`` larger (the fitted force ``sd`` lower)."""
+        mask = np.concatenate([np.full(s.tau.size, s.source == self.recording) for s in problem.stances])
+        dr = np.zeros(problem.residuals(z).size)
+        dr[:mask.size] = np.where(mask, self.sd * problem.weights, 0.0)
+        return solve(dr)
+
+
 def share_noise(s: StanceWindow) -> float:
     """[-] the white noise of a stance's measured weight share: the standard deviation of its
     differences over the recording's samples outside the completed spans, over sqrt(2), those beyond
@@ -346,7 +401,7 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
             high[:, k] = np.maximum(both.max(axis=0), 0.0)
         else:
             per_sd[:, k] = f.effect(problem, z, solve)
-            low[:, k] = high[:, k] = NORMAL_975 * per_sd[:, k]
+            low[:, k] = high[:, k] = NORMAL_975 * np.abs(per_sd[:, k])
     return Effects(per_sd, low, high, tuple(sorted(notes)))
 
 

@@ -19,6 +19,7 @@ import copy
 import csv
 import json
 import math
+import statistics
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -205,8 +206,10 @@ def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int,
 
 def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) -> list:
     """The fixed inputs with their uncertainty: each recording's body mass (its ``mass_sd``, else
-    1 % of a given mass and 2 % of an estimated one) and the ``uncertain`` parameters."""
-    from footsim.fitting.fixed_inputs import ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, NORMAL_975, FixedInput
+    1 % of a given mass and 2 % of an estimated one), the ``uncertain`` parameters and each
+    recording's zero offset where it was subtracted (:class:`footsim.fitting.fixed_inputs.PlateOffset`)."""
+    from footsim.fitting.fixed_inputs import (ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, NORMAL_975, FixedInput,
+                                              PlateOffset)
     files = list(recs)
     base = [_stances(recs[f], opts[f], values, masses[j], len(names), end)[0] for j, f in enumerate(files)]
 
@@ -237,6 +240,12 @@ def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) ->
         def move(d: float, name=name, value=value):
             return everything, dict(values, **{name: value + d})
         out.append(FixedInput(name, float(value), float(sd), _unit(name), "given", move))
+    for j, f in enumerate(files):
+        off = recs[f].conditioning.get("offsets", {}).get("force", {})
+        if base[j] and off.get("subtracted") and off.get("samples"):
+            label = "force_offset" if len(files) == 1 else f"force_offset[{Path(f).name}]"
+            out.append(PlateOffset(base[j][0].source, label, float(off["value_N"]),
+                                   float(statistics.median(s.sigma for s in base[j])), int(off["samples"])))
     return out
 
 
@@ -305,7 +314,7 @@ def _report(job: FitJob, result) -> dict:
         "recordings": recordings,
         "preset": job.preset,
         "search_ranges": {n: {"bounds": list(bounds[n][:2]), "space": "log" if bounds[n][2] else "linear",
-                              "source": "--bounds" if n in job.bound_overrides else "default"}
+                              "source": "$bounds" if n in job.bound_overrides else "default"}
                           for n in names},
         "leg_angle": {"given column": "theta1 from the recording's leg-angle column, interpolated to the model's "
                                       "stages",

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from footsim.errors import plain
+
 from footsim.fitting import com as com_mod
 from footsim.fitting import fixed_inputs as fixed_mod
 from footsim.fitting.stance_windows import StanceWindow
@@ -336,7 +338,10 @@ def _around(x: float, half: float, floor: float = -math.inf) -> list[float] | No
 
 
 def json_safe(obj):
-    """``obj`` with every non-finite float replaced by None (JSON has no inf or nan)."""
+    """``obj`` with every non-finite float replaced by None (JSON has no inf or nan) and every text's
+    ``$name`` by the argument's name (:func:`footsim.errors.plain`)."""
+    if isinstance(obj, str):
+        return plain(obj)
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -439,7 +444,7 @@ def warnings_for(res: FitResult) -> list[str]:
         k = res.names.index(name)
         out.append(f"{name} ended at the {side} bound of its physical range "
                    f"[{res.bounds[k][0]:.4g}, {res.bounds[k][1]:.4g}] {res.units[k]}: the fit would go beyond it "
-                   "(widen it with --bounds if the range is wrong, else the model or the data are at fault)")
+                   "(widen it with $bounds if the range is wrong, else the model or the data are at fault)")
     out += [bound_warning(res, b) for b in res.nuisance_bounds]
     if res.leg_angle_deg is not None:
         for k, s in enumerate(res.stances):

@@ -275,7 +275,7 @@ def body_mass(rec: Recording, mass: float | None, g: float) -> tuple[float, str]
     if mass is not None:
         if not (np.isfinite(mass) and lo <= mass <= hi):
             raise InputError(f"$mass {mass:g}: a body mass in kilograms lies between {lo:g} and {hi:g}")
-        return float(mass), "given (--mass)"
+        return float(mass), "given ($mass)"
     if rec.stored_mass_kg is not None:
         if not lo <= rec.stored_mass_kg <= hi:
             raise InputError(f"{rec.path}: the body mass the file stores ({rec.stored_mass_source}) is "
