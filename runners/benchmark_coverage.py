@@ -105,7 +105,7 @@ def draw(gait: str, k: int, names: tuple[str, ...] = FIT, rate_hz: float | None 
     return {**head, "wall_s": time.perf_counter() - t0,
             "values": ident.values, "intervals": ident.intervals, "log": dict(zip(res.names, map(bool, res.log))),
             "notes": {n: c.note for n, c in zip(res.names, res.ci)}, "r2": ident.r2,
-            "nuisance_at_bound": [w for w in res.warnings if "ended at its bound" in w],
+            "nuisance_at_bound": [w for w in res.warnings if "ended at its bound" in w], "warnings": list(res.warnings),
             "shares": {n: {k2: v for k2, v in row.items() if k2.startswith("share_")}
                        for n, row in ident.to_dict()["fixed_inputs"]["by_parameter"].items()},
             "effects": {n: {k2.removeprefix("effect_per_sd_"): v for k2, v in row.items() if k2.startswith("effect_per_sd_")}

@@ -41,6 +41,9 @@ FTOL = 1e-6
 chi-square, the scale on which optima differ statistically."""
 XTOL = 1e-6
 RESTARTS = 2
+DISTINCT = 0.05
+"""Two optima are distinct minima where a fitted coordinate differs by this much (5 % for a log one);
+the other minima the starts and restarts found widen the intervals (:func:`footsim.fitting.intervals.with_minima`)."""
 """Restarts from a lower minimum that the intervals' profiles find (:class:`footsim.fitting.intervals.LowerMinimum`)
 at most; after them such points count as the optimum's chi-square."""
 
@@ -194,6 +197,10 @@ def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | lis
                lower: bool = True) -> FitResult:
     z = best.x
     iv = intervals_mod.compute(problem, z, mode, threads, fixed=fixed, lower=lower)
+    n = problem.unknowns.n_params
+    others = [(r.x, 2.0 * float(r.cost)) for r in results
+              if r is not best and np.max(np.abs(r.x[:n] - z[:n]), initial=0.0) >= DISTINCT]
+    iv = intervals_mod.with_minima(iv, problem, z, others)
     r = problem.residuals(z)[:problem.samples]
     f = r / problem.weights + problem.measured
     layout = problem.unknowns

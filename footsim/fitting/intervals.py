@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import optimize, special
@@ -186,6 +186,42 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
                                     f"{n_eff:.3g} independent samples for {nz} fitted coordinates"))
     return Intervals(out["white"], out["correlated"], full, std, s2, q, rho1, tau, n_eff, profiled, inflation[:n],
                      tuple(fixed), effects)
+
+
+def with_minima(iv: Intervals, problem, z: np.ndarray, others: list[tuple[np.ndarray, float]]) -> Intervals:
+    """``iv`` (the intervals at the lowest optimum ``z``) widened to hold the other minima the fit
+    found (``others``: their coordinates and chi-square) that lie below an interval's threshold:
+    the chi-square threshold holds them, but a profile from ``z`` stops at the rise between the
+    basins. Each such minimum's local interval (its own Wald half-width for the threshold less its
+    rise, the fixed inputs' reach at ``z`` added in quadrature) joins the interval's hull, with a note."""
+    n = problem.unknowns.n_params
+    chi2 = float(problem.residuals(z) @ problem.residuals(z))
+    nz = z.size
+    q_c = float(special.stdtrit(max(iv.effective_samples - nz, 1.0), 0.975))
+    inflation = iv.inflation if iv.inflation is not None else np.ones(n)
+    f_low, f_high = (iv.fixed_effects or fixed_mod.Effects.none(nz)).sides()
+    kinds = {"white": (iv.white, [iv.quantile ** 2] * n),
+             "correlated": (iv.correlated, [q_c * q_c * float(inflation[i]) for i in range(n)])}
+    out = {kind: list(cis) for kind, (cis, _) in kinds.items()}
+    for zm, chi2_m in others:
+        rise = (chi2_m - chi2) / iv.reduced_chi_square
+        std = np.sqrt(np.abs(np.diag(covariance(problem.jacobian(zm), iv.reduced_chi_square))))
+        for kind, (cis, thresholds) in kinds.items():
+            for i in range(n):
+                c, ci = problem.coords[i], out[kind][i]
+                if not ci.determined or rise >= thresholds[i] or not np.isfinite(std[i]):
+                    continue
+                half = math.sqrt(thresholds[i] - rise) * std[i]
+                zl, zh = c.z_bounds()
+                lo = max(zm[i] - math.hypot(half, f_low[i]), zl)
+                hi = min(zm[i] + math.hypot(half, f_high[i]), zh)
+                low, high = min(ci.low, c.value(lo)), max(ci.high, c.value(hi))
+                if (low, high) == (ci.low, ci.high):
+                    continue
+                note = (f"another minimum of the fit lies {rise:.2g} above the optimum in chi-square, within the "
+                        f"95 % threshold: the interval holds both")
+                out[kind][i] = Interval(low, high, ci.method, note if ci.note is None else f"{ci.note}; {note}")
+    return replace(iv, white=out["white"], correlated=out["correlated"])
 
 
 def _wald(coord, z: float, half: tuple[float, float], kind: str) -> Interval:

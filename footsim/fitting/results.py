@@ -425,6 +425,7 @@ def warnings_for(res: FitResult) -> list[str]:
             if np.isfinite(c) and abs(c) > CORRELATION_WARN:
                 out.append(f"{res.names[i]} and {res.names[j]} are poorly determined: "
                            f"correlation {c:+.3f} (above {CORRELATION_WARN})")
+    notes: dict[str, list[str]] = {}   # an interval's note -> the parameters it is the note of
     for k, name in enumerate(res.names):
         c, unit = res.ci[k], res.units[k]
         if not c.determined:
@@ -435,11 +436,12 @@ def warnings_for(res: FitResult) -> list[str]:
             out.append(f"{name} is poorly determined: 95 % CI [{c.low:.4g}, {c.high:.4g}] {unit} "
                        f"({c.method})")
         if c.note:
-            out.append(f"{name}: {c.note}")
+            notes.setdefault(c.note, []).append(name)
         cc = res.ci_correlated[k]
         if not cc.determined and cc.method != "none":
             out.append(f"{name} is not determined once the correlation of the residuals is allowed for "
                        "(ci95_correlated_residuals is null)")
+    out += [f"{', '.join(names)}: {note}" for note, names in notes.items()]
     for name, side in res.at_bound.items():
         k = res.names.index(name)
         out.append(f"{name} ended at the {side} bound of its physical range "

@@ -11,7 +11,7 @@ least 20 N) for at least 0.2 s; runs split by a dip below it without a quiet str
 (after an impact transient, before toe-off) are one stance. Its heel strike is the force onset:
 between the last sample at or below ``L = max(2 % of the stance's peak, 10 N, 3 x the swing noise)``
 (2 x at the toe-off) after the swing
-(40 ms below ``L`` on a 10 ms running median) and the first above it, the line through both
+(40 ms below ``L`` on a 10 ms running median; 20 ms after a toe-off) and the first above it, the line through both
 samples extrapolated to zero force; the toe-off likewise. A stance the recording starts or ends
 in is cropped: its edge is assumed (one line in :attr:`Stance.assumptions`) or it is a fragment
 (:attr:`Stance.reason`). The definitions and their reasons are in docs/identification.md
@@ -51,6 +51,10 @@ longer than the dip after a walking heel strike's transient (the foot's impact, 
 about 20 ms before the loading rises), which over 20 ms passed for the swing in 2 of 30 synthetic
 walks at 1 kHz with 1.5 % noise and put the heel strike 34 ms late; shorter than a running
 flight (50 ms and more)."""
+TOE_OFF_QUIET_S = 0.02
+"""[s] ... and after a toe-off, where no transient follows, this long: at the toe-off's lower level
+(2 sigma) a 40 ms wait for a quiet running median let the noise put one walk's toe-off of 30 at
+500 Hz 31 ms late."""
 CROPPED_START_MAX_FRACTION = 0.15
 """A recording that starts inside a stance is used when its first sample is below 15 % of the
 stance's peak (still in the loading's first milliseconds); the heel strike is extrapolated."""
@@ -359,7 +363,8 @@ def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
 
 def none_usable(source: str) -> InputError:
     """The error for a recording (``source``) none of whose numbered stances has both edges."""
-    return InputError(f"{source}: no stance is preceded and followed by {ONSET_QUIET_S * 1e3:.0f} ms "
+    return InputError(f"{source}: no stance is preceded by {ONSET_QUIET_S * 1e3:.0f} ms and followed by "
+                      f"{TOE_OFF_QUIET_S * 1e3:.0f} ms "
                       "of swing (the foot in the air) or cropped near its heel strike")
 
 
@@ -391,9 +396,9 @@ def _long_runs(time: np.ndarray, force: np.ndarray, threshold: float, min_durati
             if i0 == 0 or i1 == n or time[i1] - time[i0] >= min_duration_s]
 
 
-def _quiet_width(time: np.ndarray) -> int:
-    """:data:`ONSET_QUIET_S` in samples, at least 2."""
-    return max(2, int(round(ONSET_QUIET_S / float(np.median(np.diff(time))))))
+def _quiet_width(time: np.ndarray, quiet_s: float = ONSET_QUIET_S) -> int:
+    """``quiet_s`` (:data:`ONSET_QUIET_S`) in samples, at least 2."""
+    return max(2, int(round(quiet_s / float(np.median(np.diff(time))))))
 
 
 def _merged(time: np.ndarray, force: np.ndarray, median: np.ndarray, runs: list[tuple[int, int]],
@@ -464,14 +469,15 @@ def _stance(time: np.ndarray, force: np.ndarray, median: np.ndarray, i0: int, i1
     to_note = None
     force_at_end = False
     b = i1 - 1
-    while b + 1 + width <= hi and not np.all(quiet_to[b + 1:b + 1 + width]):
+    width_to = _quiet_width(time, TOE_OFF_QUIET_S)
+    while b + 1 + width_to <= hi and not np.all(quiet_to[b + 1:b + 1 + width_to]):
         b += 1
-    if b + 1 + width <= hi:
+    if b + 1 + width_to <= hi:
         while quiet_to[b] and b > i1 - 1:
             b -= 1
         to = _zero_crossing(time, force, b + 1, b)
     elif hi < n:
-        reason = reason or f"not followed by {ONSET_QUIET_S * 1e3:.0f} ms of swing"
+        reason = reason or f"not followed by {TOE_OFF_QUIET_S * 1e3:.0f} ms of swing"
     else:
         end = _cropped_end(time, force, i1, level_to, peak, quiet_to)
         if isinstance(end, str):
