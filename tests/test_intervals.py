@@ -213,3 +213,29 @@ def test_a_fit_that_missed_the_lowest_minimum_is_restarted_where_the_checks_foun
     again = identification.identify(stances, values, NAMES, load(), starts=[z[:len(NAMES)]], threads=1)
     assert len(calls) >= 2 and "the fit restarted there" in again.warnings[0]
     np.testing.assert_allclose(again.z[:len(NAMES)], z[:len(NAMES)], atol=0.05 * sd)
+
+
+def test_other_minima_below_the_threshold_join_the_interval() -> None:
+    """intervals.with_minima: another point the fit found whose chi-square lies below the threshold
+    (here 1 sd along E's conditional direction, a rise of about 1) widens every interval to its own
+    local interval for the threshold less its rise, with a note; one above the threshold changes nothing."""
+    result, problem, z = draw(0)
+    iv = result.intervals
+    d = iv.covariance_full[:, 0] / iv.covariance_full[0, 0]
+    chi2 = float(problem.residuals(z) @ problem.residuals(z))
+
+    def other(sds: float):
+        zm = z + sds * float(iv.std_z[0]) * d
+        return zm, 2.0 * problem.fast_cost(zm)
+
+    near, far = other(1.0), other(3.0)
+    assert (far[1] - chi2) / iv.reduced_chi_square > iv.quantile ** 2
+    assert intervals.with_minima(iv, problem, z, [far]).white == iv.white
+    wide = intervals.with_minima(iv, problem, z, [near])
+    rise = (near[1] - chi2) / iv.reduced_chi_square
+    std = np.sqrt(np.diag(intervals.covariance(problem.jacobian(near[0]), iv.reduced_chi_square)))
+    c = problem.coords[0]
+    assert 0.5 < rise < 2.0
+    assert wide.white[0].high == pytest.approx(c.value(near[0][0] + math.sqrt(iv.quantile ** 2 - rise) * std[0]),
+                                               rel=1e-9)
+    assert wide.white[0].low == iv.white[0].low and "another minimum" in wide.white[0].note
