@@ -180,6 +180,26 @@ def test_the_dip_after_a_heel_strike_transient_is_not_the_swing() -> None:
         assert -1.5 * step <= stance.heel_strike_s - hs <= 3.0 * step, seed
 
 
+def test_a_toe_off_is_not_held_back_by_the_noise_after_it() -> None:
+    """A walk of the coverage check (runners/benchmark_coverage.py, walk 26: 500 Hz, 1.5 % noise, a +4 N
+    offset, the other foot off its plate before toe-off), zeroed as identify reads it: waiting for
+    40 ms of quiet running median after the toe-off at its 2-sigma level put the toe-off 31 ms late;
+    20 ms (stances.TOE_OFF_QUIET_S) finds it within 2 ms."""
+    import math
+    from footsim.fitting import synthetic
+    from footsim.model import params
+    from footsim.recordings import conditioning
+    rng = np.random.default_rng(1026)
+    mass, m_p = rng.normal(56.0, 0.56), rng.normal(2.0, 0.2)
+    truth = dict(params.load(None), dt=2e-4, T=0.75, theta1_start=math.radians(24.0),
+                 theta1_end=math.radians(-18.0), m_p=m_p, M_max=mass - m_p)
+    rec, strikes = synthetic.two_plate_recording(truth, "walk", 500.0, 1, 0.015, 0.01, 4.0, 1026, contra_off_s=0.08,
+                                                 share_stretch=float(rng.uniform(-0.03, 0.03)))
+    rec = conditioning.condition(rec, conditioning.RecordingOptions().checked())
+    (stance,) = [s for s in detect(rec.time, rec.force) if not s.fragment]
+    assert abs(stance.toe_off_s - strikes[0] - 0.75) < 0.002, stance
+
+
 def test_the_swing_noise_is_measured_below_the_contact_threshold() -> None:
     time, force, _, _ = impact_stance(3)
     assert swing_noise(force, contact_threshold(force)) == pytest.approx(13.5, rel=0.15)
