@@ -124,12 +124,15 @@ def test_the_plots_ranges_hold_the_design_and_the_baselines():
     walk, impact = footsim.simulate("walk"), footsim.simulate("impact")
     p = plots.Plots()
     p.show(walk)
-    force = p.figures[0].y_range
-    assert force.start < 0.0 < walk.summary["peak_contact_force_N"] < force.end
-    assert (force.reset_start, force.reset_end) == (force.start, force.end)
+    time, force = p.ranges[0], p.ranges[1]          # one time range for the four plots, then each plot's
+    assert len(p.ranges) == 1 + len(plots.PANELS) and p.layout.ranges == p.ranges   # sent with the data
+    assert force[0] < 0.0 < walk.summary["peak_contact_force_N"] < force[1]
     p.show_baselines([impact])
-    assert force.end > impact.summary["peak_contact_force_N"] > walk.summary["peak_contact_force_N"]
-    assert p.figures[1].x_range is p.figures[0].x_range and p.figures[0].x_range.end >= walk.time[-1]
+    force = p.ranges[1]
+    assert force[1] > impact.summary["peak_contact_force_N"] > walk.summary["peak_contact_force_N"]
+    assert p.ranges[0][1] >= walk.time[-1] and p.ranges[0][0] <= 0.0
+    assert len(p.layout.baselines) == 1 and p.layout.baselines[0]["contact_force_N"].max() == pytest.approx(
+        impact.summary["peak_contact_force_N"], rel=0.05)
 
 
 def test_baselines_follow_the_case_and_are_limited():

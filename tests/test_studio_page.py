@@ -77,7 +77,8 @@ def test_an_impossible_value_shows_the_command_lines_message(tab):
     browser.wait_changed(tab, "#studio-ok", None)
 
 
-RENDERERS = "() => Bokeh.documents[0].get_model_by_name('plot contact force').renderers.length"
+RENDERERS = "() => Bokeh.documents[0].get_model_by_name('design').data.baselines.filter(b => b !== null).length"
+"""The baselines drawn (dashed) on the plots."""
 
 
 def test_pin_a_baseline(tab):

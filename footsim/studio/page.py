@@ -103,10 +103,9 @@ class Page:
             pn.Row(self.case, pn.Column("**or upload** a recording / inputs table (CSV, .mot, .sto, C3D; "
                                         f"at most {uploads.LIMIT_BYTES // 2**20} MiB)", upload, width=420)),
             self.message)
-        plots = pn.GridBox(*(pn.pane.Bokeh(f) for f in self.plots.figures), ncols=2)
         compare = pn.Row(pin, clear)
         studies = self._studies()
-        main = pn.Column(plots, pn.Row(self.table, pn.Column(pn.pane.Bokeh(self.animation.figure), self.player)),
+        main = pn.Column(self.plots.layout, pn.Row(self.table, pn.Column(pn.pane.Bokeh(self.animation.figure), self.player)),
                          compare, downloads)
         recording = pn.Column("The options of the uploaded recording, as `footsim simulate --inputs` takes them "
                               "(empty: the default).", options)

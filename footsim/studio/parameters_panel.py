@@ -39,16 +39,37 @@ def rounded(v: float) -> float:
     return float(f"{v:.4g}")
 
 
+class Slider(pn.widgets.FloatSlider):
+    """A slider whose changes the server handles at once: Panel waits 50 ms for more changes of a
+    widget before it handles one (half the latency goal, docs/studio.md); the page gathers the
+    changes that arrive together itself (:meth:`footsim.studio.page.Page._set`). Its
+    ``value_throttled`` (the value once the handle is released, which the browser sends with each
+    key press) is not followed on the server: the page uses ``value``, and each change is one event
+    of Panel's instead of two."""
+
+    _debounce = 0
+
+    @property
+    def _linked_properties(self) -> tuple[str, ...]:
+        return tuple(p for p in super()._linked_properties if p != "value_throttled")
+
+
+class Field(pn.widgets.TextInput):
+    """A number field whose changes the server handles at once (as :class:`Slider`)."""
+
+    _debounce = 0
+
+
 class Control:
     """A slider and a number field for one :class:`Knob`."""
 
     def __init__(self, k: Knob, value: float, on_change: Callable[[str, float | str], None]) -> None:
         self.knob, self.on_change, self._quiet = k, on_change, False
         lo, hi = self._z(k.lower), self._z(k.upper)
-        self.slider = pn.widgets.FloatSlider(name=f"{k.name} [{k.unit}]", start=lo, end=hi, step=(hi - lo) / STEPS,
+        self.slider = Slider(name=f"{k.name} [{k.unit}]", start=lo, end=hi, step=(hi - lo) / STEPS,
                                              value=self._clip(value), show_value=False, width=190,
                                              css_classes=[f"slider-{k.name}"], margin=(2, 5))
-        self.field = pn.widgets.TextInput(value=text(value), width=105, css_classes=[f"field-{k.name}"],
+        self.field = Field(value=text(value), width=105, css_classes=[f"field-{k.name}"],
                                           margin=(18, 5, 2, 5))
         self.slider.param.watch(self._slid, "value")
         self.field.param.watch(self._typed, "value")
