@@ -105,7 +105,7 @@ class Page:
             self.message)
         compare = pn.Row(pin, clear)
         studies = self._studies()
-        main = pn.Column(self.plots.layout, pn.Row(self.table, pn.Column(pn.pane.Bokeh(self.animation.figure), self.player)),
+        main = pn.Column(self.plots.layout, pn.Row(self.table, pn.Column(self.animation.layout, self.player)),
                          compare, downloads)
         recording = pn.Column("The options of the uploaded recording, as `footsim simulate --inputs` takes them "
                               "(empty: the default).", options)

@@ -75,9 +75,7 @@ def span(values: list[np.ndarray]) -> tuple[float, float] | None:
     return lo - pad, hi + pad
 
 
-ESM = r"""
-const M = {l: 64, r: 14, t: 26, b: 40};
-
+HELPERS = r"""
 function ticks(lo, hi, n) {
   const raw = (hi - lo) / n, mag = Math.pow(10, Math.floor(Math.log10(raw))), f = raw / mag;
   const step = (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag, out = [];
@@ -86,23 +84,62 @@ function ticks(lo, hi, n) {
   return out.map(v => [v, Math.abs(v) >= 1e5 ? v.toExponential(1) : v.toFixed(digits)]);
 }
 
+const get = (o, key) => o instanceof Map ? o.get(key) : o[key];
+
+function axes(ctx, f, x0, x1, y0, y1, nx, ny) {
+  ctx.setLineDash([]); ctx.font = "11px sans-serif"; ctx.lineWidth = 1;
+  ctx.strokeStyle = "#e5e5e5"; ctx.fillStyle = "#444";
+  ctx.textAlign = "center"; ctx.textBaseline = "top";
+  for (const [v, s] of ticks(x0, x1, nx)) {
+    const X = f.x + (v - x0) / (x1 - x0) * f.w;
+    ctx.beginPath(); ctx.moveTo(X, f.y); ctx.lineTo(X, f.y + f.h); ctx.stroke();
+    ctx.fillText(s, X, f.y + f.h + 3);
+  }
+  ctx.textAlign = "right"; ctx.textBaseline = "middle";
+  for (const [v, s] of ticks(y0, y1, ny)) {
+    const Y = f.y + f.h - (v - y0) / (y1 - y0) * f.h;
+    ctx.beginPath(); ctx.moveTo(f.x, Y); ctx.lineTo(f.x + f.w, Y); ctx.stroke();
+    ctx.fillText(s, f.x - 4, Y);
+  }
+  ctx.strokeStyle = "#888"; ctx.strokeRect(f.x, f.y, f.w, f.h);
+}
+
+function labels(ctx, f, title, xlabel, ylabel) {
+  ctx.font = "11px sans-serif"; ctx.fillStyle = "#444";
+  ctx.textAlign = "center"; ctx.textBaseline = "bottom"; ctx.fillText(xlabel, f.x + f.w / 2, f.y + f.h + 34);
+  ctx.save(); ctx.translate(f.x - 50, f.y + f.h / 2); ctx.rotate(-Math.PI / 2); ctx.textBaseline = "middle";
+  ctx.fillText(ylabel, 0, 0); ctx.restore();
+  ctx.font = "bold 12px sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "bottom"; ctx.fillStyle = "#222";
+  ctx.fillText(title, f.x, f.y - 6);
+}
+
+function canvas_of(width, height) {
+  const dpr = window.devicePixelRatio || 1, canvas = document.createElement("canvas");
+  canvas.width = width * dpr; canvas.height = height * dpr;
+  canvas.style.width = `${width}px`; canvas.style.height = `${height}px`; canvas.style.display = "block";
+  const ctx = canvas.getContext("2d");
+  return [canvas, ctx, dpr];
+}
+"""
+"""The JavaScript the canvases share (:class:`Canvas`, :class:`footsim.studio.animation.Canvas`):
+ticks at 1, 2 or 5 times a power of ten, the axes with their grid, the labels, a canvas of a CSS
+size at the screen's pixel ratio."""
+
+ESM = HELPERS + r"""
+const M = {l: 64, r: 14, t: 26, b: 40};
+
 export function render({ model }) {
-  const W = model.panel_width, H = model.panel_height, dpr = window.devicePixelRatio || 1;
-  const box = document.createElement("div");
-  const canvas = document.createElement("canvas");
-  canvas.width = 2 * W * dpr; canvas.height = 2 * H * dpr;
-  canvas.style.width = `${2 * W}px`; canvas.style.height = `${2 * H}px`; canvas.style.display = "block";
+  const W = model.panel_width, H = model.panel_height, box = document.createElement("div");
+  const [canvas, ctx, dpr] = canvas_of(2 * W, 2 * H);
   canvas.className = "footsim-plots";
   const hint = document.createElement("div");
   hint.textContent = "drag: pan \u00b7 shift + drag: zoom to a box \u00b7 double click: the data's ranges";
   hint.style.cssText = "font: 11px sans-serif; color: #777; margin-left: 8px";
   box.append(canvas, hint);
-  const ctx = canvas.getContext("2d");
   let view = null, drag = null, scheduled = false;
 
   const frame = k => ({x: (k % 2) * W + M.l, y: Math.floor(k / 2) * H + M.t, w: W - M.l - M.r, h: H - M.t - M.b});
   const ranges = () => view ?? {t: model.ranges[0], y: model.ranges.slice(1)};
-  const get = (o, key) => o instanceof Map ? o.get(key) : o[key];
 
   function lines(k, f, r, series, color, width, dashes) {
     const [t0, t1] = r.t, [y0, y1] = r.y[k], t = get(series, "t");
@@ -127,27 +164,9 @@ export function render({ model }) {
     const r = ranges(), design = {t: model.t};
     for (const p of model.panels) for (const [channel] of p.lines) design[channel] = model[channel];
     model.panels.forEach((p, k) => {
-      const f = frame(k), [t0, t1] = r.t, [y0, y1] = r.y[k];
-      ctx.setLineDash([]); ctx.font = "11px sans-serif"; ctx.lineWidth = 1;
-      ctx.strokeStyle = "#e5e5e5"; ctx.fillStyle = "#444";
-      ctx.textAlign = "center"; ctx.textBaseline = "top";
-      for (const [v, s] of ticks(t0, t1, 6)) {
-        const X = f.x + (v - t0) / (t1 - t0) * f.w;
-        ctx.beginPath(); ctx.moveTo(X, f.y); ctx.lineTo(X, f.y + f.h); ctx.stroke();
-        ctx.fillText(s, X, f.y + f.h + 3);
-      }
-      ctx.textAlign = "right"; ctx.textBaseline = "middle";
-      for (const [v, s] of ticks(y0, y1, 5)) {
-        const Y = f.y + f.h - (v - y0) / (y1 - y0) * f.h;
-        ctx.beginPath(); ctx.moveTo(f.x, Y); ctx.lineTo(f.x + f.w, Y); ctx.stroke();
-        ctx.fillText(s, f.x - 4, Y);
-      }
-      ctx.strokeStyle = "#888"; ctx.strokeRect(f.x, f.y, f.w, f.h);
-      ctx.textAlign = "center"; ctx.textBaseline = "bottom"; ctx.fillText(model.time_label, f.x + f.w / 2, f.y + f.h + 34);
-      ctx.save(); ctx.translate(f.x - 50, f.y + f.h / 2); ctx.rotate(-Math.PI / 2); ctx.textBaseline = "middle";
-      ctx.fillText(p.ylabel, 0, 0); ctx.restore();
-      ctx.font = "bold 12px sans-serif"; ctx.textAlign = "left"; ctx.textBaseline = "bottom"; ctx.fillStyle = "#222";
-      ctx.fillText(p.title, f.x, f.y - 6);
+      const f = frame(k), [t0, t1] = r.t;
+      axes(ctx, f, t0, t1, r.y[k][0], r.y[k][1], 6, 5);
+      labels(ctx, f, p.title, model.time_label, p.ylabel);
       ctx.save(); ctx.beginPath(); ctx.rect(f.x, f.y, f.w, f.h); ctx.clip();
       model.baselines.forEach((b, i) => { if (b) lines(k, f, r, b, model.colors[(i + 1) % 10], 1.5, [[6, 4]]); });
       lines(k, f, r, design, model.colors[0], 2, [[], [7, 3, 2, 3]]);
