@@ -33,9 +33,9 @@ FAST_PAINT = """(function () {
 })();"""
 """Two lookups of Bokeh 3.9 answered at once, loaded after Bokeh and before the page's document.
 Bokeh asks for a ``--bk-`` CSS variable (``getComputedStyle``) for every line, fill and text
-property each time it draws one (about 1900 lookups per change of the page, a third of the
-browser's time painting the plots): the studio defines no such variable, so the answer is the
-empty string. And every text measured asks for the plot's font size: it is kept after the first
+property each time it draws one (the sole's figure and the studies' plots; when the plots against
+time were Bokeh figures, about 1900 lookups per change of the page, a third of the browser's time
+painting them): the studio defines no such variable, so the answer is the empty string. And every text measured asks for the plot's font size: it is kept after the first
 answer. Where Bokeh's modules differ, the page paints as Bokeh does (docs/studio.md)."""
 
 
