@@ -23,6 +23,22 @@ from footsim.model import params, simulation
 from footsim.model.library import load
 
 
+ONE_WORKER = {"test_consistency", "test_design", "test_fmu", "test_geometry", "test_physics", "test_population",
+              "test_reference_walk", "test_simulate", "test_smoothing", "test_stance_file", "test_studio",
+              "test_studio_jobs", "test_studio_page", "test_survey", "test_survey_cluster", "test_intervals",
+              "test_identify_cli"}
+"""Test files whose module-scoped fixtures (or cached fits) are costly: each runs on one pytest-xdist
+worker (``--dist loadgroup``), so that they are built once; every other test goes to whichever worker
+is free."""
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    for item in items:
+        name = item.module.__name__.rpartition(".")[2]
+        if name in ONE_WORKER:
+            item.add_marker(pytest.mark.xdist_group(name))
+
+
 @pytest.fixture(scope="session")
 def lib():
     return load()
