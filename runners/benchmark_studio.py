@@ -8,6 +8,9 @@ table, for a new tab of a server that is up and idle (:data:`IDLE_S` after the l
 the server builds the next tab's page meanwhile), the median of :data:`LOADS` tabs. Latency: the K_T
 slider focused, one arrow key per change, from the key press to the changed peak force in the table
 and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.
+The same span is also timed inside the page (:data:`IN_PAGE`: from the keydown event to two
+animation frames after the table's first change, seen by a MutationObserver), without the
+polling and Playwright's round trips that the first includes: their difference is the harness's.
 The CPU time the server and the browser spend per change is measured too: on a loaded machine it
 says what the latency would be on idle cores. Targets: p95 < 100 ms, load < 1 s. ``run() -> dict`` returns the numbers, ``table(dict)`` prints them.
 """
@@ -32,6 +35,17 @@ IDLE_S = 3.0
 """[s] The pause before each new tab (a designer does not open tabs back to back)."""
 TARGET_P95_MS = 100.0
 TARGET_LOAD_S = 1.0
+
+
+IN_PAGE = """(sel) => { const find = (root) => { const e = root.querySelector(sel); if (e) return e;
+  for (const el of root.querySelectorAll('*')) if (el.shadowRoot) { const f = find(el.shadowRoot); if (f) return f; }
+  return null; };
+  const box = find(document).getRootNode(), marks = (window.__footsimMarks = []); let key = null;
+  document.addEventListener('keydown', () => { key = performance.now(); }, true);
+  new MutationObserver(() => { if (key === null) return; const k = key; key = null;
+    requestAnimationFrame(() => requestAnimationFrame(() => marks.push(performance.now() - k))); })
+    .observe(box, {subtree: true, childList: true, characterData: true, attributes: true}); }"""
+"""Times each change inside the page: keydown to two frames after the table's first mutation [ms]."""
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -86,6 +100,7 @@ def run(changes: int = CHANGES) -> dict:
         browser.wait_ready(page)
         time.sleep(IDLE_S)                                   # the next tab's page built meanwhile
         page.locator(".slider-K_T .noUi-handle").first.focus()
+        page.evaluate(IN_PAGE, browser.READY)
         latencies = []
         cpu_before = _cpu(server.pid)
         for i in range(changes):
@@ -95,6 +110,7 @@ def run(changes: int = CHANGES) -> dict:
             browser.wait_changed(page, browser.READY, old)
             latencies.append(1e3 * (time.perf_counter() - t))
         cpu_after = _cpu(server.pid)
+        in_page = page.evaluate("() => window.__footsimMarks")
     cpu = {k: 1e3 * (cpu_after[k] - cpu_before[k]) / changes for k in cpu_before}
     p95 = _percentile(latencies, 95)
     return {
@@ -102,6 +118,9 @@ def run(changes: int = CHANGES) -> dict:
         "studio_p50_ms": statistics.median(latencies),
         "studio_p95_ms": p95,
         "studio_max_ms": max(latencies),
+        "studio_in_page_changes": len(in_page),
+        "studio_in_page_p50_ms": statistics.median(in_page),
+        "studio_in_page_p95_ms": _percentile(in_page, 95),
         "studio_load_s": statistics.median(loads),
         "studio_loads_s": loads,
         "studio_external_requests": len(refused),
@@ -122,6 +141,8 @@ def table(r: dict) -> str:
         f"studio (footsim serve, headless Chromium), {r['studio_changes']} K_T slider changes:",
         f"  change -> page updated  p50 {r['studio_p50_ms']:6.1f} ms  p95 {r['studio_p95_ms']:6.1f} ms  "
         f"max {r['studio_max_ms']:6.1f} ms   target p95 < {TARGET_P95_MS:g} ms: {yes[r['studio_p95_target_met']]}",
+        f"  the same in the page    p50 {r['studio_in_page_p50_ms']:6.1f} ms  p95 {r['studio_in_page_p95_ms']:6.1f} ms"
+        "   (keydown to two frames after the table changed: no polling, no Playwright round trips)",
         f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of {len(r['studio_loads_s'])})"
         f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_target_met']]}",
         f"  CPU per change          server {r['studio_server_cpu_ms_per_change']:.1f} ms, browser "
