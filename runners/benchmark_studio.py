@@ -4,7 +4,7 @@
 
 A ``footsim serve`` subprocess and headless Chromium (the system's, through Playwright; as the
 browser tests, footsim.studio.browser). Page load: from the navigation to the first result in the
-table, for a new tab of a server that is up and idle (:data:`IDLE_S` after the last tab closed:
+table (looked for at every animation frame), for a new tab of a server that is up and idle (:data:`IDLE_S` after the last tab closed:
 the server builds the next tab's page meanwhile), the median of :data:`LOADS` tabs. Latency: the K_T
 slider focused, one arrow key per change, from the key press to the changed peak force in the table
 and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.

@@ -122,8 +122,9 @@ def offline(page) -> list[str]:
 
 
 def wait_ready(page, timeout_ms: float = 120_000) -> None:
-    """Until the page shows its first result."""
-    page.locator(READY).wait_for(timeout=timeout_ms)
+    """Until the page shows its first result (looked for at every animation frame: Playwright's own
+    wait for a selector looks again only every 500 ms after its first few tries)."""
+    page.wait_for_function(f"() => ({_DEEP})({READY!r}) !== null", polling="raf", timeout=timeout_ms)
 
 
 def text(page, selector: str) -> str | None:
