@@ -79,7 +79,8 @@ HELPERS = r"""
 function ticks(lo, hi, n) {
   const raw = (hi - lo) / n, mag = Math.pow(10, Math.floor(Math.log10(raw))), f = raw / mag;
   const step = (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag, out = [];
-  for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-9 * step ? 0 : v);
+  for (let i = Math.ceil(lo / step); i * step <= hi + 1e-9 * step && out.length < 50; i++)   // 50: a range zoomed
+    out.push(Math.abs(i * step) < 1e-9 * step ? 0 : i * step);                        // below the numbers' precision
   const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
   return out.map(v => [v, Math.abs(v) >= 1e5 ? v.toExponential(1) : v.toFixed(digits)]);
 }
