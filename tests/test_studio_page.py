@@ -2,6 +2,7 @@
 why, where there is none): one server and one browser for the module, one tab for most tests."""
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -59,9 +60,14 @@ def test_the_k_t_slider_gives_footsim_simulates_peak(tab):
     for _ in range(3):
         tab.keyboard.press("PageUp")
     browser.wait_changed(tab, PEAK, before)
-    k_t = float(field(tab, "K_T").input_value())
-    expected = round(footsim.simulate("walk", K_T=k_t).summary["peak_contact_force_N"], 1)
-    tab.wait_for_function(f"() => ({browser._DEEP})('{PEAK}') === '{expected:.1f}'", polling="raf", timeout=60_000)
+    deadline = time.monotonic() + 60
+    while True:   # each key press is simulated as it arrives: the field and the peak shown settle on the last
+        k_t = float(field(tab, "K_T").input_value())
+        expected = round(footsim.simulate("walk", K_T=k_t).summary["peak_contact_force_N"], 1)
+        if browser.text(tab, PEAK) == f"{expected:.1f}":
+            break
+        assert time.monotonic() < deadline, (k_t, expected, browser.text(tab, PEAK))
+        tab.wait_for_timeout(20)
     assert k_t != 314000.0
     after = tab.evaluate("() => Array.from(Bokeh.documents[0].get_model_by_name('design').data.contact_force_N)")
     assert after != drawn
