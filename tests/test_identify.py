@@ -25,7 +25,9 @@ FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
 
 @cache
 def preset() -> dict[str, float]:
-    return params.load()
+    """The preset with an RK4 step of 0.2 ms (0.1 ms in the preset) for truth and fit alike: half the
+    model's cost, as tests/test_intervals.py."""
+    return dict(params.load(), dt=2e-4)
 
 
 def truth() -> dict[str, float]:
@@ -290,9 +292,10 @@ def test_undetermined_numbers_are_null_in_json() -> None:
 
 
 def test_the_robust_start_finds_the_optimum_for_every_scan_seed():
-    """This cost has a second basin (low K_theta, cost 902 against 540): the best-ranked scan
-    points of 2 of 8 Sobol seeds lie in it and agreed there when the first two starts were both
-    taken from the scan; the preset as the second start makes the fit independent of the seed."""
+    """This cost has a second basin (low K_theta, cost 916 against 540 with the tests' 0.2 ms step;
+    902 with the preset's): the best-ranked scan points of 2 of 8 Sobol seeds lie in it and agreed
+    there when the first two starts were both taken from the scan; the preset as the second start
+    makes the fit independent of the seed."""
     rec, _ = recording(1100, 1, 1)   # the benchmark's recording (runners/benchmark_identify.py)
     values = start_values()
     stances, _ = stance_windows.build(rec, values, mass(), "all", len(NAMES))

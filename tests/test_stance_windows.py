@@ -18,14 +18,18 @@ from footsim.recordings.recording import Recording
 FACTORS = {"E": 0.5, "K_T": 0.7, "K_theta": 1.3, "zeta": 0.6}
 
 
+DT = 2e-4
+"""[s] the RK4 step of truth and fit alike (the preset's is 0.1 ms): half the model's cost."""
+
+
 @cache
 def truth() -> dict[str, float]:
-    v = params.load()
+    v = dict(params.load(), dt=DT)
     return dict(v, **{n: v[n] * f for n, f in FACTORS.items()})
 
 
 def values() -> dict[str, float]:
-    return dict(params.load(), M_max=truth()["M_max"])
+    return dict(params.load(), dt=DT, M_max=truth()["M_max"])
 
 
 def mass() -> float:
