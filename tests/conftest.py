@@ -28,8 +28,8 @@ ONE_WORKER = {"test_consistency", "test_design", "test_fmu", "test_geometry", "t
               "test_studio_jobs", "test_studio_page", "test_survey", "test_survey_cluster", "test_intervals",
               "test_identify_cli"}
 """Test files whose module-scoped fixtures (or cached fits) are costly: each runs on one pytest-xdist
-worker (``--dist loadgroup``), so that they are built once; every other test goes to whichever worker
-is free."""
+worker (``--dist loadgroup``), so that they are built once, and they are handed out first; every other
+test then goes to whichever worker is free, so that the workers finish together."""
 
 
 def pytest_collection_modifyitems(config, items) -> None:
@@ -37,6 +37,7 @@ def pytest_collection_modifyitems(config, items) -> None:
         name = item.module.__name__.rpartition(".")[2]
         if name in ONE_WORKER:
             item.add_marker(pytest.mark.xdist_group(name))
+    items.sort(key=lambda item: item.module.__name__.rpartition(".")[2] not in ONE_WORKER)
 
 
 @pytest.fixture(scope="session")
