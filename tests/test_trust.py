@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ from footsim.errors import InputError
 from footsim.fitting import identification, stance_windows
 from footsim.fitting.fixed_inputs import NORMAL_975
 from footsim.fitting.problem import FitProblem
+from footsim.fitting.results import warnings_for
 from footsim.fitting.stance_windows import StanceWindow
 from footsim.model import params, simulation
 from footsim.recordings import readers
@@ -81,6 +83,13 @@ def test_the_leg_angle_fitted_per_stance_recovers_a_running_foot():
     h_td, h_to = fitted.leg_angle_ci_deg[0]
     assert abs(td - TOUCHDOWN_DEG) < max(h_td, 1.0) and abs(to - TOE_OFF_DEG) < max(h_to, 1.0)
     assert fitted.leg_angle_json(0)["source"] == "fitted" and assumed.leg_angle_json(0)["source"] == "preset"
+    # on an E-K_T ridge (correlation beyond 0.95) a fitted leg angle is named, with the advice to give it
+    corr = np.eye(4)
+    corr[0, 1] = corr[1, 0] = -0.96
+    ridge = [w for w in warnings_for(replace(fitted, correlation=corr)) if "poorly determined: correlation" in w]
+    assert len(ridge) == 1 and "the leg angle was fitted" in ridge[0] and "$leg_angle_col" in ridge[0]
+    assert not any("the leg angle was fitted" in w
+                   for w in warnings_for(replace(fitted, correlation=corr, leg_angle_deg=None)))
 
 
 def _write(path: Path, t, force, contra, theta, unit="deg") -> Path:

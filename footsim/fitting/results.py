@@ -424,7 +424,11 @@ def warnings_for(res: FitResult) -> list[str]:
             c = res.correlation[i, j]
             if np.isfinite(c) and abs(c) > CORRELATION_WARN:
                 out.append(f"{res.names[i]} and {res.names[j]} are poorly determined: "
-                           f"correlation {c:+.3f} (above {CORRELATION_WARN})")
+                           f"correlation {c:+.3f} (above {CORRELATION_WARN})"
+                           + ("; the leg angle was fitted, and on such a ridge its freedom can carry the "
+                              "estimates far from the truth with intervals too narrow (docs/identification.md, "
+                              "Coverage): give the recording's leg angle ($leg_angle_col, $shank_markers)"
+                              if res.leg_angle_deg is not None else ""))
     notes: dict[str, list[str]] = {}   # an interval's note -> the parameters it is the note of
     for k, name in enumerate(res.names):
         c, unit = res.ci[k], res.units[k]
