@@ -346,3 +346,22 @@ def test_an_uncertainty_whose_range_leaves_the_physical_one_is_refused(tmp_path)
     heavy = {str(path): RecordingOptions(mass=60.0, mass_sd=30.0, force_col="force_R", contra_col="force_L")}
     with pytest.raises(InputError, match=r"run.csv: mass 60:30: its 95 % range reaches"):
         from_files.prepare(heavy, fit=FIT)
+
+
+def test_the_zero_offsets_error_enters_as_the_refit_moves():
+    """fixed_inputs.PlateOffset: the offset's standard error (here 3 N: the median of 100 unloaded
+    samples of 24 N noise) moves the estimates as a refit with the fitted force that much lower does
+    (linearised: within 10 % of the refit's shift, and in its direction), its reach the same on both sides."""
+    from footsim.fitting import fixed_inputs
+    stance, v = _running_stance()
+    names = ["K_T", "zeta"]
+    res = identification.identify([stance], v, names, starts=[np.zeros(2)], threads=1, intervals="wald")
+    problem = FitProblem([stance], v, names)
+    offset = fixed_inputs.PlateOffset(stance.source, "force_offset", 0.0, 3.0 * math.sqrt(100) / 1.2533, 100)
+    assert offset.sd == pytest.approx(3.0)
+    eff = fixed_inputs.effects(problem, res.z, problem.jacobian(res.z), [offset])
+    lowered = FitProblem([replace(stance, force=stance.force - offset.sd)], v, names)
+    refit = identification._solve(lowered, res.z).x - res.z
+    np.testing.assert_allclose(eff.per_sd[:2, 0], refit[:2], rtol=0.1)
+    assert np.all(eff.low[:2, 0] == eff.high[:2, 0]) and np.allclose(eff.high[:2, 0], NORMAL_975 * np.abs(refit[:2]),
+                                                                       rtol=0.1)
