@@ -9,8 +9,10 @@ each stance with its own heel-strike shift and duration change; a robust start (
 a Sobol scan ranked with the fast runner, the best :data:`STARTS` refined with SciPy's ``trf``
 and the exact Jacobian, two at a time on two threads); 95 % intervals by
 :mod:`footsim.fitting.intervals`, whose profiles, where they find a point below the optimum (a
-lower minimum along a ridge the start missed), restart the fit there (:data:`RESTARTS`); the report by :mod:`footsim.fitting.results`. The measurements behind the
-choices (optimizer, window, smoothing) are in docs/identification.md.
+lower minimum along a ridge the start missed), restart the fit there (:data:`RESTARTS`), and
+which hold the other minima found below their thresholds (:data:`DISTINCT`); the report by
+:mod:`footsim.fitting.results`. The measurements behind the choices (optimizer, window,
+smoothing) are in docs/identification.md.
 """
 from __future__ import annotations
 
@@ -41,11 +43,11 @@ FTOL = 1e-6
 chi-square, the scale on which optima differ statistically."""
 XTOL = 1e-6
 RESTARTS = 2
+"""Restarts from a lower minimum that the intervals' profiles find (:class:`footsim.fitting.intervals.LowerMinimum`)
+at most; after them such points count as the optimum's chi-square."""
 DISTINCT = 0.05
 """Two optima are distinct minima where a fitted coordinate differs by this much (5 % for a log one);
 the other minima the starts and restarts found widen the intervals (:func:`footsim.fitting.intervals.with_minima`)."""
-"""Restarts from a lower minimum that the intervals' profiles find (:class:`footsim.fitting.intervals.LowerMinimum`)
-at most; after them such points count as the optimum's chi-square."""
 
 
 def scan_starts(problem: FitProblem, points: int = SCAN_POINTS, starts: int = STARTS,

@@ -194,9 +194,9 @@ def with_minima(iv: Intervals, problem, z: np.ndarray, others: list[tuple[np.nda
     the chi-square threshold holds them, but a profile from ``z`` stops at the rise between the
     basins. Each such minimum's local interval (its own Wald half-width for the threshold less its
     rise, the fixed inputs' reach at ``z`` added in quadrature) joins the interval's hull, with a note."""
-    n = problem.unknowns.n_params
-    chi2 = float(problem.residuals(z) @ problem.residuals(z))
-    nz = z.size
+    n, nz = problem.unknowns.n_params, z.size
+    r = problem.residuals(z)
+    chi2 = float(r @ r)
     q_c = float(special.stdtrit(max(iv.effective_samples - nz, 1.0), 0.975))
     inflation = iv.inflation if iv.inflation is not None else np.ones(n)
     f_low, f_high = (iv.fixed_effects or fixed_mod.Effects.none(nz)).sides()
