@@ -40,6 +40,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from footsim.recordings.conditioning import median_sd
+
 if TYPE_CHECKING:
     from footsim.fitting.problem import FitProblem
     from footsim.fitting.stance_windows import StanceWindow
@@ -250,8 +252,8 @@ class PlateOffset:
 
     @property
     def sd(self) -> float:
-        """[N] the offset's standard error."""
-        return 1.2533 * self.sigma_N / math.sqrt(self.samples) if self.samples > 0 else 0.0
+        """[N] the offset's standard error (:func:`footsim.recordings.conditioning.median_sd`)."""
+        return median_sd(self.sigma_N, self.samples)
 
     @property
     def source(self) -> str:

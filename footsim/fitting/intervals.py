@@ -92,6 +92,7 @@ class Intervals:
     inflation: np.ndarray | None = None   # per fitted parameter: AR(1) variance / independent-residual variance
     fixed: tuple = ()                     # the fixed inputs with an uncertainty (fixed_inputs.FixedInput)
     fixed_effects: fixed_mod.Effects | None = None   # each coordinate's shift per input's sd, its reach each side
+    thresholds: tuple = ()   # per fitted parameter {"white": t^2, "correlated": t_eff^2 x inflation}: delta chi2 / s^2
 
     def shares(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Of the first ``n`` coordinates (the fitted parameters): the Wald half-width with the fixed
@@ -185,7 +186,7 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
                 None, None, "none", f"not determined allowing for the correlated residuals: they count as "
                                     f"{n_eff:.3g} independent samples for {nz} fitted coordinates"))
     return Intervals(out["white"], out["correlated"], full, std, s2, q, rho1, tau, n_eff, profiled, inflation[:n],
-                     tuple(fixed), effects)
+                     tuple(fixed), effects, tuple(thresholds))
 
 
 def with_minima(iv: Intervals, problem, z: np.ndarray, others: list[tuple[np.ndarray, float]]) -> Intervals:
@@ -194,24 +195,20 @@ def with_minima(iv: Intervals, problem, z: np.ndarray, others: list[tuple[np.nda
     the chi-square threshold holds them, but a profile from ``z`` stops at the rise between the
     basins. Each such minimum's local interval (its own Wald half-width for the threshold less its
     rise, the fixed inputs' reach at ``z`` added in quadrature) joins the interval's hull, with a note."""
-    n, nz = problem.unknowns.n_params, z.size
     r = problem.residuals(z)
     chi2 = float(r @ r)
-    q_c = float(special.stdtrit(max(iv.effective_samples - nz, 1.0), 0.975))
-    inflation = iv.inflation if iv.inflation is not None else np.ones(n)
-    f_low, f_high = (iv.fixed_effects or fixed_mod.Effects.none(nz)).sides()
-    kinds = {"white": (iv.white, [iv.quantile ** 2] * n),
-             "correlated": (iv.correlated, [q_c * q_c * float(inflation[i]) for i in range(n)])}
-    out = {kind: list(cis) for kind, (cis, _) in kinds.items()}
+    f_low, f_high = (iv.fixed_effects or fixed_mod.Effects.none(z.size)).sides()
+    out = {"white": list(iv.white), "correlated": list(iv.correlated)}
     for zm, chi2_m in others:
         rise = (chi2_m - chi2) / iv.reduced_chi_square
         std = np.sqrt(np.abs(np.diag(covariance(problem.jacobian(zm), iv.reduced_chi_square))))
-        for kind, (cis, thresholds) in kinds.items():
-            for i in range(n):
-                c, ci = problem.coords[i], out[kind][i]
-                if not ci.determined or rise >= thresholds[i] or not np.isfinite(std[i]):
+        for kind, cis in out.items():
+            for i, levels in enumerate(iv.thresholds):
+                c, ci = problem.coords[i], cis[i]
+                thr = levels.get(kind, levels["white"])   # without a correlated threshold they are the white intervals
+                if not ci.determined or rise >= thr or not np.isfinite(std[i]):
                     continue
-                half = math.sqrt(thresholds[i] - rise) * std[i]
+                half = math.sqrt(thr - rise) * std[i]
                 zl, zh = c.z_bounds()
                 lo = max(zm[i] - math.hypot(half, f_low[i]), zl)
                 hi = min(zm[i] + math.hypot(half, f_high[i]), zh)
@@ -220,7 +217,7 @@ def with_minima(iv: Intervals, problem, z: np.ndarray, others: list[tuple[np.nda
                     continue
                 note = (f"another minimum of the fit lies {rise:.2g} above the optimum in chi-square, within the "
                         f"95 % threshold: the interval holds both")
-                out[kind][i] = Interval(low, high, ci.method, note if ci.note is None else f"{ci.note}; {note}")
+                cis[i] = Interval(low, high, ci.method, note if ci.note is None else f"{ci.note}; {note}")
     return replace(iv, white=out["white"], correlated=out["correlated"])
 
 

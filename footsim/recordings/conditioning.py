@@ -172,14 +172,19 @@ def offset(time: np.ndarray, force: np.ndarray) -> Offset:
     return Offset(value if unloaded else 0.0, count if unloaded else 0, unloaded, False)
 
 
+def median_sd(sigma: float, samples: int) -> float:
+    """The standard deviation of the median of ``samples`` values of white noise ``sigma``,
+    ``1.2533 sigma / sqrt(samples)`` (1.2533: sqrt(pi / 2); 0 without samples)."""
+    return 1.2533 * sigma / math.sqrt(samples) if samples > 0 else 0.0
+
+
 def _band(time: np.ndarray, force: np.ndarray) -> float:
     """[N] the half-width of the unloaded samples' band about the offset: :data:`UNLOADED_BAND_SDS`
-    standard deviations of the running median of the plate's noise (``1.2533 sigma / sqrt(w)``, w
-    its window in samples, sigma the swing's noise, :func:`stances.swing_noise`), at least
-    :data:`UNLOADED_BAND_MIN_N`."""
+    standard deviations of the running median of the plate's noise (:func:`median_sd` over
+    :func:`stances.median_window` samples, sigma the swing's noise, :func:`stances.swing_noise`), at
+    least :data:`UNLOADED_BAND_MIN_N`."""
     sigma = stances.swing_noise(force, stances.contact_threshold(force))
-    window = 2 * int(round(stances.ONSET_MEDIAN_S / float(np.median(np.diff(time))) / 2)) + 1
-    return max(UNLOADED_BAND_MIN_N, UNLOADED_BAND_SDS * 1.2533 * sigma / math.sqrt(window))
+    return max(UNLOADED_BAND_MIN_N, UNLOADED_BAND_SDS * median_sd(sigma, stances.median_window(time)))
 
 
 def lowpass(time: np.ndarray, force: np.ndarray, cutoff_hz: float, name: str = "lowpass") -> np.ndarray:
@@ -287,9 +292,7 @@ def _contra_cutoff(rec: Recording, o: RecordingOptions, notes: list[str]) -> flo
 def _eroded(mask: np.ndarray, edge: int) -> np.ndarray:
     """``mask`` with ``edge`` samples taken off both ends of each of its runs."""
     out = np.zeros_like(mask)
-    padded = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    for i0, i1 in zip(edges[::2], edges[1::2]):
+    for i0, i1 in stances.runs(mask):
         if i1 - i0 > 2 * edge:
             out[i0 + edge:i1 - edge] = True
     return out
@@ -298,9 +301,7 @@ def _eroded(mask: np.ndarray, edge: int) -> np.ndarray:
 def _long_stretches(mask: np.ndarray, width: int) -> np.ndarray:
     """``mask`` kept only in its runs of at least ``width`` samples."""
     out = np.zeros_like(mask)
-    padded = np.concatenate(([False], mask, [False]))
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    for i0, i1 in zip(edges[::2], edges[1::2]):
+    for i0, i1 in stances.runs(mask):
         if i1 - i0 >= width:
             out[i0:i1] = True
     return out

@@ -99,22 +99,17 @@ def reads_nothing(time: np.ndarray, force: np.ndarray, weight_N: float) -> np.nd
     return stances_mod.running_median(time, force) <= level
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(np.int8), [0]))))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
-
-
 def gait(time: np.ndarray, force: np.ndarray, contra: np.ndarray, weight_N: float) -> Gait:
     """Walking when both plates carry load at once somewhere, running when both read nothing
     between a stance on one and a stance on the other; else from this foot's stances."""
     time, force, contra = (np.asarray(a, dtype=float) for a in (time, force, contra))
     loaded = LOADED_FRACTION * weight_N
     zero = max(zero_level(weight_N, plate_noise(force)), zero_level(weight_N, plate_noise(contra)))
-    double = [(a, b) for a, b in _runs((force > loaded) & (contra > loaded))
+    double = [(a, b) for a, b in stances_mod.runs((force > loaded) & (contra > loaded))
               if time[b - 1] - time[a] >= DOUBLE_SUPPORT_S]
     off_f, off_c = reads_nothing(time, force, weight_N), reads_nothing(time, contra, weight_N)
     flights = []
-    for a, b in _runs(off_f & off_c):
+    for a, b in stances_mod.runs(off_f & off_c):
         if a == 0 or b == len(time) or not FLIGHT_S[0] <= time[b - 1] - time[a] <= FLIGHT_S[1]:
             continue
         before = (not off_f[a - 1], not off_c[a - 1])

@@ -350,10 +350,15 @@ def weight_share(force: np.ndarray, contra: np.ndarray, body_weight_N: float) ->
     return np.clip(1.0 - contra / body_weight_N, 0.0, 1.0)
 
 
-def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
-    """Running median of ``force`` over about ONSET_MEDIAN_S (an odd number of samples, >= 1)."""
+def median_window(time: np.ndarray) -> int:
+    """The running median's window in samples: about ONSET_MEDIAN_S, odd, at least 1."""
     step = float(np.median(np.diff(time))) if len(time) > 1 else 1.0
-    half = int(round(ONSET_MEDIAN_S / step / 2))
+    return 2 * max(int(round(ONSET_MEDIAN_S / step / 2)), 0) + 1
+
+
+def running_median(time: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Running median of ``force`` over :func:`median_window` samples."""
+    half = median_window(time) // 2
     if half < 1:
         return np.asarray(force, dtype=float)
     padded = np.pad(np.asarray(force, dtype=float), half, mode="edge")
@@ -381,10 +386,9 @@ def _strides(count: int) -> str:
     return f"{count} whole stride{'s' * (count != 1)}"
 
 
-def _runs(force: np.ndarray, threshold: float) -> list[tuple[int, int]]:
-    """All index ranges [i0, i1) where force > threshold."""
-    above = np.concatenate(([False], force > threshold, [False]))
-    edges = np.flatnonzero(np.diff(above.astype(np.int8)))
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """The index ranges [i0, i1) where ``mask`` holds, in order."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([False], np.asarray(mask, dtype=bool), [False])).astype(np.int8)))
     return [(int(i0), int(i1)) for i0, i1 in zip(edges[::2], edges[1::2])]
 
 
@@ -392,7 +396,7 @@ def _long_runs(time: np.ndarray, force: np.ndarray, threshold: float, min_durati
                ) -> list[tuple[int, int]]:
     """The runs above the threshold that last ``min_duration_s`` or touch an end of the recording."""
     n = len(force)
-    return [(i0, i1) for i0, i1 in _runs(force, threshold)
+    return [(i0, i1) for i0, i1 in runs(force > threshold)
             if i0 == 0 or i1 == n or time[i1] - time[i0] >= min_duration_s]
 
 
