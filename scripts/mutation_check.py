@@ -152,8 +152,8 @@ MUTATIONS = (
              "footsim/fitting/fixed_inputs.py", "both = np.vstack([dz for (j, _), dz in points.items() if j == k])",
              "both = np.vstack([points[(k, 1.0)], points[(k, -1.0)]])", ("test_trust.py",)),
     Mutation("fixed_sides_swapped", "a fixed input's reach below the estimate put above it",
-             "footsim/fitting/fixed_inputs.py", "out.low[:, k] = np.maximum(-both.min(axis=0), 0.0)",
-             "out.low[:, k] = np.maximum(both.max(axis=0), 0.0)", ("test_trust.py",)),
+             "footsim/fitting/fixed_inputs.py", "low[:, k] = np.maximum(-both.min(axis=0), 0.0)",
+             "low[:, k] = np.maximum(both.max(axis=0), 0.0)", ("test_trust.py",)),
     # the recordings' edges and offsets, the minima
     Mutation("quiet_heel_strike_20ms", "the swing before a heel strike 20 ms of quiet (the dip after the transient passes)",
              "footsim/recordings/stances.py", "ONSET_QUIET_S = 0.04", "ONSET_QUIET_S = 0.02",
@@ -168,7 +168,7 @@ MUTATIONS = (
     Mutation("no_restart", "a point below the optimum found by the intervals' checks is ignored",
              "footsim/fitting/intervals.py", "if delta < -LOWER_CHI2:", "if delta < -1e9:", ("test_intervals.py",)),
     Mutation("no_minima_hull", "the other minima below the threshold do not widen the intervals",
-             "footsim/fitting/intervals.py", "rise >= thresholds[i] or", "rise >= 0.0 or", ("test_intervals.py",)),
+             "footsim/fitting/intervals.py", "rise >= thr or", "rise >= 0.0 or", ("test_intervals.py",)),
     # the C drivers' reductions (the library is recompiled in the copy)
     Mutation("lanes_theta2", "the lanes' theta2 minimum and maximum swapped", "footsim/csrc/batch.c",
              "    m[M_THETA2_MIN] = t2min[l];\n    m[M_THETA2_MAX] = t2max[l];",
