@@ -5,7 +5,11 @@
 A ``footsim serve`` subprocess and headless Chromium (the system's, through Playwright; as the
 browser tests, footsim.studio.browser). Page load: from the navigation to the first result in the
 table (looked for at every animation frame), for a new tab of a server that is up and idle (:data:`IDLE_S` after the last tab closed:
-the server builds the next tab's page meanwhile), the median of :data:`LOADS` tabs. Latency: the K_T
+the server builds the next tab's page meanwhile), :data:`LOADS` tabs one after the other: the median
+of the first three (the first is Chromium's first visit, its scripts not yet in its cache), and of
+the tabs after the first; for each tab, where the time went in the page (:data:`LOAD_MARKS`: the
+HTML's first byte, the scripts run, the document received over the websocket, the first result
+shown). Latency: the K_T
 slider focused, one arrow key per change, from the key press to the changed peak force in the table
 and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.
 The same span is also timed inside the page (:data:`IN_PAGE`: from the keydown event to two
@@ -30,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 from footsim.studio import browser  # noqa: E402
 
 CHANGES = 50
-LOADS = 3
+LOADS = 5
 IDLE_S = 3.0
 """[s] The pause before each new tab (a designer does not open tabs back to back)."""
 TARGET_P95_MS = 100.0
@@ -46,6 +50,25 @@ IN_PAGE = """(sel) => { const find = (root) => { const e = root.querySelector(se
     requestAnimationFrame(() => requestAnimationFrame(() => marks.push(performance.now() - k))); })
     .observe(box, {subtree: true, childList: true, characterData: true, attributes: true}); }"""
 """Times each change inside the page: keydown to two frames after the table's first mutation [ms]."""
+
+
+DOCUMENT_MARK = """(() => { const W = window.WebSocket; window.WebSocket = class extends W { constructor(...a) {
+  super(...a); const got = (e) => { if (typeof e.data === "string" && e.data.includes('"PULL-DOC-REPLY"')) {
+    window.__footsimDocument = performance.now(); this.removeEventListener("message", got); } };
+  this.addEventListener("message", got); } }; })();"""
+"""Marks the arrival of the page's document over the websocket (Bokeh's PULL-DOC-REPLY)."""
+LOAD_MARKS = """() => { const n = performance.getEntriesByType("navigation")[0];
+  return {html: n.responseStart, scripts: n.domInteractive, document: window.__footsimDocument ?? NaN,
+          shown: performance.now()}; }"""
+"""[ms] since the navigation started: the HTML's first byte, the scripts run (``domInteractive``),
+the document received, the first result shown (read at once after it is found)."""
+
+
+def _spans(marks: dict) -> dict[str, float]:
+    """[ms] A tab's load in its parts: the server's HTML, the scripts, the document's round trip
+    over the websocket, Bokeh's views until the first result is shown."""
+    return {"html": marks["html"], "scripts": marks["scripts"] - marks["html"],
+            "document": marks["document"] - marks["scripts"], "views": marks["shown"] - marks["document"]}
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -84,15 +107,17 @@ def run(changes: int = CHANGES) -> dict:
     if browser.missing():
         return {"studio_skipped": browser.missing()}
     with browser.studio() as server, browser.chromium() as context:
-        loads, refused = [], []
+        loads, spans, refused = [], [], []
         for _ in range(LOADS):
             time.sleep(IDLE_S)
             page = context.new_page()
             refused += browser.offline(page)
+            page.add_init_script(DOCUMENT_MARK)
             t = time.perf_counter()
             page.goto(server.url)
             browser.wait_ready(page)
             loads.append(time.perf_counter() - t)
+            spans.append(_spans(page.evaluate(LOAD_MARKS)))
             page.close()
         time.sleep(IDLE_S)
         page = context.new_page()
@@ -121,16 +146,24 @@ def run(changes: int = CHANGES) -> dict:
         "studio_in_page_changes": len(in_page),
         "studio_in_page_p50_ms": statistics.median(in_page),
         "studio_in_page_p95_ms": _percentile(in_page, 95),
-        "studio_load_s": statistics.median(loads),
+        "studio_load_s": statistics.median(loads[:3]),
+        "studio_load_later_s": statistics.median(loads[1:]),
         "studio_loads_s": loads,
+        "studio_load_first_spans_ms": spans[0],
+        "studio_load_later_spans_ms": {k: statistics.median(p[k] for p in spans[1:]) for k in spans[0]},
         "studio_external_requests": len(refused),
         "studio_server_cpu_ms_per_change": cpu["server"],
         "studio_browser_cpu_ms_per_change": cpu["browser"],
         "studio_driver_cpu_ms_per_change": cpu["driver"],
         "studio_load_average": os.getloadavg()[0],
         "studio_p95_target_met": p95 < TARGET_P95_MS,
-        "studio_load_target_met": statistics.median(loads) < TARGET_LOAD_S,
+        "studio_load_target_met": statistics.median(loads[:3]) < TARGET_LOAD_S,
+        "studio_load_later_target_met": statistics.median(loads[1:]) < TARGET_LOAD_S,
     }
+
+
+def _spans_text(spans: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.0f}" for k, v in spans.items())
 
 
 def table(r: dict) -> str:
@@ -143,8 +176,13 @@ def table(r: dict) -> str:
         f"max {r['studio_max_ms']:6.1f} ms   target p95 < {TARGET_P95_MS:g} ms: {yes[r['studio_p95_target_met']]}",
         f"  the same in the page    p50 {r['studio_in_page_p50_ms']:6.1f} ms  p95 {r['studio_in_page_p95_ms']:6.1f} ms"
         "   (keydown to two frames after the table changed: no polling, no Playwright round trips)",
-        f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of {len(r['studio_loads_s'])})"
+        f"  page load (new tab)     {r['studio_load_s']:6.2f} s (median of the first 3, the first Chromium's first visit)"
         f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_target_met']]}",
+        f"  after the first visit   {r['studio_load_later_s']:6.2f} s (median of tabs 2-{len(r['studio_loads_s'])})"
+        f"   target < {TARGET_LOAD_S:g} s: {yes[r['studio_load_later_target_met']]}",
+        f"  each tab                {', '.join(f'{x:.2f}' for x in r['studio_loads_s'])} s",
+        f"  where it went [ms]      {_spans_text(r['studio_load_first_spans_ms'])} (the first visit); "
+        f"{_spans_text(r['studio_load_later_spans_ms'])} (median of the later tabs)",
         f"  CPU per change          server {r['studio_server_cpu_ms_per_change']:.1f} ms, browser "
         f"{r['studio_browser_cpu_ms_per_change']:.1f} ms (Chromium; their sum bounds the latency on idle cores), "
         f"Playwright's driver {r['studio_driver_cpu_ms_per_change']:.1f} ms",

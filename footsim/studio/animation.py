@@ -18,11 +18,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import panel as pn
 import param
 
 from footsim.model.simulation import Result
 from footsim.studies.design_figures import sole_outline
+from footsim.studio import component
 from footsim.studio.plots import HELPERS
 
 FRAMES = 121
@@ -140,7 +140,7 @@ export function render({ model }) {
 """The browser's side of :class:`Canvas`: the frame drawn in one animation frame."""
 
 
-class Canvas(pn.custom.JSComponent):
+class Canvas(component.Component):
     """The animation's canvas: the browser draws the frame's geometry (:func:`frame`, in mm)."""
 
     frame = param.Dict(default={}, doc="the drawn geometry [mm]: sole, shank, ankle, contact, force")

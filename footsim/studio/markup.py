@@ -12,8 +12,9 @@ text is the page's own (escaped where it holds user input), as for Panel's HTML 
 """
 from __future__ import annotations
 
-import panel as pn
 import param
+
+from footsim.studio import component
 
 ESM = r"""
 function same(a, b) {
@@ -47,7 +48,7 @@ export function render({ model }) {
 """The browser's side of :class:`HTML`: the new text parsed, then the differences set in place."""
 
 
-class HTML(pn.custom.JSComponent):
+class HTML(component.Component):
     """An HTML pane (``object``, the HTML text) whose changes are set in place (module docstring)."""
 
     object = param.String(default="", doc="the HTML shown")

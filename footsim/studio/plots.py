@@ -21,11 +21,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import panel as pn
 import param
 from bokeh.palettes import Category10_10
 
 from footsim.model.simulation import Result
+from footsim.studio import component
 from footsim.studio.session import MAX_BASELINES
 
 TIME_LABEL = "time since heel strike [s]"
@@ -241,7 +241,7 @@ export function render({ model }) {
 """The browser's side of :class:`Canvas`: the four plots drawn from the arrays in one animation frame."""
 
 
-class Canvas(pn.custom.JSComponent):
+class Canvas(component.Component):
     """The four plots as one canvas the browser draws from the arrays (module docstring).
 
     Its Bokeh model is named ``design`` (the browser tests read the drawn force from it)."""
