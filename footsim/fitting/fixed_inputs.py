@@ -189,7 +189,7 @@ class PlateNoise:
     weight_N: float
     name: str = "other_plate_noise"
     unit: str = "N"
-    source: str = "measured: the other plate's white noise from the differences of its force over the stances"
+    source: str = "measured: the other plate's white noise from the second differences of its force over the stances"
     advice: str = "low-pass filter the other plate ($contra_lowpass) or record it with less noise"
 
     @property
@@ -272,10 +272,12 @@ class PlateOffset:
 
 
 def share_noise(s: StanceWindow) -> float:
-    """[-] the white noise of a stance's measured weight share: the standard deviation of its
-    differences over the recording's samples outside the completed spans, over sqrt(2), those beyond
+    """[-] the white noise of a stance's measured weight share: the standard deviation of its second
+    differences over the recording's samples outside the completed spans, over sqrt(6), those beyond
     4 robust standard deviations (``1.4826 MAD``) left out (the few steps where a foot lands); 0
-    without another plate."""
+    without another plate. Second differences, not first: the other foot's own force changes fast
+    enough at 500 Hz to add to first differences (a walk's 1 % of body weight, 5.49 N, came out
+    6.34 +- 0.27 N from first differences over 8 synthetic walks, 5.39 +- 0.40 N from second ones)."""
     if s.share is None or s.share_unclipped is None:
         return 0.0
     w = np.asarray(s.share_unclipped, dtype=float)[1:-1]   # the table's ends are interpolated
@@ -283,10 +285,10 @@ def share_noise(s: StanceWindow) -> float:
         w = w[~np.asarray(s.share_completed, dtype=bool)[1:-1]]
     if w.size < 10:
         return 0.0
-    d = np.diff(w)
+    d = np.diff(w, 2)
     d = d - np.median(d)
     robust = 1.4826 * float(np.median(np.abs(d)))
-    return float(np.sqrt(np.mean(d[np.abs(d) <= 4.0 * robust] ** 2)) / math.sqrt(2.0)) if robust > 0 else 0.0
+    return float(np.sqrt(np.mean(d[np.abs(d) <= 4.0 * robust] ** 2)) / math.sqrt(6.0)) if robust > 0 else 0.0
 
 
 def noisy_share(s: StanceWindow, sd: float, rng: np.random.Generator) -> StanceWindow:
