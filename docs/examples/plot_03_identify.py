@@ -5,8 +5,9 @@ Identify a foot from a recording
 ``footsim.identify`` fits the model's parameters to a measured vertical ground reaction force
 (CSV, OpenSim ``.mot``/``.sto`` or C3D; :doc:`../identification`). Here the recording is
 synthetic: the walk of a foot whose pylon is 30 % softer and whose damping ratio is 0.5 instead
-of the preset's, recorded with 1 % noise and written as a CSV of time [s] and both feet's forces [N].
-The fit starts from the preset and finds that foot again, to within a few percent.
+of the preset's, recorded with 1 % noise and written as a CSV of time [s], both feet's forces [N]
+and the leg angle [deg], as a lab with markers on the shank has it. The fit starts from the preset
+and finds that foot again, to within a few percent.
 """
 import tempfile
 from pathlib import Path
@@ -16,6 +17,7 @@ import numpy as np
 
 import footsim
 from footsim.fitting.synthetic import synthetic_recording
+from footsim.model.prescribed import linear_theta1
 
 preset = footsim.load_params()
 changed = {"K_T": 0.7 * preset["K_T"], "zeta": 0.5}
@@ -24,19 +26,25 @@ truth = footsim.load_params(**changed)
 # %%
 # :func:`footsim.fitting.synthetic.synthetic_recording` records the simulated stance as a plate
 # would: each sample the mean force over its interval, with swing phases of zero force before and
-# after, the other foot's plate, and Gaussian noise of 1 % of the peak force.
+# after, the other foot's plate, and Gaussian noise of 1 % of the peak force. The leg angle theta1
+# is the walk's own, falling linearly from heel strike to toe-off (held before and after).
 recording, heel_strikes = synthetic_recording(truth, samples=750, noise=0.01, seed=1, contra=True)
+stance_time = np.clip(recording.time - heel_strikes[0], 0.0, truth["T"])
+leg_angle_deg = np.degrees(linear_theta1(stance_time, truth["T"], truth["theta1_start"], truth["theta1_end"]))
 path = Path(tempfile.mkdtemp()) / "synthetic_walk.csv"
-np.savetxt(path, np.column_stack([recording.time, recording.force, recording.contra]), delimiter=",",
-           fmt="%.6f", header="time_s,force_N,contra_force_N", comments="")
+np.savetxt(path, np.column_stack([recording.time, recording.force, recording.contra, leg_angle_deg]), delimiter=",",
+           fmt="%.6f", header="time_s,force_N,contra_force_N,theta1_deg", comments="")
 print(f"{path.name}: {recording.time.size} samples at {1 / (recording.time[1] - recording.time[0]):.0f} Hz, "
       f"heel strike at {heel_strikes[0]:.4f} s")
 
 # %%
-# The force and the other foot's force are the file's columns; the body mass is given (``mass``
-# [kg]); without it footsim estimates it from whole strides, which this single stance does not have.
+# The force, the other foot's force and the leg angle are the file's columns (``leg_angle_col``:
+# degrees by its name); the body mass is given (``mass`` [kg], known to 1 % by default); without it
+# footsim estimates it from whole strides, which this single stance does not have. Without a leg
+# angle the fit fits one per stance, at touchdown and at toe-off: then the body mass's 1 % carries
+# K_T's interval up to its bound here (:doc:`../identification`, "What is fitted, what is assumed").
 result = footsim.identify(path, fit="K_T,zeta", force_col="force_N", contra_col="contra_force_N",
-                          mass=truth["M_max"] + truth["m_p"])
+                          leg_angle_col="theta1_deg", mass=truth["M_max"] + truth["m_p"])
 print(result)
 
 # %%
