@@ -12,7 +12,7 @@ import pytest
 
 import footsim
 from footsim.errors import InputError
-from footsim.fitting import identification, stance_windows
+from footsim.fitting import fixed_inputs, identification, stance_windows
 from footsim.fitting.fixed_inputs import NORMAL_975
 from footsim.fitting.problem import FitProblem
 from footsim.fitting.results import warnings_for
@@ -126,14 +126,19 @@ def test_a_leg_angle_column_is_the_model_input(tmp_path):
 
 def test_body_mass_off_by_5_percent_with_its_uncertainty(tmp_path):
     """A body mass 5 % high, stated with a 5 % standard uncertainty: the intervals hold the truth,
-    and the report says the mass dominates them."""
+    the report says the mass dominates them, and that the data fit far better with it one standard
+    uncertainty lower (the truth)."""
     t, force, contra, theta, v = running()
     mass = v["M_max"] + v["m_p"]
     path = _write(tmp_path / "run.csv", t, force, contra, theta)
     ident = footsim.identify(path, fit=FIT, mass=(1.05 * mass, 0.05 * mass), leg_angle_col="leg_deg")
     fixed = ident.to_dict()["fixed_inputs"]
+    rise = fixed["inputs"]["body_mass"].pop("data_chi2_rise_at_1sd")
     assert fixed["inputs"]["body_mass"] == {"value": pytest.approx(1.05 * mass), "standard_uncertainty":
                                             pytest.approx(0.05 * mass), "unit": "kg", "source": "given"}
+    # the truth lies one standard uncertainty below the mass given: the data fit far better there
+    assert rise["lower"] < -fixed_inputs.DATA_KNOWS_CHI2 < fixed_inputs.DATA_KNOWS_CHI2 < rise["higher"]
+    assert any(w.startswith("the body_mass") and "fit better" in w and "lower" in w for w in ident.result.warnings)
     dominated = [n for n, row in fixed["by_parameter"].items() if row["share_body_mass"] > 0.5]
     for n in FIT:
         ci = ident.intervals[n]
@@ -235,7 +240,6 @@ def test_the_other_plates_noise_widens_the_intervals_as_refits_scatter():
     from scipy.optimize import least_squares
 
     from footsim.fitting.problem import FitProblem
-    from footsim.fitting import fixed_inputs
     stance, v = _running_stance()
     (noise,) = [f for f in fixed_inputs.assumed([stance], v, True) if f.name == "other_plate_noise"]
     weight = simulation.body_weight(v)
@@ -289,9 +293,9 @@ def test_the_refits_go_as_far_as_the_shape_of_the_effect_needs(monkeypatch):
     parabola's."""
     from types import SimpleNamespace
 
-    from footsim.fitting import fixed_inputs
     shapes = {"linear": lambda d: np.array([0.1 * d]), "dip": lambda d: np.array([-0.5 * math.sin(math.pi * d)]),
               "tiny": lambda d: np.array([1e-4 * d + 1e-5 * d * d])}
+    curvature = {"linear": 50.0, "dip": 0.0, "tiny": 3.0}
     asked: dict[str, list[float]] = {k: [] for k in shapes}
 
     def shift(self, problem, z, start, step):
@@ -299,14 +303,17 @@ def test_the_refits_go_as_far_as_the_shape_of_the_effect_needs(monkeypatch):
         if abs(step) > 1:   # the chain: from the refit at +-1 on its side
             np.testing.assert_allclose(start, z + shapes[self.name](math.copysign(1.0, step)))
         note = "ended with E at a bound" if self.name == "dip" and step == -0.5 else None
-        return shapes[self.name](step), note
+        return shapes[self.name](step), note, 5.5 + 0.55 * curvature[self.name] * step * step + 0.55 * step
 
     monkeypatch.setattr(fixed_inputs.FixedInput, "shift", shift)
     monkeypatch.setattr(fixed_inputs.FixedInput, "slope",
                         lambda self, problem, z, solve: (shapes[self.name](1e-6) - shapes[self.name](-1e-6)) / 2e-6)
     fixed = [fixed_inputs.FixedInput(k, 1.0, 0.1, "-", "given", None) for k in shapes]
-    problem = SimpleNamespace(unknowns=SimpleNamespace(n_params=1))
+    # the optimum's |r|^2 is 11 over 10 degrees of freedom: s^2 1.1, cost 5.5
+    problem = SimpleNamespace(unknowns=SimpleNamespace(n_params=1), fast_residuals=lambda z: np.ones(11))
     e = fixed_inputs.effects(problem, np.zeros(1), np.eye(1), fixed, threads=1, noise_half=np.array([0.1]))
+    # the data's chi-square at -1 and +1 standard uncertainty: (2 cost - 11) / 1.1 = curvature -+ 1
+    np.testing.assert_allclose(e.rise, [[c - 1.0, c + 1.0] for c in curvature.values()])
     z95 = round(NORMAL_975, 6)
     assert sorted(asked["linear"]) == [-z95, -1.0, 1.0, z95]
     assert sorted(asked["dip"]) == [-z95, -1.0, -0.5, 0.5, 1.0, z95]
@@ -352,7 +359,6 @@ def test_the_zero_offsets_error_enters_as_the_refit_moves():
     """fixed_inputs.PlateOffset: the offset's standard error (here 3 N: the median of 100 unloaded
     samples of 24 N noise) moves the estimates as a refit with the fitted force that much lower does
     (linearised: within 10 % of the refit's shift, and in its direction), its reach the same on both sides."""
-    from footsim.fitting import fixed_inputs
     stance, v = _running_stance()
     names = ["K_T", "zeta"]
     res = identification.identify([stance], v, names, starts=[np.zeros(2)], threads=1, intervals="wald")

@@ -56,6 +56,11 @@ NORMAL_975 = 1.959963984540054
 interval uses the normal quantile."""
 DOMINANT_SHARE = 0.5
 """A fixed input dominates a parameter's interval above this share of its squared half-width."""
+DATA_KNOWS_CHI2 = 4.0
+"""Where the data fit worse by more than this (chi-square) with an input one standard uncertainty
+lower and higher, they alone know it to better than half its stated uncertainty, and its part of
+the intervals is wider than they allow; better by more than this on one side, they point there
+(a warning says which)."""
 PLATE_NOISE_DRAWS = 40
 """Monte Carlo draws of the other plate's noise (the half-widths' part from it to about 11 %)."""
 PLATE_NOISE_SEED = 0
@@ -109,11 +114,16 @@ class Effects:
     high: np.ndarray
     notes: tuple[tuple[int, str], ...] = ()
     """(input k, what): the refits that did not converge or ended at a bound (:data:`REFIT_NFEV`)."""
+    rise: np.ndarray | None = None
+    """(k, 2): how much worse the data fit (chi-square, in units of the optimum's reduced chi-square)
+    where input k is one standard uncertainty lower and higher (its refits at -1 and +1; NaN for an
+    input not refitted). Well above 1, the data know the input better than its stated uncertainty
+    (its part of the intervals is wider than they allow); below -1, they point to that side."""
 
     @classmethod
     def none(cls, n_z: int) -> Effects:
         """No fixed inputs."""
-        return cls(*(np.zeros((n_z, 0)) for _ in range(3)))
+        return cls(*(np.zeros((n_z, 0)) for _ in range(3)), rise=np.zeros((0, 2)))
 
     def sides(self) -> tuple[np.ndarray, np.ndarray]:
         """(n_z,) each: the inputs' reach below and above the estimate together, in quadrature."""
@@ -158,12 +168,14 @@ class FixedInput:
         return solve(0.5 * (r[0] - r[1]))
 
     def shift(self, problem: FitProblem, z: np.ndarray, start: np.ndarray,
-              step: float) -> tuple[np.ndarray, str | None]:
+              step: float) -> tuple[np.ndarray, str | None, float]:
         """(n_z,): the estimate's shift from the optimum ``z`` when the input moves by ``step``
-        standard uncertainties (signed), the refit started from ``start``; and what went wrong
-        with the refit (:func:`refit`), if anything."""
-        x, note = refit(problem.moved(*self.move(step * self.sd)), start, z)
-        return x - z, note
+        standard uncertainties (signed), the refit started from ``start``; what went wrong with the
+        refit (:func:`refit`), if anything; and the moved problem's cost at the refit (the data's
+        fit with the input there)."""
+        moved = problem.moved(*self.move(step * self.sd))
+        x, note = refit(moved, start, z)
+        return x - z, note, moved.fast_cost(x)
 
 
 @dataclass(frozen=True)
@@ -363,7 +375,7 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
     z = np.asarray(z, dtype=float)
     per_sd, low, high = (np.zeros((z.size, len(fixed))) for _ in range(3))
     if not fixed:
-        return Effects(per_sd, low, high)
+        return Effects(per_sd, low, high, rise=np.zeros((0, 2)))
     refitted = [k for k, f in enumerate(fixed) if f.sd > 0 and isinstance(f, FixedInput)]
     n = problem.unknowns.n_params
     U, S, Vt = np.linalg.svd(Jw, full_matrices=False)
@@ -373,12 +385,13 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
         return -(Vt[keep].T @ ((U[:, keep].T @ dr) / S[keep]))
 
     notes: list[tuple[int, str]] = []
+    costs: dict[tuple[int, float], float] = {}
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         def run(tasks: list[tuple[int, np.ndarray, float]]) -> dict[tuple[int, float], np.ndarray]:
             out = {}
-            for (k, _, d), (dz, note) in zip(tasks, pool.map(lambda t: fixed[t[0]].shift(problem, z, t[1], t[2]),
-                                                              tasks)):
-                out[(k, d)] = dz
+            for (k, _, d), (dz, note, cost) in zip(tasks, pool.map(
+                    lambda t: fixed[t[0]].shift(problem, z, t[1], t[2]), tasks)):
+                out[(k, d)], costs[(k, d)] = dz, cost
                 if note:
                     notes.append((k, f"{d:+.2f} standard uncertainties: {note}"))
             return out
@@ -406,7 +419,19 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
         else:
             per_sd[:, k] = f.effect(problem, z, solve)
             low[:, k] = high[:, k] = NORMAL_975 * np.abs(per_sd[:, k])
-    return Effects(per_sd, low, high, tuple(sorted(notes)))
+    return Effects(per_sd, low, high, tuple(sorted(notes)), _rises(problem, z, costs, len(fixed)))
+
+
+def _rises(problem: FitProblem, z: np.ndarray, costs: dict[tuple[int, float], float], k: int) -> np.ndarray:
+    """(k, 2): :attr:`Effects.rise` from the refits' costs at -1 and +1 standard uncertainty."""
+    rise = np.full((k, 2), np.nan)
+    if costs:
+        r = problem.fast_residuals(z)
+        s2 = float(r @ r) / max(r.size - z.size, 1)
+        for (j, d), cost in costs.items():
+            if abs(d) == 1.0:
+                rise[j, int(d > 0)] = (2.0 * cost - float(r @ r)) / s2
+    return rise
 
 
 def _parabola(points: dict, k: int, side: float, signed: bool = False) -> np.ndarray:

@@ -188,6 +188,15 @@ class FitResult:
                 "touchdown_deg": math.degrees(self.values["theta1_start"]),
                 "toe_off_deg": math.degrees(self.values["theta1_end"])}
 
+    def _input_json(self, k: int) -> dict:
+        """Fixed input ``k``'s entry of identified.json: its value and uncertainty, and for one
+        refitted, how much worse the data fit with it one standard uncertainty off."""
+        f, rise = self.intervals.fixed[k], self.intervals.fixed_effects.rise
+        out = f.json()
+        if rise is not None and np.all(np.isfinite(rise[k])):
+            out["data_chi2_rise_at_1sd"] = {"lower": float(rise[k, 0]), "higher": float(rise[k, 1])}
+        return out
+
     def fixed_contributions(self) -> dict:
         """identified.json's ``fixed_inputs``: each fixed input with its uncertainty, and per fitted
         parameter the shares of its squared 95 % half-width (Wald, in the fitting coordinate) from
@@ -208,7 +217,12 @@ class FitResult:
                 row[f"effect_per_sd_{f.name}"] = float(e.per_sd[i, k] * scale)
                 row[f"range95_{f.name}"] = [self._moved(i, -float(e.low[i, k])), self._moved(i, float(e.high[i, k]))]
             table[name] = row
-        return {"inputs": {f.name: f.json() for f in iv.fixed}, "by_parameter": table,
+        return {"inputs": {f.name: self._input_json(k) for k, f in enumerate(iv.fixed)}, "by_parameter": table,
+                "data_chi2_rise_at_1sd": "how much worse the data fit (chi-square, in units of the optimum's "
+                                         "reduced chi-square) with the input one standard uncertainty lower and "
+                                         "higher (its refits): well above 1, the data know it better than stated "
+                                         "and its part of the intervals is wider than they allow; below -1, they "
+                                         "point to that side",
                 "shares": "of each fitted parameter's squared 95 % half-width in its fitting coordinate: the "
                           "residual noise's (t quantile x standard error) and each fixed input's (the mean of "
                           "the squares of its reach below and above the estimate); they sum to 1",
@@ -414,6 +428,27 @@ def nuisance_bounds_json(res: FitResult, k: int) -> list[dict]:
             for b in res.nuisance_bounds if b["stance"] == k]
 
 
+def _data_knows(iv) -> list[str]:
+    """The warnings of the fixed inputs the data know better than stated, or point away from
+    (:data:`footsim.fitting.fixed_inputs.DATA_KNOWS_CHI2`; :attr:`~footsim.fitting.fixed_inputs.Effects.rise`)."""
+    out = []
+    rise, limit = iv.fixed_effects.rise, fixed_mod.DATA_KNOWS_CHI2
+    for k, f in enumerate(iv.fixed):
+        if rise is None or not np.all(np.isfinite(rise[k])):
+            continue
+        lo, hi = (float(x) for x in rise[k])
+        what = f"the {f.name} ({f.value:.4g} +- {f.sd:.3g} {f.unit}, {f.source})"
+        if min(lo, hi) < -limit:
+            side = "lower" if lo < hi else "higher"
+            out.append(f"{what}: the data fit better by {-min(lo, hi):.3g} in chi-square with it one standard "
+                       f"uncertainty {side}: the value given may be off (check it)")
+        elif min(lo, hi) > limit:
+            out.append(f"{what}: the data fit worse by {lo:.3g} and {hi:.3g} in chi-square with it one standard "
+                       f"uncertainty lower and higher: they know it to about {1.0 / math.sqrt(min(lo, hi)):.2g} of "
+                       "that uncertainty, and its part of the intervals is wider than they allow")
+    return out
+
+
 def warnings_for(res: FitResult) -> list[str]:
     """Warnings for a fit worse than the mean, for parameters that the data do not pin down, and for
     what the inputs assumed."""
@@ -472,6 +507,7 @@ def warnings_for(res: FitResult) -> list[str]:
         for k, what in iv.fixed_effects.notes:
             out.append(f"the refit with the {iv.fixed[k].name} moved by {what}: the intervals' reach on that side "
                        "may be understated")
+        out += _data_knows(iv)
     if res.com_m_s2 is not None:
         for k, s in enumerate(res.stances):
             lo, hi = res.com_bounds_m_s2[k]
