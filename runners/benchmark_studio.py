@@ -9,7 +9,7 @@ the server builds the next tab's page meanwhile), :data:`LOADS` tabs one after t
 of the first three (the first is Chromium's first visit, its scripts not yet in its cache), and of
 the tabs after the first; for each tab, where the time went in the page (:data:`LOAD_MARKS`: the
 HTML's first byte, the scripts run, the document received over the websocket, the first result
-shown). Latency: the K_T
+shown) and the CPU time of the server and of Chromium from the navigation to the first result. Latency: the K_T
 slider focused, one arrow key per change, from the key press to the changed peak force in the table
 and two animation frames after it (the plots painted), over ``--changes`` changes: p50 and p95.
 The same span is also timed inside the page (:data:`IN_PAGE`: from the keydown event to two
@@ -107,16 +107,19 @@ def run(changes: int = CHANGES) -> dict:
     if browser.missing():
         return {"studio_skipped": browser.missing()}
     with browser.studio() as server, browser.chromium() as context:
-        loads, spans, refused = [], [], []
+        loads, spans, load_cpu, refused = [], [], [], []
         for _ in range(LOADS):
             time.sleep(IDLE_S)
             page = context.new_page()
             refused += browser.offline(page)
             page.add_init_script(DOCUMENT_MARK)
+            before = _cpu(server.pid)
             t = time.perf_counter()
             page.goto(server.url)
             browser.wait_ready(page)
             loads.append(time.perf_counter() - t)
+            after = _cpu(server.pid)
+            load_cpu.append({k: 1e3 * (after[k] - before[k]) for k in ("server", "browser")})
             spans.append(_spans(page.evaluate(LOAD_MARKS)))
             page.close()
         time.sleep(IDLE_S)
@@ -151,6 +154,8 @@ def run(changes: int = CHANGES) -> dict:
         "studio_loads_s": loads,
         "studio_load_first_spans_ms": spans[0],
         "studio_load_later_spans_ms": {k: statistics.median(p[k] for p in spans[1:]) for k in spans[0]},
+        "studio_load_first_cpu_ms": load_cpu[0],
+        "studio_load_later_cpu_ms": {k: statistics.median(c[k] for c in load_cpu[1:]) for k in load_cpu[0]},
         "studio_external_requests": len(refused),
         "studio_server_cpu_ms_per_change": cpu["server"],
         "studio_browser_cpu_ms_per_change": cpu["browser"],
@@ -183,6 +188,8 @@ def table(r: dict) -> str:
         f"  each tab                {', '.join(f'{x:.2f}' for x in r['studio_loads_s'])} s",
         f"  where it went [ms]      {_spans_text(r['studio_load_first_spans_ms'])} (the first visit); "
         f"{_spans_text(r['studio_load_later_spans_ms'])} (median of the later tabs)",
+        f"  CPU per tab [ms]        {_spans_text(r['studio_load_first_cpu_ms'])} (the first visit); "
+        f"{_spans_text(r['studio_load_later_cpu_ms'])} (median of the later tabs; from the navigation to the first result)",
         f"  CPU per change          server {r['studio_server_cpu_ms_per_change']:.1f} ms, browser "
         f"{r['studio_browser_cpu_ms_per_change']:.1f} ms (Chromium; their sum bounds the latency on idle cores), "
         f"Playwright's driver {r['studio_driver_cpu_ms_per_change']:.1f} ms",

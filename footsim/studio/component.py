@@ -5,7 +5,7 @@ JavaScript, imported by the browser as it is.
         _esm = "export function render({ model }) { ... }"    # plain JavaScript, no TypeScript or JSX
 
 Panel's ``JSComponent`` translates its module in the browser with Sucrase (a TypeScript parser)
-before importing it, in every new tab: about 100 ms of a tab's main thread for the studio's four
+before importing it, in every new tab: about 100-120 ms of a tab's main thread for the studio's four
 components, and more on a browser's first visit, when Sucrase itself is not compiled yet
 (docs/studio.md). A module Panel holds for compiled (its ``bundle`` set, as for a ``panel compile``
 bundle) is imported as it is. The studio's modules are plain JavaScript already, so each

@@ -6,14 +6,11 @@
 
 The JavaScript comes from the installed Panel and Bokeh (nothing is fetched from the network).
 The page of the next tab is built ahead, in the background (:class:`Pages`): a new tab gets one
-at once. A new tab's HTML is that of a template session the server asks for itself once it
-listens (Panel's ``reuse_sessions="warm"``): the tab's own session is built while the browser
-loads the scripts, instead of before the HTML is sent (docs/studio.md).
+at once.
 """
 from __future__ import annotations
 
 import base64
-import logging
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -51,44 +48,23 @@ class Pages:
         self.preset, self.scheduler = preset, scheduler
         self._builder = ThreadPoolExecutor(1, thread_name_prefix="footsim-next-page")
         self._next: Future | None = None
-        self.prepare()
+        self._prepare()
 
     def _build(self):
         from footsim.studio.page import Page
         return Page(self.preset, self.scheduler)
 
-    def prepare(self) -> None:
-        """Build the next tab's page in the background (if none is built or being built)."""
+    def _prepare(self) -> None:
         if self._next is None:
             self._next = self._builder.submit(self._build)
 
     def tab(self):
         """The layout of a new tab (Panel calls this once per session)."""
         import panel as pn
-        from panel.io.resources import get_dist_path
         ahead, self._next = self._next, None
         page = ahead.result() if ahead is not None else self._build()
-        pn.state.onload(self.prepare)
-        doc = pn.state.curdoc
-        # Panel's stylesheets from the server, not its CDN: Panel sets this when it writes a
-        # session's HTML, which a tab's own session no longer is (the template's is)
-        doc.template_variables["dist_url"] = get_dist_path()
-        return page.serve(doc)
-
-
-async def _ask_template(url: str, pages: Pages, ready) -> None:
-    """The server's own first request: its session becomes the template whose HTML each new tab
-    gets (Panel keeps the first session of a page for that, never expired: it is no tab's own,
-    whose end must remove its upload); then the first tab's page is built ahead and ``ready``
-    is called with the URL."""
-    from tornado.httpclient import AsyncHTTPClient
-    try:
-        await AsyncHTTPClient().fetch(url, request_timeout=120)
-    except Exception as exc:   # the first tab's session is the template then (Panel's default)
-        logging.getLogger(__name__).warning("footsim studio: the template page was not built: %s", exc)
-    pages.prepare()
-    if ready is not None:
-        ready(url)
+        pn.state.onload(self._prepare)
+        return page.serve(pn.state.curdoc)
 
 
 def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None, scheduler: str | None = None,
@@ -106,7 +82,7 @@ def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None,
     scheduler : str, optional
         A Dask scheduler's address for the studies' surveys.
     ready : callable, optional
-        Called with the URL once the server listens and has its template page.
+        Called with the URL once the server listens.
 
     Raises
     ------
@@ -118,16 +94,15 @@ def serve(port: int = 8050, host: str = "127.0.0.1", preset: Path | None = None,
 
     script = base64.b64encode(FAST_PAINT.encode()).decode()
     pn.extension(notifications=False, js_files={"footsim-fast-paint": f"data:text/javascript;base64,{script}"})
-    pn.config.reuse_sessions = "warm"
     origin = ["*"] if host not in ("127.0.0.1", "localhost") else [f"127.0.0.1:{port}", f"localhost:{port}"]
-    pages = Pages(preset, scheduler)
     try:
-        server = pn.serve({"/": pages.tab}, port=port, address=host, show=False,
+        server = pn.serve({"/": Pages(preset, scheduler).tab}, port=port, address=host, show=False,
                           title=TITLE, websocket_origin=origin, start=False,
                           websocket_max_message_size=2 * LIMIT_BYTES, max_buffer_size=2 * LIMIT_BYTES)
     except OSError as exc:
         raise InputError(f"$host {host} $port {port}: cannot listen there: {exc.strerror or exc}") from None
     from footsim.studio import jobs
     threading.Thread(target=jobs.warm_up, daemon=True, name="footsim-jobs-warm-up").start()
-    server.io_loop.add_callback(_ask_template, f"http://{host}:{port}/", pages, ready)
+    if ready is not None:
+        ready(f"http://{host}:{port}/")
     server.io_loop.start()
