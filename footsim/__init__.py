@@ -172,7 +172,8 @@ def identify(recordings: str | Path | list, params: str | Path | dict | None = N
     mass, side, stance, time_col, force_col, contra_col : optional
         Per recording, one value for all or a dict {path or file name: value}: body mass [kg]
         (default estimated from whole strides; ``(kg, standard uncertainty kg)`` states its
-        uncertainty, default 1 % of a given mass, 2 % of an estimated one), prosthetic side ("left" or "right"), stance
+        uncertainty, default 1 % of a given mass, 2 % of an estimated one; the mass is fitted with
+        it as a prior, and 0 holds it exactly), prosthetic side ("left" or "right"), stance
         (1-based number or "all", the default), the time, force and other side's force columns.
     zero, lowpass, contra_lowpass, resample : optional
         Per recording as above, what is done to it before fitting

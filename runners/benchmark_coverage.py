@@ -12,7 +12,8 @@ template's stretched in time by a factor drawn from 1 +- 3 % (uniform), so that 
 from the template is not the truth's. The body mass and m_p of the truth are drawn from their
 stated uncertainties (56 kg +- 1 %, 2.0 kg +- 0.2 kg, normal) and the fit is given the nominal
 values with those standard uncertainties, as a user states them (``mass=(kg, sd)``,
-``uncertain={"m_p": (kg, sd)}``); the leg angle is fitted (the default). The fit is what a user
+``uncertain={"m_p": (kg, sd)}``: the body mass fitted with its prior, m_p refitted over its
+uncertainty); the leg angle is fitted (the default). The fit is what a user
 gets: footsim.identify of the recording written as a CSV, E, K_T, K_theta and zeta, the robust
 start, automatic intervals. RK4 step 0.2 ms for truth and fit alike (the preset's is 0.1 ms): to
 stay affordable, as tests/test_intervals.py.
@@ -244,8 +245,9 @@ def _effects_table(r: dict) -> str:
     return ("\nThe fixed inputs' effects: the estimate's shift in its fitting coordinate (ln for these parameters) "
             "when the value given to the fit lies one standard uncertainty above the truth. Measured: minus the slope "
             "of the errors on the drawn body mass and m_p over the draws (least squares, both at once; +- its standard "
-            "error); reported: the median of the fits' effects (identified.json's `effect_per_sd_*`, the secant of refits "
-            "at -1 and +1 standard uncertainty, relative). Alike when the propagation is right.\n\n"
+            "error); reported: the median of the fits' effects (identified.json's `effect_per_sd_*`, relative: for the "
+            "body mass, fitted with its prior, the joint covariance's C[:, j] / s^2; for m_p the secant of refits at -1 "
+            "and +1 standard uncertainty). Alike when the propagation is right.\n\n"
             "| gait | parameter | body mass: measured | reported | m_p: measured | reported |\n"
             "| --- | --- | --- | --- | --- | --- |\n" + "\n".join(rows) + "\n")
 

@@ -67,7 +67,7 @@ def test_import_footsim_is_light():
 
 def test_identify_returns_the_identification(tmp_path):
     """Values, 95 % intervals and R^2 as identified.json holds them, to_dict() that file's dict (the
-    body mass known exactly, a standard uncertainty of 0 kg: no refits for it)."""
+    body mass known exactly, a standard uncertainty of 0 kg: not fitted)."""
     values = footsim.load_params(zeta=0.5)
     write_csv(tmp_path / "soft.csv", footsim.simulate("walk", values))
     ident = footsim.identify(tmp_path / "soft.csv", fit="zeta", mass=(values["M_max"] + values["m_p"], 0.0),

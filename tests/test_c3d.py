@@ -226,7 +226,7 @@ def test_force_not_finite(tmp_path: Path) -> None:
 
 
 def test_identify_c3d_equals_mot(tmp_path: Path, command) -> None:
-    """The body mass known exactly (KG:0): no refits for its uncertainty, which is not the point here."""
+    """The body mass known exactly (KG:0): not fitted, which is not the point here."""
     rec, mass = synthetic()
     reports = {}
     for path in (two_plates(tmp_path / "walk.c3d", rec), write_mot(tmp_path / "walk.mot", rec)):

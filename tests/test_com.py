@@ -80,7 +80,7 @@ def test_zero_amplitudes_are_the_papers_model() -> None:
 def test_round_trip_and_the_default_unchanged(tmp_path: Path) -> None:
     """Through footsim.identify: the true amplitudes inside their 95 % intervals and the fit
     within its noise; without ``com`` no amplitude is fitted and the force lacks the motion (the
-    body mass known exactly: no refits for its uncertainty, which is not the subject here)."""
+    body mass known exactly: not fitted, which is not the subject here)."""
     data = write_csv(tmp_path / "walk.csv")
     extended = footsim.identify(data, fit="K_T,zeta", mass=(mass(), 0.0), com=1, intervals="wald").to_dict()
     (stance,) = extended["stances_used"]

@@ -234,7 +234,7 @@ def test_a_mass_at_odds_with_the_force_is_warned(tmp_path: Path) -> None:
 
 def test_r2_below_zero_is_flagged(tmp_path: Path) -> None:
     rec, mass = synthetic()
-    # a child's walk read with an adult's mass (known exactly: no refits for its uncertainty): the force is
+    # a child's walk read with an adult's mass (known exactly: not fitted): the force is
     # 40 % of what the mass says
     path = write_csv(tmp_path / "child.csv", rec.time, 0.4 * rec.force, 0.4 * rec.contra)
     out = tmp_path / "o"

@@ -6,6 +6,8 @@ the identification fits) and get Gaussian noise of 1 % of the peak force.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 from functools import cache
 
@@ -98,15 +100,17 @@ def test_converges_from_a_wrong_preset(factor: float) -> None:
 
 def test_exact_jacobian_matches_central_differences() -> None:
     """Every column: the exact sensitivities (m_p with M_max = body mass - m_p), the heel-strike
-    shift's (exact too), and the differences for the duration and the touchdown velocity."""
+    shift's (exact too), and the differences for the duration, the touchdown velocity and the body
+    mass fitted with its prior (M_max follows it; the weight share's part: test_stance_windows)."""
     rec, _ = recording(1100, 1, 3)
     stances, _ = stance_windows.build(rec, start_values(), mass(), "1", len(NAMES))
+    stances = [replace(s, mass_sd_kg=0.01 * mass()) for s in stances]
     problem = identification.FitProblem(stances, truth(), NAMES + ["m_p"], load())
-    assert problem.unknowns.n_z == 5 + 3
+    assert problem.unknowns.n_z == 5 + 3 + 1
     z = problem.start(np.zeros(5))
-    z[5], z[6] = 0.3, -0.2      # 0.3 ms later start, 0.2 ms shorter stance
+    z[5], z[6], z[8] = 0.3, -0.2, 0.4      # 0.3 ms later start, 0.2 ms shorter stance, 0.4 sd heavier
     _, J = problem.simulate(z)
-    labels = problem.names + ["shift", "duration", "v0"]
+    labels = problem.names + ["shift", "duration", "v0", "body mass"]
     for i, name in enumerate(labels):
         h = 1e-6 if i < 5 else 1e-4
         zp, zm = z.copy(), z.copy()

@@ -5,8 +5,8 @@ traceback, and no output folder. The full run runs the script in a fresh interpr
 other cases call the command's main in this process as the script does (cli: its exit status,
 stdout and stderr; an uncaught exception fails the test), which spares each an interpreter's
 start-up and imports. Where a test is about something else than the intervals, the body mass is
-given exactly (``--mass KG:0``, the synthetic recording's own): the fit then makes no refits for
-the mass's uncertainty (the full run, the round trip and test_trust.py make them).
+given exactly (``--mass KG:0``, the synthetic recording's own): the fit then does not fit the mass
+(the full run, the round trip and test_trust.py do).
 """
 from __future__ import annotations
 

@@ -8,8 +8,8 @@ other options refused naming them; the same rows from a real Dask LocalCluster o
 The command runs in this process (the ``command`` fixture, as runners/identify.py calls it) but where
 a real process is the point: the interrupted run (a real SIGINT) and the unreachable scheduler (its
 whole stderr). The recordings' body mass is given
-exactly (``--mass KG:0``, the mass they were simulated with): the fits make no refits for its
-uncertainty (test_trust.py's subject), a third of the time of each.
+exactly (``--mass KG:0``, the mass they were simulated with): the fits do not fit it
+(test_trust.py's subject).
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The runtime stands on generated/ alone: simulating and identifying import neither SymPy, CasADi
 nor derive/ (checked in one fresh interpreter; this test process has imported them for others). The
-body mass is given exactly: the refits for its uncertainty are not the subject (7 s of the test)."""
+body mass is given exactly: fitting it is not the subject."""
 from __future__ import annotations
 
 import json

@@ -260,3 +260,20 @@ def test_the_duration_change_is_held_to_the_detected_toe_off():
     off_by_ms = 1e3 * (truth()["T"] - stance.duration_s)
     assert abs(held.duration_change_ms[0] - off_by_ms) < 2.0 and abs(held.value[2] / truth()["K_theta"] - 1) < 0.03
     assert abs(free.duration_change_ms[0] - off_by_ms) > 4.0 and abs(free.value[2] / truth()["K_theta"] - 1) > 0.03
+
+
+def test_a_stance_at_another_body_mass_is_the_one_built_there() -> None:
+    """A fitted body mass moves the measured weight share with it, ``1 - F_contra / (m g)``: the
+    stance built at the given mass and moved to another is the stance built at that other mass
+    (outside the completed spans, which are the template's; here the other foot leaves its plate
+    from 70 % of the stance), and its mass sets M_max."""
+    rec, hs = walking()
+    contra = np.where(rec.time > hs + 0.7 * truth()["T"], 0.0, rec.contra)
+    (given,), _ = stance_windows.build(with_contra(rec, contra), values(), mass())
+    (there,), _ = stance_windows.build(with_contra(rec, contra), values(), 1.03 * mass())
+    moved = given.at_mass(1.03 * mass())
+    assert given.completion and np.array_equal(moved.share_completed, there.share_completed)
+    free = ~moved.share_completed
+    np.testing.assert_allclose(moved.share_unclipped[free], there.share_unclipped[free], atol=1e-12)
+    np.testing.assert_allclose(moved.share, np.where(free, there.share, given.share), atol=1e-12)
+    assert moved.body_mass_kg == 1.03 * mass() and given.at_mass(mass()) is given

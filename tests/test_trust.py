@@ -90,6 +90,15 @@ def test_the_leg_angle_fitted_per_stance_recovers_a_running_foot():
     assert len(ridge) == 1 and "the leg angle was fitted" in ridge[0] and "$leg_angle_col" in ridge[0]
     assert not any("the leg angle was fitted" in w
                    for w in warnings_for(replace(fitted, correlation=corr, leg_angle_deg=None)))
+    # a running stance with its leg angle fitted says that its intervals may fall short, whatever the correlation
+    assert sum("a running stance, and its leg angle was fitted" in w for w in fitted.warnings) == 1
+    # a smooth contact law far from the sharp one at the optimum (a chattering contact) is named
+    chatter = dict(fitted.smoothing, max_abs_difference_N=126.0, max_difference_pct_of_peak=16.0,
+                   where={"time_after_heel_strike_s": 0.022})
+    assert fitted.smoothing["max_difference_pct_of_peak"] < 1.0
+    assert not any("smooth contact law" in w for w in fitted.warnings)
+    assert any("differs from the paper's sharp one by 126 N (16 % of the peak) at 0.022 s" in w
+               for w in warnings_for(replace(fitted, smoothing=chatter)))
 
 
 def _write(path: Path, t, force, contra, theta, unit="deg") -> Path:
@@ -124,27 +133,24 @@ def test_a_leg_angle_column_is_the_model_input(tmp_path):
         footsim.identify(tmp_path / "bare.csv", fit=FIT, mass=mass, leg_angle_col="leg")
 
 
-def test_body_mass_off_by_5_percent_with_its_uncertainty(tmp_path):
-    """A body mass 5 % high, stated with a 5 % standard uncertainty: the intervals hold the truth,
-    the report says the mass dominates them, and that the data fit far better with it one standard
-    uncertainty lower (the truth)."""
+def test_a_body_mass_5_percent_high_is_fitted_back_with_a_warning(tmp_path):
+    """A body mass given 5 % high (58.8 kg for 56 kg, the default 1 % standard uncertainty): fitted
+    with it as a prior, the data place it within 0.5 kg of the truth, a warning says the value given
+    may be off, and every interval holds the truth (held fixed, the mass had carried E +398 % and
+    K_theta -97 %)."""
     t, force, contra, theta, v = running()
     mass = v["M_max"] + v["m_p"]
     path = _write(tmp_path / "run.csv", t, force, contra, theta)
-    ident = footsim.identify(path, fit=FIT, mass=(1.05 * mass, 0.05 * mass), leg_angle_col="leg_deg")
-    fixed = ident.to_dict()["fixed_inputs"]
-    rise = fixed["inputs"]["body_mass"].pop("data_chi2_rise_at_1sd")
-    assert fixed["inputs"]["body_mass"] == {"value": pytest.approx(1.05 * mass), "standard_uncertainty":
-                                            pytest.approx(0.05 * mass), "unit": "kg", "source": "given"}
-    # the truth lies one standard uncertainty below the mass given: the data fit far better there
-    assert rise["lower"] < -fixed_inputs.DATA_KNOWS_CHI2 < fixed_inputs.DATA_KNOWS_CHI2 < rise["higher"]
-    assert any(w.startswith("the body_mass") and "fit better" in w and "lower" in w for w in ident.result.warnings)
-    dominated = [n for n, row in fixed["by_parameter"].items() if row["share_body_mass"] > 0.5]
+    ident = footsim.identify(path, fit=FIT, mass=1.05 * mass, leg_angle_col="leg_deg")
+    entry = ident.to_dict()["fixed_inputs"]["inputs"]["body_mass"]
+    assert entry["value"] == pytest.approx(1.05 * mass) and entry["standard_uncertainty"] == pytest.approx(0.0105 * mass)
+    assert entry["estimate"] == pytest.approx(mass, abs=0.5) and entry["pull_sd"] < -fixed_inputs.PULL_SDS
+    assert entry["estimate_standard_uncertainty"] < 0.5 * entry["standard_uncertainty"]
+    assert any(w.startswith("the body_mass given") and "below it: the value given may be off" in w
+               for w in ident.result.warnings)
     for n in FIT:
         ci = ident.intervals[n]
-        assert (ci is not None and ci[0] <= v[n] <= ci[1]) or n in dominated, n
-    assert dominated and all(any(w.startswith(f"{n}: the body_mass") for w in ident.result.warnings)
-                             for n in dominated)
+        assert ci is not None and ci[0] <= v[n] <= ci[1], n
 
 
 def test_the_contribution_table_sums_to_one_and_widens_the_wald_half_width():
@@ -280,7 +286,10 @@ def test_an_assumed_leg_angle_and_a_completed_share_have_their_stated_uncertaint
     preset = {f.name: f for f in from_files.prepare(opts, fit=FIT, leg_angle="preset").fixed}
     assert preset["theta1_start"].sd == pytest.approx(math.radians(3.0))
     assert preset["theta1_end"].value == pytest.approx(params.load(None)["theta1_end"])
-    assert "other_plate_noise" in preset and "body_mass" in preset
+    assert "other_plate_noise" in preset and "body_mass" not in preset   # fitted with its prior:
+    job = from_files.prepare(opts, fit=FIT, leg_angle="preset")
+    assert [(s.mass_sd_kg, s.mass_sd_source) for s in job.stances] == [
+        (pytest.approx(0.01 * (v["M_max"] + v["m_p"])), "default: 1 % of a given mass")]
     fitted = {f.name for f in from_files.prepare(opts, fit=FIT, leg_angle="fit").fixed}
     assert "theta1_start" not in fitted and "other_plate_noise" in fitted
 

@@ -39,10 +39,11 @@ print(f"{path.name}: {recording.time.size} samples at {1 / (recording.time[1] - 
 
 # %%
 # The force, the other foot's force and the leg angle are the file's columns (``leg_angle_col``:
-# degrees by its name); the body mass is given (``mass`` [kg], known to 1 % by default); without it
-# footsim estimates it from whole strides, which this single stance does not have. Without a leg
-# angle the fit fits one per stance, at touchdown and at toe-off: then the body mass's 1 % carries
-# K_T's interval up to its bound here (:doc:`../identification`, "What is fitted, what is assumed").
+# degrees by its name); the body mass is given (``mass`` [kg], known to 1 % by default, and fitted
+# within that: the force knows it better, here to 0.03 kg); without it footsim estimates it from
+# whole strides, which this single stance does not have. Without a leg angle the fit fits one per
+# stance, at touchdown and at toe-off, and K_T's interval widens from [211, 227] to [195, 238] kN/m
+# here (:doc:`../identification`, "What is fitted, what is assumed").
 result = footsim.identify(path, fit="K_T,zeta", force_col="force_N", contra_col="contra_force_N",
                           leg_angle_col="theta1_deg", mass=truth["M_max"] + truth["m_p"])
 print(result)

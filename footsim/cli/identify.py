@@ -37,9 +37,10 @@ The leg angle theta1 comes from the recording's column (``--leg-angle-col``) or 
 and ankle markers (``--shank-markers``); without one each
 stance's leg angle at touchdown and at toe-off is fitted (``--leg-angle fit``, the default; theta1
 linear between them) or the preset's is assumed (``--leg-angle preset``). ``--mass 72.6:0.5`` gives
-the body mass's standard uncertainty (default 1 % of a given mass, 2 % of an estimated one) and
-``--uncertain m_p=1.2:0.2`` that of a fixed parameter: both widen the intervals, and the table says
-how much of each interval each one makes. So do what the fit assumes: the other plate's noise
+the body mass's standard uncertainty (default 1 % of a given mass, 2 % of an estimated one): the
+mass is fitted with it as a prior. ``--uncertain m_p=1.2:0.2`` gives that of a fixed parameter,
+which widens the intervals; the table says how much of each interval each one makes. So do what
+the fit assumes: the other plate's noise
 (measured on it), a weight share completed from the walking template (+-0.1) and an assumed leg
 angle (+-3 deg at touchdown and at toe-off).
 
@@ -74,7 +75,8 @@ def parser() -> argparse.ArgumentParser:
                    help="CSV, OpenSim .mot/.sto or C3D files with time [s] and vertical GRF [N]")
     for flag, value, text in (
             ("--mass", "KG[:SD]", "body mass [kg] and its standard uncertainty [kg] (default 1 %% of a given "
-                                  "mass); without it estimated from whole strides (2 %%)"),
+                                  "mass), fitted with them as a prior; without it estimated from whole "
+                                  "strides (2 %%)"),
             ("--side", "SIDE", "prosthetic side, left or right (default: right / first plate)"),
             ("--stance", "K", "stance number (1-based) or 'all' (default)"),
             ("--time-col", "C", "time column (name or 0-based index)"),

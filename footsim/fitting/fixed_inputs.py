@@ -22,6 +22,13 @@ uncertainty: walking, the body mass 1 % high or low moved one walk's ln K_theta 
 input, for the report. :mod:`footsim.fitting.intervals` adds ``eff.low`` and ``eff.high`` in
 quadrature to each side of an interval, the inputs independent.
 
+A body mass with a stated uncertainty is not held fixed but fitted, with that uncertainty as a
+prior (a residual row, :mod:`footsim.fitting.problem`): the data know it better than a scale
+does (one walk's chi-square rose by 80-110 with the mass 1 % off). A :class:`FittedInput` reports
+it: its part of each interval is already in the joint fit's covariance ``C`` (the estimate's
+shift per standard uncertainty of the value given is ``C[:, j] / s^2``, its squared part of the
+half-width ``t^2 C[:, j]^2 / s^2``), so it does not widen them again (``Effects.widens``).
+
 What the fit assumes of its own is added by :func:`assumed` (``identification.identify`` does): the
 other plate's noise (:class:`PlateNoise`: white noise of the standard deviation measured on that
 plate, propagated by Monte Carlo draws through the linearised least squares at the estimate,
@@ -36,6 +43,7 @@ import math
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -61,6 +69,9 @@ DATA_KNOWS_CHI2 = 4.0
 lower and higher, they alone know it to better than half its stated uncertainty, and its part of
 the intervals is wider than they allow; better by more than this on one side, they point there
 (a warning says which)."""
+PULL_SDS = 3.0
+"""A fitted input (a body mass) the data place further than this many of its standard
+uncertainties from the value given is a warning: the value given may be off."""
 PLATE_NOISE_DRAWS = 40
 """Monte Carlo draws of the other plate's noise (the half-widths' part from it to about 11 %)."""
 PLATE_NOISE_SEED = 0
@@ -114,6 +125,8 @@ class Effects:
     high: np.ndarray
     notes: tuple[tuple[int, str], ...] = ()
     """(input k, what): the refits that did not converge or ended at a bound (:data:`REFIT_NFEV`)."""
+    widens: np.ndarray | None = None
+    """(k,) bool: input k widens the intervals (False: a :class:`FittedInput`, already in them; None: all do)."""
     rise: np.ndarray | None = None
     """(k, 2): how much worse the data fit (chi-square, in units of the optimum's reduced chi-square)
     where input k is one standard uncertainty lower and higher (its refits at -1 and +1; NaN for an
@@ -125,9 +138,15 @@ class Effects:
         """No fixed inputs."""
         return cls(*(np.zeros((n_z, 0)) for _ in range(3)), rise=np.zeros((0, 2)))
 
+    def widening(self) -> np.ndarray:
+        """(k,) bool: the inputs that widen the intervals (:attr:`widens`)."""
+        return np.ones(self.low.shape[1], bool) if self.widens is None else np.asarray(self.widens, bool)
+
     def sides(self) -> tuple[np.ndarray, np.ndarray]:
-        """(n_z,) each: the inputs' reach below and above the estimate together, in quadrature."""
-        return np.sqrt(np.sum(self.low ** 2, axis=1)), np.sqrt(np.sum(self.high ** 2, axis=1))
+        """(n_z,) each: the reach below and above the estimate of the inputs that widen the
+        intervals, together, in quadrature."""
+        w = self.widening()
+        return np.sqrt(np.sum(self.low[:, w] ** 2, axis=1)), np.sqrt(np.sum(self.high[:, w] ** 2, axis=1))
 
 
 @dataclass(frozen=True)
@@ -144,9 +163,9 @@ class FixedInput:
         Its unit.
     source : str
         Where the uncertainty comes from ("given", or the default and why).
-    move : callable
+    move : callable or None
         ``move(delta)`` -> (stances, values): what the fit runs with when the input is at
-        ``value + delta``.
+        ``value + delta`` (None for an input known exactly, ``sd`` 0: never moved).
     """
 
     name: str
@@ -154,7 +173,7 @@ class FixedInput:
     sd: float
     unit: str
     source: str
-    move: Callable[[float], tuple[list[StanceWindow], dict[str, float]]]
+    move: Callable[[float], tuple[list[StanceWindow], dict[str, float]]] | None
 
     advice = "know it better, or fit it"
 
@@ -176,6 +195,56 @@ class FixedInput:
         moved = problem.moved(*self.move(step * self.sd))
         x, note = refit(moved, start, z)
         return x - z, note, moved.fast_cost(x)
+
+
+def body_mass_label(source: str, several: bool) -> str:
+    """How the report names a recording's body mass: "body_mass", with ``several`` recordings
+    "body_mass[FILE NAME]"."""
+    return f"body_mass[{Path(source).name}]" if several else "body_mass"
+
+
+@dataclass(frozen=True)
+class FittedInput:
+    """An input fitted with its stated uncertainty as a prior (module docstring): a body mass.
+
+    Parameters
+    ----------
+    name : str
+        "body_mass" (with several recordings, it names its file).
+    value, sd : float
+        The value given and its standard uncertainty, in ``unit``.
+    unit : str
+        Its unit.
+    source : str
+        Where the uncertainty comes from.
+    index : int
+        Its entry of ``z`` (in standard uncertainties from ``value``).
+    """
+
+    name: str
+    value: float
+    sd: float
+    unit: str
+    source: str
+    index: int
+
+    advice = "know it better"
+
+    def json(self) -> dict:
+        return {"value": self.value, "standard_uncertainty": self.sd, "unit": self.unit, "source": self.source,
+                "fitted": "with the value and standard uncertainty as a prior"}
+
+    def estimate(self, z: np.ndarray, std_z: np.ndarray) -> tuple[float, float, float]:
+        """The fitted value, its standard uncertainty (in ``unit``) and its pull from the value given
+        (in standard uncertainties) at ``z`` (``std_z``: the coordinates' standard errors)."""
+        d = float(z[self.index])
+        return self.value + d * self.sd, float(std_z[self.index]) * self.sd, d
+
+    def effect(self, cov: np.ndarray, s2: float, q: float) -> tuple[np.ndarray, np.ndarray]:
+        """(n_z,) each: the estimates' shift per standard uncertainty of the value given, ``C[:, j] /
+        s^2``, and its 95 % part of each half-width, ``q |C[:, j]| / s`` (module docstring)."""
+        c = np.where(np.isfinite(cov[:, self.index]), cov[:, self.index], 0.0)
+        return c / s2, q * np.abs(c) / math.sqrt(s2)
 
 
 @dataclass(frozen=True)
@@ -366,14 +435,17 @@ def refit(problem: FitProblem, z0: np.ndarray, z: np.ndarray) -> tuple[np.ndarra
 
 
 def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, threads: int = 2,
-            noise_half: np.ndarray | None = None) -> Effects:
+            noise_half: np.ndarray | None = None, cov: np.ndarray | None = None, s2: float = 1.0,
+            q: float = NORMAL_975) -> Effects:
     """What each fixed input does to the fitted coordinates at the optimum ``z`` (module docstring):
     the refits of a :class:`FixedInput` (in ``threads``; ``noise_half``, the noise's 95 % half-width
     of each coordinate, decides what is negligible), the linearised Monte Carlo of
-    :class:`PlateNoise` (``Jw`` the weighted Jacobian at ``z``); nothing for an input without
-    uncertainty."""
+    :class:`PlateNoise` (``Jw`` the weighted Jacobian at ``z``), a :class:`FittedInput`'s part of
+    the joint covariance ``cov`` (``s2`` the reduced chi-square, ``q`` the t quantile); nothing for
+    an input without uncertainty."""
     z = np.asarray(z, dtype=float)
     per_sd, low, high = (np.zeros((z.size, len(fixed))) for _ in range(3))
+    widens = np.array([not isinstance(f, FittedInput) for f in fixed], bool)
     if not fixed:
         return Effects(per_sd, low, high, rise=np.zeros((0, 2)))
     refitted = [k for k, f in enumerate(fixed) if f.sd > 0 and isinstance(f, FixedInput)]
@@ -411,7 +483,10 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
     for k, f in enumerate(fixed):
         if f.sd <= 0:
             continue
-        if k in refitted:
+        if isinstance(f, FittedInput):
+            per_sd[:, k], low[:, k] = f.effect(cov, s2, q)
+            high[:, k] = low[:, k]
+        elif k in refitted:
             both = np.vstack([dz for (j, _), dz in points.items() if j == k])
             per_sd[:, k] = 0.5 * (points[(k, 1.0)] - points[(k, -1.0)])
             low[:, k] = np.maximum(-both.min(axis=0), 0.0)
@@ -419,7 +494,7 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
         else:
             per_sd[:, k] = f.effect(problem, z, solve)
             low[:, k] = high[:, k] = NORMAL_975 * np.abs(per_sd[:, k])
-    return Effects(per_sd, low, high, tuple(sorted(notes)), _rises(problem, z, costs, len(fixed)))
+    return Effects(per_sd, low, high, tuple(sorted(notes)), widens, _rises(problem, z, costs, len(fixed)))
 
 
 def _rises(problem: FitProblem, z: np.ndarray, costs: dict[tuple[int, float], float], k: int) -> np.ndarray:
@@ -456,10 +531,14 @@ def _bent(points: dict, slope: np.ndarray, k: int, n: int, half: np.ndarray | No
 
 def shares(noise_half: np.ndarray, effects: Effects) -> tuple[np.ndarray, np.ndarray]:
     """Per fitted coordinate: the half-width ``sqrt(noise_half^2 + sum_k (low_ik^2 + high_ik^2) / 2)``
-    (each input's two sides averaged) and (n, 1 + k) the shares of its square (the residual noise's
-    first, then each input's), which sum to 1."""
-    parts = np.column_stack([noise_half ** 2, 0.5 * (effects.low ** 2 + effects.high ** 2)])
-    total = np.sum(parts, axis=1)
+    over the inputs that widen it (each input's two sides averaged; a fitted input's part is in
+    ``noise_half``, the joint fit's, and is taken out of the noise's share) and (n, 1 + k) the
+    shares of its square (the residual noise's first, then each input's), which sum to 1."""
+    inputs = 0.5 * (effects.low ** 2 + effects.high ** 2)
+    w = effects.widening()
+    noise = np.maximum(noise_half ** 2 - np.sum(inputs[:, ~w], axis=1), 0.0)
+    parts = np.column_stack([noise, inputs])
+    total = noise_half ** 2 + np.sum(inputs[:, w], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.sqrt(total), np.where(np.isfinite(total[:, None]) & (total[:, None] > 0), parts / total[:, None],
                                         np.nan)

@@ -163,12 +163,15 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
         values[name] = float(value)
     coordinates.coordinates(names, dict(values, v_impact=values.get("v_impact", values["v0"])), ranges)
     end = stance_windows.END_FRACTION if end_fraction is None else end_fraction
-    reports, stances, masses = [], [], []
+    reports, stances, masses, groups = [], [], [], []
     for f, rec in recs.items():
         mass, mass_source = body_mass(rec, opts[f].mass, values["g"])
         effective_mass_max(mass, values, f)
+        sd, why = _mass_sd(f, opts[f], mass, values)
         found, skipped = _stances(rec, opts[f], values, mass, len(names), end)
+        found = [replace(s, mass_sd_kg=sd, mass_sd_source=why) for s in found]
         stances += found
+        groups.append(found)
         masses.append(mass)
         plateau = plateau_warning(rec, numbered(rec.time, rec.force, rec.path)[0], mass, values["g"])
         reports.append(_file_report(rec, opts[f], mass, mass_source, found, skipped, plateau))
@@ -181,7 +184,7 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     kinds = {recs[f].leg.kind for f in recs if recs[f].leg is not None}
     source = (" and ".join(LEG_SOURCES[k] for k in sorted(kinds)) if all(given) else
               "fitted" if leg_angle == "fit" else "preset")
-    fixed = _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain or {})
+    fixed = _fixed_inputs(recs, groups, values, masses, uncertain or {})
     from footsim.fitting.fixed_inputs import assumed
     fixed += assumed(stances, values, source == "fitted", fixed)
     return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics,
@@ -204,48 +207,46 @@ def _stances(rec, o: RecordingOptions, values: dict, mass: float, n_fitted: int,
     return out, skipped
 
 
-def _fixed_inputs(recs, opts, values, masses, reports, names, end, uncertain) -> list:
-    """The fixed inputs with their uncertainty: each recording's body mass (its ``mass_sd``, else
-    1 % of a given mass and 2 % of an estimated one), the ``uncertain`` parameters and each
-    recording's zero offset where it was subtracted (:class:`footsim.fitting.fixed_inputs.PlateOffset`)."""
-    from footsim.fitting.fixed_inputs import (ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, NORMAL_975, FixedInput,
-                                              PlateOffset)
+def _mass_sd(f: str, o: RecordingOptions, mass: float, values: dict) -> tuple[float, str]:
+    """A recording's body mass's standard uncertainty [kg] and where it comes from: its ``mass_sd``,
+    else 1 % of a given mass and 2 % of an estimated one; refused where its 95 % range reaches the
+    foot's mass m_p."""
+    from footsim.fitting.fixed_inputs import ESTIMATED_MASS_SD_FRACTION, MASS_SD_FRACTION, NORMAL_975
+    if o.mass_sd is not None:
+        sd, why = float(o.mass_sd), "given"
+    elif o.mass is not None:
+        sd, why = MASS_SD_FRACTION * mass, f"default: {100 * MASS_SD_FRACTION:g} % of a given mass"
+    else:
+        sd, why = (ESTIMATED_MASS_SD_FRACTION * mass,
+                   f"default: {100 * ESTIMATED_MASS_SD_FRACTION:g} % of a mass estimated from the recording")
+    if mass - NORMAL_975 * sd <= values["m_p"]:
+        raise InputError(f"{f}: $mass {mass:g}:{sd:g}: its 95 % range reaches {mass - NORMAL_975 * sd:.3g} "
+                         f"kg, not above the foot's m_p {values['m_p']:g} kg")
+    return sd, why
+
+
+def _fixed_inputs(recs, groups, values, masses, uncertain) -> list:
+    """The fixed inputs with their uncertainty: a body mass known exactly (standard uncertainty 0;
+    one with an uncertainty is fitted, ``StanceWindow.mass_sd_kg``), the ``uncertain`` parameters
+    and each recording's zero offset where it was subtracted
+    (:class:`footsim.fitting.fixed_inputs.PlateOffset`); ``groups``: each recording's stances."""
+    from footsim.fitting.fixed_inputs import FixedInput, PlateOffset, body_mass_label
     files = list(recs)
-    base = [_stances(recs[f], opts[f], values, masses[j], len(names), end)[0] for j, f in enumerate(files)]
-
-    def moved_mass(j: int):
-        def move(d: float):
-            found = list(base)
-            found[j] = _stances(recs[files[j]], opts[files[j]], values, masses[j] + d, len(names), end)[0]
-            return [s for group in found for s in group], values
-        return move
-
     out = []
     for j, f in enumerate(files):
-        o = opts[f]
-        if o.mass_sd is not None:
-            sd, why = float(o.mass_sd), "given"
-        elif o.mass is not None:
-            sd, why = MASS_SD_FRACTION * masses[j], f"default: {100 * MASS_SD_FRACTION:g} % of a given mass"
-        else:
-            sd, why = (ESTIMATED_MASS_SD_FRACTION * masses[j],
-                       f"default: {100 * ESTIMATED_MASS_SD_FRACTION:g} % of a mass estimated from the recording")
-        if masses[j] - NORMAL_975 * sd <= values["m_p"]:
-            raise InputError(f"{f}: $mass {masses[j]:g}:{sd:g}: its 95 % range reaches {masses[j] - NORMAL_975 * sd:.3g} "
-                             f"kg, not above the foot's m_p {values['m_p']:g} kg (the refits run the model there)")
-        name = "body_mass" if len(files) == 1 else f"body_mass[{Path(f).name}]"
-        out.append(FixedInput(name, masses[j], sd, "kg", why, moved_mass(j)))
-    everything = [s for group in base for s in group]
+        if groups[j] and groups[j][0].mass_sd_kg == 0:
+            out.append(FixedInput(body_mass_label(f, len(files) > 1), masses[j], 0.0, "kg", "given", None))
+    everything = [s for group in groups for s in group]
     for name, (value, sd) in uncertain.items():
         def move(d: float, name=name, value=value):
             return everything, dict(values, **{name: value + d})
         out.append(FixedInput(name, float(value), float(sd), _unit(name), "given", move))
     for j, f in enumerate(files):
         off = recs[f].conditioning.get("offsets", {}).get("force", {})
-        if base[j] and off.get("subtracted") and off.get("samples"):
+        if groups[j] and off.get("subtracted") and off.get("samples"):
             label = "force_offset" if len(files) == 1 else f"force_offset[{Path(f).name}]"
-            out.append(PlateOffset(base[j][0].source, label, float(off["value_N"]),
-                                   float(statistics.median(s.sigma for s in base[j])), int(off["samples"])))
+            out.append(PlateOffset(groups[j][0].source, label, float(off["value_N"]),
+                                   float(statistics.median(s.sigma for s in groups[j])), int(off["samples"])))
     return out
 
 

@@ -110,7 +110,8 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
     (:mod:`footsim.fitting.unknowns`) in place of the preset's; ``fixed``: the fixed inputs with a
     standard uncertainty (:class:`footsim.fitting.fixed_inputs.FixedInput`), which widen the intervals,
     and what the fit assumes (:func:`footsim.fitting.fixed_inputs.assumed`: the other plate's noise, a
-    completed weight share, an assumed leg angle; :func:`footsim.fitting.from_files.prepare` adds them).
+    completed weight share, an assumed leg angle; :func:`footsim.fitting.from_files.prepare` adds them);
+    a stance's body mass is fitted with its stated uncertainty as a prior (``StanceWindow.mass_sd_kg``).
     """
     t0 = _time.perf_counter()
     problem = FitProblem(stances, values, list(names), lib, nuisance=nuisance, bounds=bounds, exact=exact,
@@ -133,7 +134,8 @@ def identify(stances: list[StanceWindow], values: dict[str, float], names=FIT_DE
     restarts: list[str] = []
     while True:
         try:
-            out = _summarize(problem, best, results, intervals, fixed, threads, lower=len(restarts) < RESTARTS)
+            out = _summarize(problem, best, results, intervals, [*problem.fitted_inputs(), *fixed], threads,
+                             lower=len(restarts) < RESTARTS)
             break
         except intervals_mod.LowerMinimum as found:
             again = _solve(problem.copy(), found.z)
@@ -247,10 +249,11 @@ def _summarize(problem: FitProblem, best, results, mode: str, fixed: tuple | lis
                    "cost": float(x.cost), "iterations": int(x.njev), "status": int(x.status)}
                   for x in results]
     res.z = np.array(z, dtype=float)
+    res.z_bounds = problem.z_bounds()
     res.nuisance_bounds = bound_effects(problem, z)
+    res.smoothing = smoothing_json(problem, z)
     res.warnings = warnings_for(res)
     res.dense = problem.dense_force(z)
-    res.smoothing = smoothing_json(problem, z)
     return res
 
 

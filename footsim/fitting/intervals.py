@@ -15,10 +15,11 @@ with ``rho`` from the residuals' lag-1 correlation allowing for what the fit abs
 :mod:`footsim.fitting.autocorrelation`), each parameter's variance is the least-squares
 sandwich under that noise, and the ``m`` samples count as ``n_eff = m (1 - rho) / (1 + rho)``
 independent ones: when ``n_eff <= n_z + 1`` nothing is determined that way. The fixed inputs'
-uncertainty (:mod:`footsim.fitting.fixed_inputs`: the body mass, m_p, ...) widens both kinds: how
-far each input's 95 % range moves the estimate below and above it (refits) is added in quadrature
-to that side's half-width, a Wald one's or a profile one's (in the fitting coordinate: relative
-for log-coordinates).
+uncertainty (:mod:`footsim.fitting.fixed_inputs`: m_p, the leg angle where assumed, ...) widens
+both kinds: how far each input's 95 % range moves the estimate below and above it (refits) is
+added in quadrature to that side's half-width, a Wald one's or a profile one's (in the fitting
+coordinate: relative for log-coordinates). A body mass with a stated uncertainty is fitted with
+it as a prior, so its part is in the covariance and the profiles already.
 """
 from __future__ import annotations
 
@@ -98,7 +99,8 @@ class Intervals:
         """Of the first ``n`` coordinates (the fitted parameters): the Wald half-width with the fixed
         inputs, and the shares of its square, noise first (:func:`footsim.fitting.fixed_inputs.shares`)."""
         e = self.fixed_effects or fixed_mod.Effects.none(n)
-        return fixed_mod.shares(self.quantile * self.std_z[:n], fixed_mod.Effects(e.per_sd[:n], e.low[:n], e.high[:n]))
+        return fixed_mod.shares(self.quantile * self.std_z[:n], fixed_mod.Effects(e.per_sd[:n], e.low[:n], e.high[:n],
+                                                                                        widens=e.widens))
 
 
 def covariance(Jw: np.ndarray, s2: float) -> np.ndarray:
@@ -169,7 +171,7 @@ def compute(problem, z: np.ndarray, mode: str = "auto", threads: int = 2, fixed:
     if lower and prof.found:
         chi2, at, i = min(prof.found, key=lambda f: f[0])
         raise LowerMinimum(at, (chi2 - prof.chi2) / s2, problem.coords[i].name if i < n else "a nuisance")
-    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed), threads, q * std)
+    effects = fixed_mod.effects(problem, np.asarray(z, dtype=float), Jw, list(fixed), threads, q * std, full, s2, q)
     f_low, f_high = effects.sides()
     profiled = [problem.coords[i].name for i in todo]
     for i in range(n):

@@ -12,10 +12,11 @@ The columns (the layout of ``z``: :mod:`footsim.fitting.unknowns`):
 - the heel-strike shift: exact, the difference of the force at the ends of each sample's
   interval; with a measured weight share, which keeps to the recording's clock, forward
   differences (:func:`shift_column`);
-- the duration change, the touchdown velocity, the leg angles at touchdown and toe-off and the
-  centre-of-mass amplitudes: forward differences (:func:`duration_column`,
-  :func:`touchdown_column`, :func:`leg_column`, :func:`com_column`; the leg angle is a stage
-  input of the runner, not a parameter, so ``footsim_run_sens`` has no column for it).
+- the duration change, the touchdown velocity, the leg angles at touchdown and toe-off, the
+  centre-of-mass amplitudes and the fitted body mass: forward differences (:func:`duration_column`,
+  :func:`touchdown_column`, :func:`leg_column`, :func:`com_column`, :func:`mass_column`; the leg
+  angle is a stage input of the runner, not a parameter, so ``footsim_run_sens`` has no column for
+  it, and the body mass moves the measured weight share as well as M_max).
 """
 from __future__ import annotations
 
@@ -38,6 +39,8 @@ LEG_FD_DEG = 1e-4
 """[deg] forward-difference step of the leg angles' columns."""
 COM_FD = 1e-4
 """[m/s^2] forward-difference step of the centre-of-mass amplitudes' columns."""
+MASS_FD = 1e-5
+"""Forward-difference step of a fitted body mass's column (in its standard uncertainties)."""
 
 
 def stance_rows(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -62,6 +65,9 @@ def stance_rows(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray
             J[:, layout.leg_index(k, end)] = leg_column(problem, at, run, f, end)
     for j in range(layout.com_terms):
         J[:, layout.com_index(k, j)] = com_column(problem, at, run, f, j)
+    i = layout.mass_index(k)
+    if i is not None:
+        J[:, i] = mass_column(problem, at, run, f)
     return J
 
 
@@ -124,3 +130,11 @@ def com_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray,
     com = at.com.copy()
     com[j] += COM_FD
     return (run.grid.mean(problem.run(at.moved(com=com)).F) - f) / COM_FD
+
+
+def mass_column(problem: FitProblem, at: StanceAt, run: StanceRun, f: np.ndarray) -> np.ndarray:
+    """The column of the stance's fitted body mass (per standard uncertainty), by a forward
+    difference: M_max and the measured weight share follow it (:meth:`StanceWindow.at_mass`)."""
+    s = at.stance
+    heavier = problem.run(at.moved(stance=s.at_mass(s.body_mass_kg + MASS_FD * s.mass_sd_kg)))
+    return (run.grid.mean(heavier.F) - f) / MASS_FD

@@ -21,6 +21,7 @@ import numpy as np
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting.coordinates import Coordinate, coordinates
+from footsim.fitting.fixed_inputs import FittedInput, body_mass_label
 from footsim.fitting.interval_means import SampleIntervals, sample_width
 from footsim.fitting.jacobian import FD_STEP, stance_rows
 from footsim.fitting.stance_windows import StanceWindow
@@ -219,11 +220,12 @@ class FitProblem:
         v0s = self.touchdown_velocities(z)
         coms = self.unknowns.com_amplitudes(z)
         legs = self.unknowns.leg_angles_rad(z) if self.unknowns.fit_leg else None
+        masses = self.unknowns.masses_kg(z, self.stances)
         for k, s in enumerate(self.stances):
             vk = self.with_v0(v, float(v0s[k]))
             if legs is not None:
                 vk.update(theta1_start=float(legs[k, 0]), theta1_end=float(legs[k, 1]))
-            yield StanceAt(k, s, vk, shifts[k], dTs[k], coms[k])
+            yield StanceAt(k, s.at_mass(masses[k]) if masses[k] is not None else s, vk, shifts[k], dTs[k], coms[k])
 
     # --- one stance's simulation ---------------------------------------------------------
 
@@ -239,16 +241,17 @@ class FitProblem:
 
     def _model_at(self, at: StanceAt) -> _StanceModel:
         """The stance's model; a weight share from the other plate keeps to the recording's clock,
-        so it moves against the model when the model's start shifts."""
+        so it moves against the model when the model's start shifts, and it changes with a fitted
+        body mass (:meth:`StanceWindow.at_mass`)."""
         base = self._base[at.k]
-        moved = at.shift_s != 0.0 and base.stance.share is not None
+        moved = (at.shift_s != 0.0 or at.stance is not base.stance) and base.stance.share is not None
         if at.dT_s == 0.0 and not self._geometry_fitted and not moved and not np.any(at.com):
-            vs = self.stance_values(base.stance, at.values)
+            vs = self.stance_values(at.stance, at.values)
             p = base.p.copy()
             for i, name in self._p_index:
                 p[i] = vs[name]
             return _StanceModel(base.stance, base.n, base.T, base.stages, p)
-        return self._model(base.stance, at.values, base.T + at.dT_s, shift=at.shift_s, com=at.com)
+        return self._model(at.stance, at.values, base.T + at.dT_s, shift=at.shift_s, com=at.com)
 
     def run(self, at: StanceAt, sens: bool = False) -> StanceRun:
         """The stance's force on the model grid, zero after a divergence, and with ``sens`` its
@@ -351,10 +354,11 @@ class FitProblem:
     def _prior_rows(self) -> np.ndarray:
         """(rows, n_z): the residual rows that hold each stance's fitted shift and duration change to
         the detected heel strike and toe-off, ``nuisance / sd`` (``StanceWindow.shift_sd_s``,
-        ``duration_sd_s``; none where the sd is 0 or without nuisances). They are measurements: the
-        detector's, of the stance's edges."""
+        ``duration_sd_s``; none where the sd is 0 or without nuisances), and each fitted body mass to
+        the value given, ``(m - m_given) / sd``. They are measurements: the detector's, of the
+        stance's edges, and the scale's."""
         layout = self.unknowns
-        rows = []
+        rows = [np.eye(layout.n_z)[layout.mass_offset + j] for j in range(layout.n_masses)]
         if layout.nuisance:
             for k, st in enumerate(self.stances):
                 for what, sd in ((SHIFT, st.shift_sd_s), (DURATION, st.duration_sd_s)):
@@ -413,7 +417,19 @@ class FitProblem:
     def z_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of every coordinate (the parameters', then the nuisances' in their units)."""
         return self.unknowns.bounds([c.z_bounds() for c in self.coords], self.stances,
-                                    [self.com_bounds(s) for s in self.stances])
+                                    [self.com_bounds(s) for s in self.stances], self.values["m_p"])
+
+    def fitted_inputs(self) -> list[FittedInput]:
+        """The body masses fitted with their stated uncertainty as a prior (one per recording that
+        states it; :class:`footsim.fitting.fixed_inputs.FittedInput`)."""
+        layout, out = self.unknowns, []
+        for j in range(layout.n_masses):
+            k = layout.mass_of.index(j)
+            s = self.stances[k]
+            name = body_mass_label(s.source, len({t.source for t in self.stances}) > 1)
+            out.append(FittedInput(name, float(s.body_mass_kg), float(s.mass_sd_kg), "kg", s.mass_sd_source,
+                                   layout.mass_index(k)))
+        return out
 
     def _com_static(self, s: StanceWindow) -> np.ndarray:
         """A stance's centre-of-mass amplitudes of the quasi-static force (:func:`footsim.fitting.com.static_amplitudes`)."""

@@ -17,11 +17,18 @@ from footsim.fitting import com as com_mod
 from footsim.fitting import fixed_inputs as fixed_mod
 from footsim.fitting.stance_windows import StanceWindow
 from footsim.fitting.intervals import Interval, Intervals
+from footsim.recordings import contralateral
 
 CORRELATION_WARN = 0.95
 CORRELATION_INFLATION_WARN = 4.0
 WIDE_FACTOR = 10.0
 """A log-space parameter whose interval spans more than this factor is poorly determined."""
+SMOOTHING_WARN_PCT = 5.0
+"""[% of the peak] the smooth contact law the fit runs differs from the sharp one by more than this
+somewhere in the window: a warning (they agree to 0.03-0.04 % on synthetic walks and runs, 5e-5 % on a real
+walk; 16 % on that walk with --com 1, where the fit had found a chattering contact: the Jacobian's columns of
+E, K_T, K_theta and zeta were some 2.5e7 (per unit of their log coordinates, in noise units) where the same
+walk's fit without the extension has 800-3700, and the intervals had zero width)."""
 
 
 @dataclass
@@ -73,6 +80,7 @@ class FitResult:
     dense: list = field(default_factory=list)      # per stance: model time grid [s] and force [N]
     smoothing: dict = field(default_factory=dict)  # the contact mode fitted and its difference to the sharp one
     z: np.ndarray | None = None                    # the optimum in the problem's coordinates
+    z_bounds: tuple | None = None                  # their bounds (lower, upper)
 
     # --- the numbers the tests and the benchmark read -------------------------------------
 
@@ -193,7 +201,10 @@ class FitResult:
         refitted, how much worse the data fit with it one standard uncertainty off."""
         f, rise = self.intervals.fixed[k], self.intervals.fixed_effects.rise
         out = f.json()
-        if rise is not None and np.all(np.isfinite(rise[k])):
+        if isinstance(f, fixed_mod.FittedInput):
+            value, sd, pull = f.estimate(self.z, self.intervals.std_z)
+            out.update(estimate=value, estimate_standard_uncertainty=sd, pull_sd=pull)
+        elif rise is not None and np.all(np.isfinite(rise[k])):
             out["data_chi2_rise_at_1sd"] = {"lower": float(rise[k, 0]), "higher": float(rise[k, 1])}
         return out
 
@@ -234,7 +245,13 @@ class FitResult:
                            "refits at -1 and +1; the other plate's noise: +- 1.96 effect_per_sd)",
                 "widening": "each input's reach below and above the estimate (range95) is added in quadrature to "
                             "that side's half-width of ci95 and ci95_correlated_residuals (Wald, or a profile "
-                            "interval's end)"}
+                            "interval's end)",
+                "fitted": "an input fitted with its value and standard uncertainty as a prior (a body mass): its "
+                          "part of the intervals is in the joint fit (covariance and profiles) and widens them no "
+                          "further; effect_per_sd is the estimate's shift when the value given moves by one "
+                          "standard uncertainty (C[:, j] / s^2), its share t^2 C[:, j]^2 / s^2 of the squared "
+                          "half-width, range95 +- t |C[:, j]| / s; pull_sd how far the data moved it from the "
+                          "value given"}
 
     def _moved(self, i: int, dz: float) -> float:
         """Parameter ``i`` with its fitting coordinate moved by ``dz`` (relative for a log coordinate)."""
@@ -248,11 +265,20 @@ class FitResult:
         _, share = iv.shares(len(self.names))
         heads = ["noise"] + [f.name for f in iv.fixed]
         lines = ["share of each 95 % interval (squared half-width): " + ", ".join(
-            f"{f.name} {f.value:.4g} +- {f.sd:.3g} {f.unit} ({f.source})" for f in iv.fixed)]
+            self._input_line(f) for f in iv.fixed)]
         lines.append(f"  {'parameter':<12} " + " ".join(f"{h:>12}" for h in heads))
         for i, name in enumerate(self.names):
             lines.append(f"  {name:<12} " + " ".join(f"{_pct(x):>12}" for x in share[i]))
         return lines
+
+    def _input_line(self, f) -> str:
+        """How the console names a fixed input: value, uncertainty, where it comes from, and for a
+        fitted one its estimate."""
+        line = f"{f.name} {f.value:.4g} +- {f.sd:.3g} {f.unit} ({f.source})"
+        if isinstance(f, fixed_mod.FittedInput):
+            value, sd, pull = f.estimate(self.z, self.intervals.std_z)
+            line += f" fitted with it as a prior: {value:.4g} +- {sd:.2g} {f.unit} ({pull:+.2f} sd)"
+        return line
 
     def _stance_json(self, k: int) -> dict:
         s = self.stances[k]
@@ -428,6 +454,25 @@ def nuisance_bounds_json(res: FitResult, k: int) -> list[dict]:
             for b in res.nuisance_bounds if b["stance"] == k]
 
 
+def _pulled(res: FitResult) -> list[str]:
+    """The warnings of the fitted inputs the data moved far from the value given
+    (:data:`footsim.fitting.fixed_inputs.PULL_SDS`) or to a bound of their range."""
+    out = []
+    lo, hi = res.z_bounds
+    for f in res.intervals.fixed:
+        if not isinstance(f, fixed_mod.FittedInput):
+            continue
+        value, sd, pull = f.estimate(res.z, res.intervals.std_z)
+        what = f"the {f.name} given, {f.value:.4g} +- {f.sd:.3g} {f.unit} ({f.source})"
+        if min(res.z[f.index] - lo[f.index], hi[f.index] - res.z[f.index]) < 1e-6:
+            out.append(f"{what}: the fit took it to the bound of its range, {value:.4g} {f.unit} ({pull:+.1f} "
+                       "standard uncertainties): the value given, or the model, is off (check it)")
+        elif abs(pull) > fixed_mod.PULL_SDS:
+            out.append(f"{what}: the data place it at {value:.4g} +- {sd:.2g} {f.unit}, {abs(pull):.1f} standard "
+                       f"uncertainties {'below' if pull < 0 else 'above'} it: the value given may be off (check it)")
+    return out
+
+
 def _data_knows(iv) -> list[str]:
     """The warnings of the fixed inputs the data know better than stated, or point away from
     (:data:`footsim.fitting.fixed_inputs.DATA_KNOWS_CHI2`; :attr:`~footsim.fitting.fixed_inputs.Effects.rise`)."""
@@ -487,7 +532,21 @@ def warnings_for(res: FitResult) -> list[str]:
                    f"[{res.bounds[k][0]:.4g}, {res.bounds[k][1]:.4g}] {res.units[k]}: the fit would go beyond it "
                    "(widen it with $bounds if the range is wrong, else the model or the data are at fault)")
     out += [bound_warning(res, b) for b in res.nuisance_bounds]
+    if res.smoothing.get("max_difference_pct_of_peak", 0.0) > SMOOTHING_WARN_PCT:
+        sm = res.smoothing
+        where = sm["where"] or {}
+        out.append(f"the fitted foot's force with the smooth contact law, which the fit runs, differs from the paper's "
+                   f"sharp one by {sm['max_abs_difference_N']:.3g} N ({sm['max_difference_pct_of_peak']:.2g} % of the "
+                   f"peak) at {where.get('time_after_heel_strike_s', math.nan):.3f} s after the heel strike: there the "
+                   "contact is near opening or chattering, the force depends on the parameters violently, and the "
+                   "estimates and their intervals are not those of the paper's model")
     if res.leg_angle_deg is not None:
+        short = [s for s in res.stances if s.duration_s < contralateral.WALK_MIN_STANCE_S]
+        if short:
+            out.append(f"{short[0].label} lasts {short[0].duration_s:.2f} s, a running stance, and its leg angle was "
+                       "fitted: running so, the coverage check's intervals held the truth less often than 95 % (E, "
+                       "K_T and K_theta can ride far along a ridge with the leg angle; docs/identification.md, "
+                       "Coverage): give the recording's leg angle ($leg_angle_col, $shank_markers)")
         for k, s in enumerate(res.stances):
             for j, what in enumerate(("touchdown", "toe-off")):
                 lo, hi = res.leg_angle_bounds_deg[j]
@@ -507,7 +566,7 @@ def warnings_for(res: FitResult) -> list[str]:
         for k, what in iv.fixed_effects.notes:
             out.append(f"the refit with the {iv.fixed[k].name} moved by {what}: the intervals' reach on that side "
                        "may be understated")
-        out += _data_knows(iv)
+        out += _data_knows(iv) + _pulled(res)
     if res.com_m_s2 is not None:
         for k, s in enumerate(res.stances):
             lo, hi = res.com_bounds_m_s2[k]

@@ -12,7 +12,7 @@ docs/identification.md ("Stance windows and inputs").
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,8 @@ class StanceWindow:
     leg_source: str = ""                 # where the measured leg angle comes from: "given column" or "markers"
     completion_offset: float = 0.0       # [-] added to the template's share where it completes the other
                                          # plate (its uncertainty, footsim.fitting.fixed_inputs)
+    mass_sd_kg: float = 0.0              # the body mass's standard uncertainty [kg]: above 0 it is fitted with
+    mass_sd_source: str = ""             # it as a prior (footsim.fitting.problem); where that uncertainty comes from
 
     @property
     def mass_source(self) -> str:
@@ -96,6 +98,20 @@ class StanceWindow:
         unclipped = self.share if self.share_unclipped is None else self.share_unclipped
         return contralateral.StanceShare(self.share_time, self.share, completed, unclipped, self.completion,
                                          self.completion_offset)
+
+    def at_mass(self, mass_kg: float) -> StanceWindow:
+        """The stance with the body mass ``mass_kg`` [kg]: the effective mass follows it and so does the
+        measured weight share, ``1 - F_contra / (m g) = 1 - (1 - w) m0 / m`` (clipped at 0 as measured; the
+        completed spans, the walking template's, and what was detected at the given mass stay)."""
+        if self.body_mass_kg is None or mass_kg == self.body_mass_kg:
+            return self
+        if self.share is None:
+            return replace(self, body_mass_kg=mass_kg)
+        measured = self.share if self.share_unclipped is None else self.share_unclipped
+        unclipped = 1.0 - (1.0 - np.asarray(measured, dtype=float)) * (self.body_mass_kg / mass_kg)
+        completed = np.zeros(self.share.size, bool) if self.share_completed is None else self.share_completed
+        return replace(self, body_mass_kg=mass_kg, share=np.where(completed, self.share, np.maximum(unclipped, 0.0)),
+                       share_unclipped=unclipped)
 
     def weight_share(self, T: float, shift: float = 0.0, unclipped: bool = False
                      ) -> tuple[np.ndarray, np.ndarray]:

@@ -11,8 +11,10 @@ its touchdown velocity ``v0`` (in 0.1 m/s: :data:`V0_UNIT`; unless ``v0`` is a f
 shared by all stances), then, with ``fit_leg``, its leg angle at touchdown and at toe-off (in
 degrees: :data:`LEG_UNIT_RAD`, within :data:`LEG_TOUCHDOWN_DEG` and :data:`LEG_TOE_OFF_DEG`;
 theta1 linear between them), then, with K > 0 harmonics, its 2 K amplitudes of the centre-of-mass
-extension (m/s^2, :mod:`footsim.fitting.com`). Without nuisances (``nuisance=False``, or a stance
-without room for them) a stance has only its amplitudes.
+extension (m/s^2, :mod:`footsim.fitting.com`), and last each recording's body mass fitted with its
+stated uncertainty as a prior (in units of that uncertainty from the value given: :data:`MASS_SDS`).
+Without nuisances (``nuisance=False``, or a stance without room for them) a stance has only its
+amplitudes.
 """
 from __future__ import annotations
 
@@ -33,6 +35,9 @@ LEG_UNIT_RAD = np.pi / 180.0
 LEG_TOUCHDOWN_DEG = (0.0, 30.0)
 LEG_TOE_OFF_DEG = (-35.0, -10.0)
 """... within these physical ranges [deg] (the shank to the vertical, the model's sign)."""
+MASS_SDS = 8.0
+"""A fitted body mass lies within 8 of its standard uncertainties of the value given (a prior pull
+beyond 3 is already a warning) and above halfway from the foot's mass m_p to that value."""
 SHIFT, DURATION, TOUCHDOWN = 0, 1, 2
 """The nuisances of a stance, in their order in ``z``."""
 
@@ -55,6 +60,9 @@ class Unknowns:
         Centre-of-mass amplitudes per stance (2 per harmonic).
     fit_leg : bool
         Each stance has its leg angle at touchdown and at toe-off.
+    mass_of : tuple of int
+        Per stance, which fitted body mass it runs with (-1: none, its mass as given); the masses
+        are the last entries of ``z``.
     """
 
     n_params: int
@@ -63,16 +71,26 @@ class Unknowns:
     fit_v0: bool
     com_terms: int
     fit_leg: bool = False
+    mass_of: tuple[int, ...] = ()
 
     @classmethod
     def of(cls, names: list[str], stances: list[StanceWindow], nuisance: bool, com_harmonics: int,
            fit_leg: bool = False) -> Unknowns:
         """The layout of a fit of ``names`` to ``stances``: nuisances when asked for and every stance
         has room for them (positive shift and duration bounds), touchdown velocities per stance
-        unless ``v0`` is among ``names``, leg angles per stance with ``fit_leg``."""
+        unless ``v0`` is among ``names``, leg angles per stance with ``fit_leg``, a body mass per
+        recording whose stances state its uncertainty (``StanceWindow.mass_sd_kg`` > 0; not with
+        M_max fitted)."""
         nuisance = nuisance and all(s.shift_bound_s > 0 and s.duration_bound_s > 0 for s in stances)
+        sources: list[str] = []
+        mass_of = []
+        for s in stances:
+            fitted = s.body_mass_kg is not None and s.mass_sd_kg > 0 and "M_max" not in names
+            if fitted and s.source not in sources:
+                sources.append(s.source)
+            mass_of.append(sources.index(s.source) if fitted else -1)
         return cls(len(names), len(stances), nuisance, nuisance and "v0" not in names, 2 * int(com_harmonics),
-                   bool(fit_leg))
+                   bool(fit_leg), tuple(mass_of))
 
     @property
     def leg_offset(self) -> int:
@@ -90,9 +108,24 @@ class Unknowns:
         return self.com_offset + self.com_terms
 
     @property
+    def n_masses(self) -> int:
+        """The fitted body masses (one per recording that states its uncertainty)."""
+        return max(self.mass_of, default=-1) + 1
+
+    @property
+    def mass_offset(self) -> int:
+        """The z index of the first fitted body mass."""
+        return self.n_params + self.per_stance * self.n_stances
+
+    @property
     def n_z(self) -> int:
         """The length of ``z``."""
-        return self.n_params + self.per_stance * self.n_stances
+        return self.mass_offset + self.n_masses
+
+    def mass_index(self, k: int) -> int | None:
+        """The z index of the body mass stance k runs with (None: its mass as given)."""
+        j = self.mass_of[k] if self.mass_of else -1
+        return None if j < 0 else self.mass_offset + j
 
     def index(self, k: int, what: int) -> int:
         """The z index of stance k's :data:`SHIFT`, :data:`DURATION` or :data:`TOUCHDOWN`."""
@@ -108,8 +141,11 @@ class Unknowns:
 
     def leg_entries(self, z: np.ndarray) -> np.ndarray:
         """(stances, 2): the leg-angle entries of ``z`` (or of anything laid out like it) in degrees."""
-        rest = np.asarray(z[self.n_params:], dtype=float).reshape(self.n_stances, self.per_stance)
-        return rest[:, self.leg_offset:self.leg_offset + 2]
+        return self._blocks(z)[:, self.leg_offset:self.leg_offset + 2]
+
+    def _blocks(self, z: np.ndarray) -> np.ndarray:
+        """(stances, per_stance): the stances' blocks of ``z``."""
+        return np.asarray(z[self.n_params:self.mass_offset], dtype=float).reshape(self.n_stances, self.per_stance)
 
     def com_index(self, k: int, j: int) -> int:
         """The z index of stance k's centre-of-mass amplitude j (0-based)."""
@@ -118,7 +154,7 @@ class Unknowns:
     def entries(self, z: np.ndarray, what: int) -> np.ndarray:
         """Every stance's :data:`SHIFT`, :data:`DURATION` or :data:`TOUCHDOWN` entry of ``z`` (or of
         anything laid out like it, e.g. the standard deviations), in its fitted unit."""
-        return np.asarray(z[self.n_params + what::self.per_stance], dtype=float)
+        return np.asarray(z[self.n_params + what:self.mass_offset:self.per_stance], dtype=float)
 
     def nuisance_s(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Heel-strike shifts and duration changes [s] of the stances at ``z`` (zero without nuisances)."""
@@ -133,13 +169,13 @@ class Unknowns:
 
     def com_amplitudes(self, z: np.ndarray) -> np.ndarray:
         """(stances, com_terms): each stance's centre-of-mass amplitudes [m/s^2] at ``z``."""
-        rest = np.asarray(z[self.n_params:], dtype=float).reshape(self.n_stances, self.per_stance)
-        return rest[:, self.com_offset:]
+        return self._blocks(z)[:, self.com_offset:]
 
     def bounds(self, params: list[tuple[float, float]], stances: list[StanceWindow],
-               com: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+               com: list[tuple[np.ndarray, np.ndarray]], m_p: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of ``z`` from the parameters' bounds (in their coordinates), the
-        stances' shift and duration bounds and the amplitudes' ranges ``com`` (per stance)."""
+        stances' shift and duration bounds, the amplitudes' ranges ``com`` (per stance) and the
+        fitted body masses' (:data:`MASS_SDS`, above halfway from the foot's mass ``m_p`` [kg])."""
         b = list(params)
         u = NUISANCE_UNIT_S
         for s, (lo, hi) in zip(stances, com):
@@ -151,6 +187,9 @@ class Unknowns:
             if self.fit_leg:
                 b += [LEG_TOUCHDOWN_DEG, LEG_TOE_OFF_DEG]
             b += list(zip(lo, hi))
+        for j in range(self.n_masses):
+            s = stances[self.mass_of.index(j)]
+            b.append((max(-MASS_SDS, -0.5 * (s.body_mass_kg - m_p) / s.mass_sd_kg), MASS_SDS))
         arr = np.array(b)
         return arr[:, 0], arr[:, 1]
 
@@ -166,4 +205,12 @@ class Unknowns:
             for j, (lo, hi) in enumerate((LEG_TOUCHDOWN_DEG, LEG_TOE_OFF_DEG)):
                 rest[:, self.leg_offset + j] = np.clip(leg_rad[j] / LEG_UNIT_RAD, lo + 0.5, hi - 0.5)
         rest[:, self.com_offset:] = com
-        return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel()))
+        return np.concatenate((np.asarray(z_params, dtype=float), rest.ravel(), np.zeros(self.n_masses)))
+
+    def masses_kg(self, z: np.ndarray, stances: list[StanceWindow]) -> list[float | None]:
+        """Each stance's body mass [kg] at ``z``: a fitted one's, else as given (None: none given)."""
+        out = []
+        for k, s in enumerate(stances):
+            i = self.mass_index(k)
+            out.append(s.body_mass_kg if i is None else s.body_mass_kg + float(z[i]) * s.mass_sd_kg)
+        return out
