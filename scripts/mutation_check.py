@@ -154,6 +154,16 @@ MUTATIONS = (
     Mutation("fixed_sides_swapped", "a fixed input's reach below the estimate put above it",
              "footsim/fitting/fixed_inputs.py", "low[:, k] = np.maximum(-both.min(axis=0), 0.0)",
              "low[:, k] = np.maximum(both.max(axis=0), 0.0)", ("test_trust.py",)),
+    # the body mass fitted with its prior
+    Mutation("mass_share_fixed", "a fitted body mass that leaves the measured weight share as it was",
+             "footsim/fitting/stance_windows.py", "* (self.body_mass_kg / mass_kg)", "* 1.0",
+             ("test_stance_windows.py", "test_coverage.py")),
+    Mutation("mass_no_prior", "a fitted body mass without its prior row (held to the value given by nothing)",
+             "footsim/fitting/problem.py", "rows = [np.eye(layout.n_z)[layout.mass_offset + j] for j in range(layout.n_masses)]",
+             "rows = []", ("test_identify.py",)),
+    Mutation("mass_share_in_intervals_twice", "a fitted body mass's part added to the intervals again",
+             "footsim/fitting/fixed_inputs.py", "widens = np.array([not isinstance(f, FittedInput) for f in fixed], bool)",
+             "widens = np.ones(len(fixed), bool)", ("test_trust.py",)),
     # the recordings' edges and offsets, the minima
     Mutation("quiet_heel_strike_20ms", "the swing before a heel strike 20 ms of quiet (the dip after the transient passes)",
              "footsim/recordings/stances.py", "ONSET_QUIET_S = 0.04", "ONSET_QUIET_S = 0.02",

@@ -110,6 +110,7 @@ def test_exact_jacobian_matches_central_differences() -> None:
     z = problem.start(np.zeros(5))
     z[5], z[6], z[8] = 0.3, -0.2, 0.4      # 0.3 ms later start, 0.2 ms shorter stance, 0.4 sd heavier
     _, J = problem.simulate(z)
+    assert problem.residuals(z)[problem.samples] == pytest.approx(0.4)   # the mass's prior row, first of them
     labels = problem.names + ["shift", "duration", "v0", "body mass"]
     for i, name in enumerate(labels):
         h = 1e-6 if i < 5 else 1e-4

@@ -153,6 +153,24 @@ def test_a_body_mass_5_percent_high_is_fitted_back_with_a_warning(tmp_path):
         assert ci is not None and ci[0] <= v[n] <= ci[1], n
 
 
+def test_a_fitted_inputs_part_is_taken_from_the_joint_covariance_and_widens_nothing():
+    """A body mass fitted with its prior (covariance C, its entry j): the estimates' shift per standard
+    uncertainty of the value given is C[:, j] / s^2, its part of a squared half-width t^2 C[:, j]^2 / s^2,
+    taken out of the noise's share (the joint fit's half-width holds it already), and it adds nothing
+    to the intervals' sides."""
+    from types import SimpleNamespace
+    cov, s2, q = np.array([[4.0, 1.0], [1.0, 1.0]]), 1.0, 2.0
+    mass = fixed_inputs.FittedInput("body_mass", 56.0, 0.56, "kg", "given", 1)
+    problem = SimpleNamespace(unknowns=SimpleNamespace(n_params=1))
+    e = fixed_inputs.effects(problem, np.zeros(2), np.eye(2), [mass], cov=cov, s2=s2, q=q)
+    np.testing.assert_allclose(e.per_sd[:, 0], [1.0, 1.0])
+    np.testing.assert_allclose(e.low[:, 0], [2.0, 2.0])
+    np.testing.assert_allclose(e.sides(), np.zeros((2, 2)))
+    half, share = fixed_inputs.shares(q * np.sqrt(np.diag(cov)), e)
+    np.testing.assert_allclose(half, [4.0, 2.0])
+    np.testing.assert_allclose(share[0], [0.75, 0.25])
+
+
 def test_the_contribution_table_sums_to_one_and_widens_the_wald_half_width():
     """Per fitted parameter the shares (noise, each fixed input) of the squared half-width sum to
     1, and each side of a Wald interval in its coordinate is the noise's half-width and the input's
