@@ -311,14 +311,15 @@ def test_bad_arguments(tmp_path: Path, args: tuple[str, ...], message: str) -> N
 
 def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> None:
     """A two-plate CSV and a one-plate .mot of the same foot: one fit, the table, identified.json
-    and fit.png per file and per stance; --mass for both (known exactly), --side for one file only."""
+    and fit.png per file and per stance; --mass per file (one known exactly, the other 2 kg off with
+    3 kg of uncertainty: fitted, its own body mass, back to the truth), --side for one file only."""
     rec, mass, zeta = synthetic_zeta(12)
     other, _, _ = synthetic_zeta(13)
     a = write(tmp_path / "a.csv", csv_lines(rec=rec))
     b = write(tmp_path / "b.mot", mot_text(["time", "L_ground_force_vy"], [other.time, other.force]))
     out = tmp_path / "o"
-    run = cli(a, b, "--mass", f"{mass:.4f}:0", "--side", "b.mot=left", "--fit", "zeta",
-              "--bounds", "zeta=0.05:1.5", "--out", out)
+    run = cli(a, b, "--mass", f"a.csv={mass:.4f}:0", "--mass", f"b.mot={mass + 2:.4f}:3", "--side", "b.mot=left",
+              "--fit", "zeta", "--bounds", "zeta=0.05:1.5", "--out", out)
     assert run.returncode == 0, run.stderr
     assert f"{a}: R^2" in run.stdout and f"{b}: R^2" in run.stdout
     report = json.loads((out / "identified.json").read_text())
@@ -331,6 +332,9 @@ def test_two_recordings_fitted_jointly_and_reported_per_file(tmp_path: Path) -> 
     lo, hi = report["parameters"]["zeta"]["ci95"]
     assert lo < zeta < hi
     assert "recording" not in report     # one recording's keys only for a single file
+    inputs = report["fixed_inputs"]["inputs"]
+    assert inputs["body_mass[a.csv]"]["standard_uncertainty"] == 0.0 and "estimate" not in inputs["body_mass[a.csv]"]
+    assert inputs["body_mass[b.mot]"]["estimate"] == pytest.approx(mass, abs=0.3)
     for s in report["stances_used"]:
         assert 0.0 <= s["touchdown_velocity_m_s"] <= 1.0 and s["r_squared"] > 0.99
     table = np.genfromtxt(out / "fit.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
