@@ -320,8 +320,9 @@ def identify(arguments: dict, progress: Progress) -> dict:
         default), ``time_col``, ``force_col``, ``contra_col``, ``zero``, ``lowpass``,
         ``contra_lowpass``, ``resample``, ``end_fraction``, ``intervals``, ``com``, ``leg_angle``
         as :func:`footsim.identify` takes them; ``mass_sd`` [kg] the body mass's standard
-        uncertainty and ``uncertain`` {name: [value, standard uncertainty]} the fixed parameters
-        known only so far, whose refits widen the intervals (:mod:`footsim.fitting.fixed_inputs`);
+        uncertainty (the mass is fitted with it as a prior) and ``uncertain`` {name: [value,
+        standard uncertainty]} the fixed parameters known only so far, whose refits widen the
+        intervals (:mod:`footsim.fitting.fixed_inputs`);
         and ``params``, ``set`` (the fixed parameters and the starts).
     progress : callable
         ``progress(fraction, message)``, after reading the recording and after the fit.
