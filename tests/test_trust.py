@@ -308,6 +308,14 @@ def test_an_assumed_leg_angle_and_a_completed_share_have_their_stated_uncertaint
     job = from_files.prepare(opts, fit=FIT, leg_angle="preset")
     assert [(s.mass_sd_kg, s.mass_sd_source) for s in job.stances] == [
         (pytest.approx(0.01 * (v["M_max"] + v["m_p"])), "default: 1 % of a given mass")]
+    # with M_max fitted the mass only normalises the weight share: a fixed input, refitted over it
+    free = {f.name: f for f in from_files.prepare(opts, fit=["E", "M_max"], leg_angle="preset").fixed}
+    mass = free["body_mass"]
+    assert mass.sd == pytest.approx(0.01 * mass.value) and "M_max is fitted" in mass.source
+    (moved,), _ = mass.move(mass.sd)
+    (given,) = job.stances
+    np.testing.assert_allclose(1.0 - moved.share_unclipped,
+                               (1.0 - given.share_unclipped) * mass.value / (mass.value + mass.sd))
     fitted = {f.name for f in from_files.prepare(opts, fit=FIT, leg_angle="fit").fixed}
     assert "theta1_start" not in fitted and "other_plate_noise" in fitted
 

@@ -1,5 +1,6 @@
-"""The inputs the fit holds fixed but knows only to a standard uncertainty (the body mass, the
-foot's mass m_p, any parameter declared uncertain), and their part of the fitted parameters' intervals.
+"""The inputs known only to a standard uncertainty and their part of the fitted parameters'
+intervals: those the fit holds fixed (the foot's mass m_p, any parameter declared uncertain, what
+the fit assumes) and the body mass, which it fits with its uncertainty as a prior.
 
     fixed = [FixedInput("m_p", 1.2, 0.2, "kg", "given", lambda d: (stances, dict(values, m_p=1.2 + d)))]
     eff = fixed_inputs.effects(problem, z_hat, Jw, fixed)   # eff.per_sd, eff.low, eff.high: (n_z, k)
@@ -15,9 +16,10 @@ estimates' lowest and highest values over those points are how far the input's 9
 reaches below and above the estimate (``eff.low``, ``eff.high``, in the fitting coordinate); a
 refit that did not converge or ended at a bound is in ``eff.notes``. Refits, not the linearised
 least squares at the estimate, because an input's effect can be far from linear over its
-uncertainty: walking, the body mass 1 % high or low moved one walk's ln K_theta by -0.75 and
-+0.39, and the slope at the estimate was -0.52 on the median of 40 walks, near 0 on one side and
--1.3 on the other in some (docs/identification.md, "What is fitted, what is assumed").
+uncertainty: walking, when the body mass was still held fixed, its being 1 % high or low moved one
+walk's ln K_theta by -0.75 and +0.39, and the slope at the estimate was -0.52 on the median of 40
+walks, near 0 on one side and -1.3 on the other in some (docs/identification.md, "What is fitted,
+what is assumed").
 ``eff.per_sd`` is the secant over +-1 sd, each parameter's shift per standard uncertainty of the
 input, for the report. :mod:`footsim.fitting.intervals` adds ``eff.low`` and ``eff.high`` in
 quadrature to each side of an interval, the inputs independent.
@@ -27,7 +29,9 @@ prior (a residual row, :mod:`footsim.fitting.problem`): the data know it better 
 does (one walk's chi-square rose by 80-110 with the mass 1 % off). A :class:`FittedInput` reports
 it: its part of each interval is already in the joint fit's covariance ``C`` (the estimate's
 shift per standard uncertainty of the value given is ``C[:, j] / s^2``, its squared part of the
-half-width ``t^2 C[:, j]^2 / s^2``), so it does not widen them again (``Effects.widens``).
+half-width ``t^2 C[:, j]^2 / s^2``), so it does not widen them again (``Effects.widens``). Unlike
+the fixed inputs' parts (:data:`NORMAL_975`), it scales with the reduced chi-square ``s^2`` and the
+t quantile as the whole covariance does: the prior is one row of the joint fit.
 
 What the fit assumes of its own is added by :func:`assumed` (``identification.identify`` does): the
 other plate's noise (:class:`PlateNoise`: white noise of the standard deviation measured on that
@@ -115,9 +119,14 @@ class Effects:
     ----------
     per_sd : ndarray, (n_z, k)
         Each coordinate's shift per standard uncertainty of input k (the refits' secant over +-1 sd;
-        the other plate's noise: the shifts' root mean square).
+        the other plate's noise: the shifts' root mean square; a fitted input: ``C[:, j] / s^2``).
     low, high : ndarray, (n_z, k)
         How far input k's 95 % range reaches below and above the estimate (>= 0).
+    widens : ndarray of bool, (k,), optional
+        Whether input k widens the intervals (False: a :class:`FittedInput`, whose part the joint
+        fit's covariance holds already; None: all do).
+    rise : ndarray, (k, 2), optional
+        See the attribute's note.
     """
 
     per_sd: np.ndarray
@@ -126,7 +135,6 @@ class Effects:
     notes: tuple[tuple[int, str], ...] = ()
     """(input k, what): the refits that did not converge or ended at a bound (:data:`REFIT_NFEV`)."""
     widens: np.ndarray | None = None
-    """(k,) bool: input k widens the intervals (False: a :class:`FittedInput`, already in them; None: all do)."""
     rise: np.ndarray | None = None
     """(k, 2): how much worse the data fit (chi-square, in units of the optimum's reduced chi-square)
     where input k is one standard uncertainty lower and higher (its refits at -1 and +1; NaN for an
@@ -156,7 +164,8 @@ class FixedInput:
     Parameters
     ----------
     name : str
-        What it is ("body mass", "m_p", ...; with several recordings the body mass names its file).
+        What it is ("m_p", "theta1_start", ...; a body mass known exactly, or with M_max fitted,
+        "body_mass", with several recordings naming its file).
     value, sd : float
         Its value and standard uncertainty, in ``unit``.
     unit : str
@@ -231,6 +240,7 @@ class FittedInput:
     advice = "know it better"
 
     def json(self) -> dict:
+        """Its entry of identified.json's ``fixed_inputs.inputs`` (the estimate added by the result)."""
         return {"value": self.value, "standard_uncertainty": self.sd, "unit": self.unit, "source": self.source,
                 "fitted": "with the value and standard uncertainty as a prior"}
 
@@ -376,9 +386,7 @@ def noisy_share(s: StanceWindow, sd: float, rng: np.random.Generator) -> StanceW
     """The stance with white noise of ``sd`` added to its measured share (not where completed)."""
     if s.share is None or sd <= 0:
         return s
-    unclipped = np.asarray(s.share_unclipped, dtype=float) + rng.normal(0.0, sd, s.share.size)
-    completed = np.zeros(s.share.size, bool) if s.share_completed is None else s.share_completed
-    return replace(s, share=np.where(completed, s.share, np.maximum(unclipped, 0.0)), share_unclipped=unclipped)
+    return s.with_measured_share(np.asarray(s.share_unclipped, dtype=float) + rng.normal(0.0, sd, s.share.size))
 
 
 def assumed(stances: list[StanceWindow], values: dict[str, float], fit_leg: bool,
@@ -429,8 +437,9 @@ def refit(problem: FitProblem, z0: np.ndarray, z: np.ndarray) -> tuple[np.ndarra
     at = np.flatnonzero((res.active_mask != 0) & ~before)
     if not at.size:
         return res.x, None
-    n = problem.unknowns.n_params
-    names = dict.fromkeys(problem.coords[i].name if i < n else "a nuisance or leg angle" for i in at)
+    layout = problem.unknowns
+    names = dict.fromkeys(problem.coords[i].name if i < layout.n_params else "the body mass"
+                          if i >= layout.mass_offset else "a nuisance or leg angle" for i in at)
     return res.x, f"ended with {', '.join(names)} at a bound"
 
 
@@ -446,6 +455,8 @@ def effects(problem: FitProblem, z: np.ndarray, Jw: np.ndarray, fixed: list, thr
     z = np.asarray(z, dtype=float)
     per_sd, low, high = (np.zeros((z.size, len(fixed))) for _ in range(3))
     widens = np.array([not isinstance(f, FittedInput) for f in fixed], bool)
+    if cov is None and not np.all(widens):
+        raise ValueError("a FittedInput's part of the intervals needs the joint covariance (cov)")
     if not fixed:
         return Effects(per_sd, low, high, rise=np.zeros((0, 2)))
     refitted = [k for k, f in enumerate(fixed) if f.sd > 0 and isinstance(f, FixedInput)]

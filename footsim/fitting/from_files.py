@@ -184,7 +184,7 @@ def prepare(files: dict[str, RecordingOptions], params: str | Path | dict | None
     kinds = {recs[f].leg.kind for f in recs if recs[f].leg is not None}
     source = (" and ".join(LEG_SOURCES[k] for k in sorted(kinds)) if all(given) else
               "fitted" if leg_angle == "fit" else "preset")
-    fixed = _fixed_inputs(recs, groups, values, masses, uncertain or {})
+    fixed = _fixed_inputs(recs, groups, values, masses, uncertain or {}, "M_max" in names)
     from footsim.fitting.fixed_inputs import assumed
     fixed += assumed(stances, values, source == "fitted", fixed)
     return FitJob(values, names, ranges, overrides, stances, reports, end, intervals, preset, com_harmonics,
@@ -219,24 +219,33 @@ def _mass_sd(f: str, o: RecordingOptions, mass: float, values: dict) -> tuple[fl
     else:
         sd, why = (ESTIMATED_MASS_SD_FRACTION * mass,
                    f"default: {100 * ESTIMATED_MASS_SD_FRACTION:g} % of a mass estimated from the recording")
-    if mass - NORMAL_975 * sd <= values["m_p"]:
+    if mass - NORMAL_975 * sd <= values["m_p"]:   # no body above the foot within its 95 % range
         raise InputError(f"{f}: $mass {mass:g}:{sd:g}: its 95 % range reaches {mass - NORMAL_975 * sd:.3g} "
                          f"kg, not above the foot's m_p {values['m_p']:g} kg")
     return sd, why
 
 
-def _fixed_inputs(recs, groups, values, masses, uncertain) -> list:
-    """The fixed inputs with their uncertainty: a body mass known exactly (standard uncertainty 0;
-    one with an uncertainty is fitted, ``StanceWindow.mass_sd_kg``), the ``uncertain`` parameters
-    and each recording's zero offset where it was subtracted
-    (:class:`footsim.fitting.fixed_inputs.PlateOffset`); ``groups``: each recording's stances."""
+def _fixed_inputs(recs, groups, values, masses, uncertain, m_max_fitted: bool) -> list:
+    """The fixed inputs with their uncertainty: a body mass known exactly (standard uncertainty 0),
+    or with ``m_max_fitted`` refitted over its uncertainty through the weight share alone (else it
+    is fitted with its prior, ``StanceWindow.mass_sd_kg``); the ``uncertain`` parameters and each
+    recording's zero offset where it was subtracted (:class:`footsim.fitting.fixed_inputs.PlateOffset`);
+    ``groups``: each recording's stances."""
     from footsim.fitting.fixed_inputs import FixedInput, PlateOffset, body_mass_label
     files = list(recs)
+    everything = [s for group in groups for s in group]
     out = []
     for j, f in enumerate(files):
-        if groups[j] and groups[j][0].mass_sd_kg == 0:
+        if not groups[j]:
+            continue
+        sd, why = groups[j][0].mass_sd_kg, groups[j][0].mass_sd_source
+        if sd == 0:
             out.append(FixedInput(body_mass_label(f, len(files) > 1), masses[j], 0.0, "kg", "given", None))
-    everything = [s for group in groups for s in group]
+        elif m_max_fitted:
+            def move(d: float, source=groups[j][0].source):
+                return [s.at_mass(s.body_mass_kg + d) if s.source == source else s for s in everything], values
+            out.append(FixedInput(body_mass_label(f, len(files) > 1), masses[j], sd, "kg",
+                                  f"{why}; M_max is fitted: the mass enters the weight share alone, refitted", move))
     for name, (value, sd) in uncertain.items():
         def move(d: float, name=name, value=value):
             return everything, dict(values, **{name: value + d})

@@ -1,10 +1,11 @@
 """The weighted least-squares problem of the identification: residuals and Jacobian in ``z``.
 
     problem = FitProblem(stances, values, ["E", "K_T"], lib)   # stances from footsim.fitting.stance_windows
-    r, J = problem.residuals(z), problem.jacobian(z)          # z: coordinates, then nuisances
+    r, J = problem.residuals(z), problem.jacobian(z)          # z: coordinates, nuisances, body masses
 
 The pieces: the layout of ``z`` (the fitted parameters, then each stance's heel-strike shift,
-duration change, touchdown velocity and centre-of-mass amplitudes) is
+duration change, touchdown velocity and centre-of-mass amplitudes, then each recording's body mass
+where it states its uncertainty) is
 :mod:`footsim.fitting.unknowns`; each measured sample is compared with the model's mean over the
 sample's interval, :mod:`footsim.fitting.interval_means`; the Jacobian's columns are
 :mod:`footsim.fitting.jacobian`. This module runs each stance's model (the compiled runner, with
@@ -415,7 +416,8 @@ class FitProblem:
         return J
 
     def z_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of every coordinate (the parameters', then the nuisances' in their units)."""
+        """Bounds of every coordinate (the parameters', then the nuisances' in their units, then the
+        fitted body masses' in their standard uncertainties)."""
         return self.unknowns.bounds([c.z_bounds() for c in self.coords], self.stances,
                                     [self.com_bounds(s) for s in self.stances], self.values["m_p"])
 

@@ -109,8 +109,13 @@ class StanceWindow:
             return replace(self, body_mass_kg=mass_kg)
         measured = self.share if self.share_unclipped is None else self.share_unclipped
         unclipped = 1.0 - (1.0 - np.asarray(measured, dtype=float)) * (self.body_mass_kg / mass_kg)
+        return replace(self.with_measured_share(unclipped), body_mass_kg=mass_kg)
+
+    def with_measured_share(self, unclipped: np.ndarray) -> StanceWindow:
+        """The stance with ``unclipped`` as its measured share ``1 - F_contra / BW`` (at ``share_time``):
+        the share clipped at 0 from it, the completed spans (the template's) kept."""
         completed = np.zeros(self.share.size, bool) if self.share_completed is None else self.share_completed
-        return replace(self, body_mass_kg=mass_kg, share=np.where(completed, self.share, np.maximum(unclipped, 0.0)),
+        return replace(self, share=np.where(completed, self.share, np.maximum(unclipped, 0.0)),
                        share_unclipped=unclipped)
 
     def weight_share(self, T: float, shift: float = 0.0, unclipped: bool = False
