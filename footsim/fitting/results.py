@@ -23,6 +23,7 @@ CORRELATION_WARN = 0.95
 CORRELATION_INFLATION_WARN = 4.0
 WIDE_FACTOR = 10.0
 """A log-space parameter whose interval spans more than this factor is poorly determined."""
+HOLD_MASS = "a standard uncertainty of 0 in $mass holds it at the value given"
 SMOOTHING_WARN_PCT = 5.0
 """[% of the peak] the smooth contact law the fit runs differs from the sharp one by more than this
 somewhere in the window: a warning (they agree to 0.03-0.04 % on synthetic walks and runs, 5e-5 % on a real
@@ -467,10 +468,11 @@ def _pulled(res: FitResult) -> list[str]:
         lo, hi = res.z_bounds if res.z_bounds is not None else (np.full(res.z.size, -np.inf), np.full(res.z.size, np.inf))
         if min(res.z[f.index] - lo[f.index], hi[f.index] - res.z[f.index]) < 1e-6:
             out.append(f"{what}: the fit took it to the bound of its range, {value:.4g} {f.unit} ({pull:+.1f} "
-                       "standard uncertainties): the value given, or the model, is off (check it)")
+                       f"standard uncertainties): the value given, or the model, is off (check it; {HOLD_MASS})")
         elif abs(pull) > fixed_mod.PULL_SDS:
             out.append(f"{what}: the data place it at {value:.4g} +- {sd:.2g} {f.unit}, {abs(pull):.1f} standard "
-                       f"uncertainties {'below' if pull < 0 else 'above'} it: the value given may be off (check it)")
+                       f"uncertainties {'below' if pull < 0 else 'above'} it: the value given may be off, or the "
+                       f"model misses the force and the mass takes up part of the misfit (check it; {HOLD_MASS})")
     return out
 
 
