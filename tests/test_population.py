@@ -91,7 +91,7 @@ def test_every_good_row_and_the_bad_row_with_its_message(uninterrupted: Path) ->
         assert lo < value < hi
         assert abs(value / (PRESET["zeta"] * factor) - 1) < 0.5
         assert float(r["r_squared_1"]) > 0.95
-        assert float(r["body_mass_kg"]) == pytest.approx(MASS)
+        assert float(r["body_mass_kg"]) == pytest.approx(MASS) == float(r["body_mass_fitted_kg"])   # known exactly
     assert bad["status"] == "failed" and bad["message"] == BAD_MESSAGE
     assert all(bad[k] == "" for k in ("stance", "E_Pa", "zeta_1", "r_squared_1"))
     assert (uninterrupted / "population.png").stat().st_size > 10_000
@@ -100,7 +100,8 @@ def test_every_good_row_and_the_bad_row_with_its_message(uninterrupted: Path) ->
 def test_population_columns_carry_units(uninterrupted: Path) -> None:
     header = next(csv.reader((uninterrupted / "population.csv").open()))
     assert header == ["file", "stance", "status", "E_Pa", "E_lo_Pa", "E_hi_Pa", "zeta_1", "zeta_lo_1", "zeta_hi_1",
-                      "r_squared_1", "rmse_N", "samples", "body_mass_kg", "body_mass_source", "converged",
+                      "r_squared_1", "rmse_N", "samples", "body_mass_kg", "body_mass_fitted_kg", "body_mass_source",
+                      "converged",
                       "warnings", "message"]
     assert population.columns(["K_T", "K_theta"], ["N/m", "N m/rad"])[3:9] == [
         "K_T_N_per_m", "K_T_lo_N_per_m", "K_T_hi_N_per_m", "K_theta_Nm_per_rad", "K_theta_lo_Nm_per_rad",

@@ -82,8 +82,10 @@ def fit_file(path: str, options: RecordingOptions, fit: Mapping[str, Any]) -> di
               for (name, value), unit in zip(done.values.items(), done.result.units)}
     stances = [{"stance": s["number"], "r_squared": s["r_squared"], "rmse_N": s["rmse_N"],
                 "samples": s["samples"], "body_mass_kg": s["body_mass_kg"]} for s in report["stances_used"]]
+    mass = report["fixed_inputs"]["inputs"].get("body_mass", {})
     return {"file": path, "status": "ok", "parameters": params, "stances": stances,
             "body_mass_source": report["recordings"][0]["body_mass_source"],
+            "body_mass_fitted_kg": mass.get("estimate", mass.get("value")),
             "converged": bool(report["converged"]),
             "warnings": [*report["warnings"], *(str(w.message) for w in caught)]}
 
@@ -371,7 +373,7 @@ def columns(names: list[str], units: list[str]) -> list[str]:
     """population.csv's header for the fitted ``names`` and their ``units``."""
     cells = [c for name, unit in zip(names, units) for c in _parameter_columns(name, unit)]
     return ["file", "stance", "status", *cells, "r_squared_1", "rmse_N", "samples", "body_mass_kg",
-            "body_mass_source", "converged", "warnings", "message"]
+            "body_mass_fitted_kg", "body_mass_source", "converged", "warnings", "message"]
 
 
 def _fitted(info: dict) -> tuple[list[str], list[str]]:
@@ -408,7 +410,9 @@ def rows(result: dict, names: list[str], flags: Mapping[str, str] | None = None)
             ci = p["ci95"] or (None, None)
             row.update(zip(_parameter_columns(name, p["unit"]), (p["value"], *ci)))
         row.update({"r_squared_1": s["r_squared"], "rmse_N": s["rmse_N"], "samples": s["samples"],
-                    "body_mass_kg": s["body_mass_kg"], "body_mass_source": result["body_mass_source"],
+                    "body_mass_kg": s["body_mass_kg"],
+                    "body_mass_fitted_kg": result.get("body_mass_fitted_kg", s["body_mass_kg"]),
+                    "body_mass_source": result["body_mass_source"],
                     "converged": result["converged"], "warnings": " | ".join(result["warnings"])})
         out.append(row)
     return out
