@@ -206,10 +206,10 @@ class FixedInput:
         return x - z, note, moved.fast_cost(x)
 
 
-def body_mass_label(source: str, several: bool) -> str:
-    """How the report names a recording's body mass: "body_mass", with ``several`` recordings
-    "body_mass[FILE NAME]"."""
-    return f"body_mass[{Path(source).name}]" if several else "body_mass"
+def recording_label(name: str, source: str, several: bool) -> str:
+    """How the report names an input of one recording (``name``: "body_mass", "force_offset"):
+    ``name`` alone, with ``several`` recordings ``name[FILE NAME]``."""
+    return f"{name}[{Path(source).name}]" if several else name
 
 
 @dataclass(frozen=True)

@@ -231,8 +231,9 @@ def _fixed_inputs(recs, groups, values, masses, uncertain, m_max_fitted: bool) -
     is fitted with its prior, ``StanceWindow.mass_sd_kg``); the ``uncertain`` parameters and each
     recording's zero offset where it was subtracted (:class:`footsim.fitting.fixed_inputs.PlateOffset`);
     ``groups``: each recording's stances."""
-    from footsim.fitting.fixed_inputs import FixedInput, PlateOffset, body_mass_label
+    from footsim.fitting.fixed_inputs import FixedInput, PlateOffset, recording_label
     files = list(recs)
+    several = len(files) > 1
     everything = [s for group in groups for s in group]
     out = []
     for j, f in enumerate(files):
@@ -240,11 +241,11 @@ def _fixed_inputs(recs, groups, values, masses, uncertain, m_max_fitted: bool) -
             continue
         sd, why = groups[j][0].mass_sd_kg, groups[j][0].mass_sd_source
         if sd == 0:
-            out.append(FixedInput(body_mass_label(f, len(files) > 1), masses[j], 0.0, "kg", "given", None))
+            out.append(FixedInput(recording_label("body_mass", f, several), masses[j], 0.0, "kg", "given", None))
         elif m_max_fitted:
             def move(d: float, source=groups[j][0].source):
                 return [s.at_mass(s.body_mass_kg + d) if s.source == source else s for s in everything], values
-            out.append(FixedInput(body_mass_label(f, len(files) > 1), masses[j], sd, "kg",
+            out.append(FixedInput(recording_label("body_mass", f, several), masses[j], sd, "kg",
                                   f"{why}; M_max is fitted: the mass enters the weight share alone, refitted", move))
     for name, (value, sd) in uncertain.items():
         def move(d: float, name=name, value=value):
@@ -253,9 +254,9 @@ def _fixed_inputs(recs, groups, values, masses, uncertain, m_max_fitted: bool) -
     for j, f in enumerate(files):
         off = recs[f].conditioning.get("offsets", {}).get("force", {})
         if groups[j] and off.get("subtracted") and off.get("samples"):
-            label = "force_offset" if len(files) == 1 else f"force_offset[{Path(f).name}]"
-            out.append(PlateOffset(groups[j][0].source, label, float(off["value_N"]),
-                                   float(statistics.median(s.sigma for s in groups[j])), int(off["samples"])))
+            out.append(PlateOffset(groups[j][0].source, recording_label("force_offset", f, several),
+                                   float(off["value_N"]), float(statistics.median(s.sigma for s in groups[j])),
+                                   int(off["samples"])))
     return out
 
 

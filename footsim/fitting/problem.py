@@ -22,7 +22,7 @@ import numpy as np
 from footsim.errors import InputError
 from footsim.fitting import com as com_mod
 from footsim.fitting.coordinates import Coordinate, coordinates
-from footsim.fitting.fixed_inputs import FittedInput, body_mass_label
+from footsim.fitting.fixed_inputs import FittedInput, recording_label
 from footsim.fitting.interval_means import SampleIntervals, sample_width
 from footsim.fitting.jacobian import FD_STEP, stance_rows
 from footsim.fitting.stance_windows import StanceWindow
@@ -425,11 +425,11 @@ class FitProblem:
         """The body masses fitted with their stated uncertainty as a prior (one per recording that
         states it; :class:`footsim.fitting.fixed_inputs.FittedInput`)."""
         layout, out = self.unknowns, []
+        several = len({t.source for t in self.stances}) > 1
         for j in range(layout.n_masses):
             k = layout.mass_of.index(j)
             s = self.stances[k]
-            name = body_mass_label(s.source, len({t.source for t in self.stances}) > 1)
-            out.append(FittedInput(name, float(s.body_mass_kg), float(s.mass_sd_kg), "kg", s.mass_sd_source,
+            out.append(FittedInput(recording_label("body_mass", s.source, several), float(s.body_mass_kg), float(s.mass_sd_kg), "kg", s.mass_sd_source,
                                    layout.mass_index(k)))
         return out
 

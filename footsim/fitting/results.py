@@ -460,12 +460,12 @@ def _pulled(res: FitResult) -> list[str]:
     """The warnings of the fitted inputs the data moved far from the value given
     (:data:`footsim.fitting.fixed_inputs.PULL_SDS`) or to a bound of their range."""
     out = []
+    lo, hi = res.z_bounds if res.z_bounds is not None else (np.full(res.z.size, -np.inf), np.full(res.z.size, np.inf))
     for f in res.intervals.fixed:
         if not isinstance(f, fixed_mod.FittedInput):
             continue
         value, sd, pull = f.estimate(res.z, res.intervals.std_z)
         what = f"the {f.name} given, {f.value:.4g} +- {f.sd:.3g} {f.unit} ({f.source})"
-        lo, hi = res.z_bounds if res.z_bounds is not None else (np.full(res.z.size, -np.inf), np.full(res.z.size, np.inf))
         if min(res.z[f.index] - lo[f.index], hi[f.index] - res.z[f.index]) < 1e-6:
             out.append(f"{what}: the fit took it to the bound of its range, {value:.4g} {f.unit} ({pull:+.1f} "
                        f"standard uncertainties): the value given, or the model, is off (check it; {HOLD_MASS})")
